@@ -27,7 +27,7 @@ def _log(msg: str) -> None:
 def bench_views(root: Path, fixtures: list[str], tmp: Path) -> dict:
     """areas + render-views per fixture: wall times, per-view time, cover size vs the exact optimum."""
     from .config import load
-    from .selection import greedy_cover, optimal_cover
+    from .views.selection import greedy_cover, optimal_cover
     from .stages import areas, render_views
 
     out = {}

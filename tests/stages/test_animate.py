@@ -16,7 +16,7 @@ from vgact.animation import mannequin as mq
 from vgact.animation.frames import ActivityRenderer
 from vgact.animation.gltf import accessor_array, read_glb
 from vgact.animation.paths import WalkGrid
-from vgact.render import Intrinsics
+from vgact.views.render import Intrinsics
 from vgact.scene import load_scene
 
 from testutil import FIXTURES, handmade_work, walk_violations

@@ -9,7 +9,7 @@ import pytest
 
 from vgact.scene import load_scene
 from vgact.stages.areas import AreasConfig, compute_areas, find_supports
-from vgact.visibility import pair_visibility
+from vgact.views.visibility import pair_visibility
 
 from testutil import write_scene
 

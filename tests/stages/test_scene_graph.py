@@ -12,6 +12,7 @@ import pytest
 
 from vgact import io
 from vgact.llm import ModelConfig
+from vgact.scenegraph import layout as task1
 from vgact.stages import scene_graph as sg
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -34,8 +35,8 @@ def edges(graph: dict, source: str | None = None) -> set[tuple[str, str]]:
 
 def builtin_answer(work: Path) -> dict:
     """What the built-in reasoner answers for ``work``: a correct answer for the fake server to give."""
-    layout = sg.Layout.from_artifacts(io.read_json(work / "areas.json"), io.read_json(work / "views.json"))
-    return sg.solve(layout)
+    layout = task1.Layout.from_artifacts(io.read_json(work / "areas.json"), io.read_json(work / "views.json"))
+    return task1.solve(layout)
 
 
 def model_toml(path: Path, server: FakeOpenAI | None, **kw) -> Path:
@@ -157,8 +158,8 @@ def test_missing_inputs_and_edits(tmp_path, cli):
 
 def _studio_check(tmp_path):
     work = studio.make_work(tmp_path / "w")
-    layout = sg.Layout.from_artifacts(io.read_json(work / "areas.json"), io.read_json(work / "views.json"))
-    return sg.validator(layout, {o for objs in studio.AREAS.values() for o in objs}), sg.solve(layout)
+    layout = task1.Layout.from_artifacts(io.read_json(work / "areas.json"), io.read_json(work / "views.json"))
+    return task1.validator(layout, {o for objs in studio.AREAS.values() for o in objs}), task1.solve(layout)
 
 
 def test_validator_accepts_the_builtin_answer_and_a_two_view_edge(tmp_path):

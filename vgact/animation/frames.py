@@ -2,7 +2,7 @@
 
 One :class:`ActivityRenderer` (one pyrender scene, one offscreen context per picture size)
 renders the keyframe stills and every video frame: the scene's objects and structure coloured
-as :class:`vgact.render.SceneRenderer` colours them, with every wall and window in two versions,
+as :class:`vgact.views.render.SceneRenderer` colours them, with every wall and window in two versions,
 full height and a stub cut at ``cutaway`` metres. A wall that stands between the camera and a
 character is drawn as its stub (the cutaway view of architectural drawings), and so is every wall in the picture that
 begins nearer the camera than the nearest character: characters are never hidden behind walls,
@@ -23,7 +23,7 @@ import trimesh
 
 from ..gl import pyrender
 from ..errors import RenderError
-from ..render import STRUCTURE_COLOURS, Intrinsics, category_colour, look_pose
+from ..views.render import STRUCTURE_COLOURS, Intrinsics, category_colour, look_pose
 from ..scene import Box, Scene
 from . import mannequin as mq
 
@@ -186,7 +186,7 @@ FILL_DIR = -look_pose([0, 0, 0], 0.7, -1.2)[:3, 2]
 
 
 def key_light(cam_pose: np.ndarray) -> np.ndarray:
-    """The key light's direction of travel for a camera pose (as vgact.render lights its views)."""
+    """The key light's direction of travel for a camera pose (as vgact.views.render lights its views)."""
     heading = math.atan2(-cam_pose[1, 2], -cam_pose[0, 2])
     return -look_pose([0, 0, 0], heading, -0.6)[:3, 2]
 

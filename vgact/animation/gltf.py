@@ -39,7 +39,7 @@ import numpy as np
 import trimesh
 
 from .. import __version__
-from ..render import STRUCTURE_COLOURS, category_colour
+from ..views.render import STRUCTURE_COLOURS, category_colour
 from ..scene import Scene
 from . import mannequin as mq
 from .timeline import Timeline

@@ -185,7 +185,7 @@ def run(work_dir: Path, cfg: ModelConfig, act: ActivityConfig | None = None, see
                             user_states=fixed, guess=guess)
     images = []
     if views is not None and want_views:
-        from .scene_graph import Layout, view_images
+        from ..scenegraph.layout import Layout, view_images
 
         images = view_images(work, views, Layout.from_artifacts(areas, views))
 

@@ -336,7 +336,7 @@ def run(work_dir: Path, cfg: AnimateConfig, force: bool = False, timings: dict |
     tmp_video = work.root / ".preview.tmp.mp4"  # OpenCV picks the container by the extension
     try:
         from ..animation.frames import ActivityRenderer
-        from ..render import Intrinsics
+        from ..views.render import Intrinsics
 
         t1 = time.perf_counter()
         video = None

@@ -24,7 +24,7 @@ from .. import config as cfgmod
 from .. import io
 from ..errors import BadInput
 from ..scene import Scene, load_scene
-from ..visibility import pair_visibility
+from ..views.visibility import pair_visibility
 from ..workdir import Workdir
 
 _FAR = 1e6  # stands for "never in one area" in the linkage's distance matrix

@@ -27,10 +27,10 @@ from scipy import ndimage
 from .. import config as cfgmod
 from .. import floorplan, io
 from ..errors import BadInput
-from ..marks import MarkFilters, draw_som, view_marks
-from ..render import Intrinsics, SceneRenderer, look_pose
+from ..views.marks import MarkFilters, draw_som, view_marks
+from ..views.render import Intrinsics, SceneRenderer, look_pose
 from ..scene import Scene, load_scene
-from ..selection import connect, greedy_cover, view_graph
+from ..views.selection import connect, greedy_cover, view_graph
 from ..workdir import Workdir
 
 N_SAMPLES = 256  # surface samples per object for the out-of-view and occlusion shares

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from vgact.marks import MarkFilters, draw_som, label_anchor, occlusion_stats, view_marks
-from vgact.render import Intrinsics, look_pose
+from vgact.views.marks import MarkFilters, draw_som, label_anchor, occlusion_stats, view_marks
+from vgact.views.render import Intrinsics, look_pose
 
 INTR = Intrinsics(100, 100, math.pi / 2)
 POSE = look_pose([0.0, 0.0, 0.0], 0.0, 0.0)  # looking along +x

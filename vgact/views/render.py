@@ -14,9 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
-from .errors import RenderError
-from .gl import pyrender
-from .scene import Scene
+from ..errors import RenderError
+from ..gl import pyrender
+from ..scene import Scene
 
 STRUCTURE_CODE = 0xFFFF  # seg value of walls and floors while rendering; written out as 0
 STRUCTURE_COLOURS = {"wall": (225, 220, 210, 255), "floor": (170, 150, 125, 255), "window": (170, 200, 225, 255)}

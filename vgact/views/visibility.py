@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
-from .scene import Box, Scene
+from ..scene import Box, Scene
 
 # Sample points sit this far in from the box's faces, so a point on a wall-hugging object
 # (a wardrobe against a wall) is not inside the wall.

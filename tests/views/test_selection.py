@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from vgact.selection import connect, greedy_cover, optimal_cover, view_graph
+from vgact.views.selection import connect, greedy_cover, optimal_cover, view_graph
 
 # The paper's studio: kitchen (sink 0, stove 1, fridge 2), bed corner (bed 5, nightstand 6),
 # living corner (sofa 11, tv 12, tea_table 13). Four views, as in its few-shot sample:
