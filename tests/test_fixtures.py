@@ -17,7 +17,7 @@ import pytest
 import trimesh
 
 from vgact.scene import Box, load_scene, polygon_contains
-from vgact.synth import furniture
+from vgact.shapes import furniture
 from vgact.synth.scenes import FIXTURES, layout_problems, supports
 
 ROOT = Path(__file__).resolve().parents[1] / "fixtures"

@@ -178,13 +178,19 @@ class Scene:
             raise BadInput(f"{name}: no such object in {self.path}") from None
 
     def object_mesh(self, obj: SceneObject):
-        """The object's geometry as a trimesh in world coordinates (its box without a mesh).
+        """The object's geometry as a trimesh in world coordinates: its mesh, else its category's
+        shape fitted to its box (:func:`vgact.shapes.object_mesh`).
 
         Loaded once per scene; treat the result as read-only (copy before changing it).
         """
         cache = self.__dict__.setdefault("_meshes", {})
         if obj.id not in cache:
-            cache[obj.id] = obj.box.trimesh() if obj.mesh is None else load_mesh(obj.mesh)
+            if obj.mesh is None:
+                from .shapes import object_mesh
+
+                cache[obj.id] = object_mesh(obj)
+            else:
+                cache[obj.id] = load_mesh(obj.mesh)
         return cache[obj.id]
 
     def structure_mesh(self, s: Structure):

@@ -6,7 +6,11 @@ box height (capped), the hip rests at a share of the depth from the back (-y) ed
 bench holds as many people side by side as its usable width allows, a bed is sat on along its
 long edges and its foot end facing out, and a person lies along the long axis of a bed (head at
 the headboard) or a sofa (either end). Only the box and the category are used, so box-only
-imported scenes work the same as the meshed fixtures.
+imported scenes work the same as the meshed fixtures. The height of each spot is then read off
+the object's drawn geometry (its mesh, or the shape :mod:`vgact.shapes` dresses a box-only
+object with): the topmost surface under the hip or pelvis, so a sitter rests on the seat and a
+sleeper on the mattress that views, frames and animation.glb show. Where the geometry has no
+plausible surface there (a hole in a scan, a slatted seat), the spec's height stays.
 
 A learned predictor plugs in through :data:`PREDICTORS`: any object with ``sitting(obj)`` and
 ``lying(obj)`` returning :class:`Spot` lists, registered by name and chosen with
@@ -22,6 +26,7 @@ from typing import Callable, Protocol
 import numpy as np
 
 from ..scene import SceneObject
+from ..shapes import surface_height
 from .knowledge import Knowledge, SeatSpec
 
 FEET_REACH = 0.45  # metres from the hip to where a sitter's feet rest on the floor
@@ -79,6 +84,33 @@ class GeometricSeats:
 
     def __init__(self, knowledge: Knowledge):
         self.knowledge = knowledge
+        self._meshes: dict = {}
+
+    def _mesh(self, obj: SceneObject):
+        key = (obj.id, obj.mesh, obj.category, obj.box)
+        if key not in self._meshes:
+            from ..scene import load_mesh
+            from ..shapes import object_mesh
+
+            self._meshes[key] = object_mesh(obj) if obj.mesh is None else load_mesh(obj.mesh)
+        return self._meshes[key]
+
+    def _on_surface(self, obj: SceneObject, spots: list[Spot]) -> list[Spot]:
+        """The spots lowered or raised onto the drawn surface under them (see the module docstring)."""
+        if not spots:
+            return spots
+        b = obj.box
+        # nine samples over 14 cm per spot: a body rests on the upper surfaces under it, so the
+        # upper quartile bridges a seam between cushions or a hole in a scan under a few of them
+        offs = np.array([[x, y] for x in (-0.07, 0.0, 0.07) for y in (-0.07, 0.0, 0.07)])
+        xy = np.array([s.position[:2] for s in spots])
+        z = surface_height(self._mesh(obj), (xy[:, None, :] + offs[None]).reshape(-1, 2))
+        out = []
+        for s, zs in zip(spots, z.reshape(len(spots), -1)):
+            zs = zs[np.isfinite(zs) & (zs > b.bottom + 0.1) & (zs <= b.top + 1e-6)]
+            h = float(np.percentile(zs, 75)) if len(zs) >= 3 else s.position[2]
+            out.append(Spot((s.position[0], s.position[1], round(h, 4)), s.yaw))
+        return out
 
     def spec(self, obj: SceneObject) -> SeatSpec | None:
         return self.knowledge.seat(obj.category)
@@ -89,6 +121,14 @@ class GeometricSeats:
         return Spot((float(xy[0]), float(xy[1]), float(z)), _wrap(b.yaw + local_dir))
 
     def sitting(self, obj: SceneObject) -> list[Spot]:
+        """Sitting spots: where the hip rests, facing out, on the drawn seat."""
+        return self._on_surface(obj, self._sitting(obj))
+
+    def lying(self, obj: SceneObject) -> list[Spot]:
+        """Lying spots: the pelvis on the drawn mattress or cushions, the yaw towards the head."""
+        return self._on_surface(obj, self._lying(obj))
+
+    def _sitting(self, obj: SceneObject) -> list[Spot]:
         spec = self.spec(obj)
         if spec is None:
             return []
@@ -122,7 +162,7 @@ class GeometricSeats:
                 out.append(self._world(obj, np.array([x, d / 2 - spec.hip * d]), -math.pi / 2, z))
         return out
 
-    def lying(self, obj: SceneObject) -> list[Spot]:
+    def _lying(self, obj: SceneObject) -> list[Spot]:
         spec = self.spec(obj)
         if spec is None or not spec.lie:
             return []

@@ -27,7 +27,7 @@ import numpy as np
 
 from .. import io
 from ..scene import Box, polygon_contains
-from . import furniture
+from ..shapes import furniture
 
 WALL_H = 2.7
 WALL_T = 0.1

@@ -7,7 +7,6 @@ casting; the RGB pass is multisampled and only for looking at. In seg images a p
 
 from __future__ import annotations
 
-import hashlib
 import math
 from dataclasses import dataclass
 
@@ -17,19 +16,10 @@ import trimesh
 from ..errors import RenderError
 from ..gl import pyrender
 from ..scene import Scene
+from ..shapes import category_colour  # noqa: F401  (re-exported: frames and gltf colour by it)
 
 STRUCTURE_CODE = 0xFFFF  # seg value of walls and floors while rendering; written out as 0
 STRUCTURE_COLOURS = {"wall": (225, 220, 210, 255), "floor": (170, 150, 125, 255), "window": (170, 200, 225, 255)}
-
-
-def category_colour(category: str) -> tuple[int, int, int, int]:
-    """A stable, fairly saturated colour per category, for box-only objects."""
-    h = hashlib.sha256(category.encode()).digest()
-    hue = h[0] / 255.0
-    import colorsys
-
-    r, g, b = colorsys.hsv_to_rgb(hue, 0.45 + 0.3 * h[1] / 255.0, 0.55 + 0.35 * h[2] / 255.0)
-    return int(r * 255), int(g * 255), int(b * 255), 255
 
 
 def look_pose(position, yaw: float, pitch: float) -> np.ndarray:
