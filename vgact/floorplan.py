@@ -1,8 +1,22 @@
-"""A 2D occupancy grid of the floor: where a person (or a camera) can be.
+"""The one 2D occupancy grid of the floor: where a person (or a camera) can be.
 
 Rasterised from object footprints and walls; doors are open passages. The walkable region is
 the rooms' polygons when the scene has rooms, else the floor slabs, else the scene's bounds.
-Shared by render-views (camera positions), place (free floor) and animate (paths).
+Shared by render-views (camera positions), scene-graph (walking distances between areas, with
+``include_objects=False``), place (free floor, reachability), animate (paths) and evaluate.
+
+Structure given as a mesh only (scans, glTF houses) is rasterised from its surface, not its
+bounding box (one scanned "wall" instance often runs round a whole room, and its box would
+cover the room): wall and window surface below the overhead cut-off blocks the cells it
+crosses; a floor mesh makes the cells it covers floor. A scanned floor has holes (under
+furniture, at reflective spots, where the scanner never looked): gaps narrower than
+``FLOOR_GAP`` are closed and holes smaller than ``FLOOR_HOLE`` m² filled, so small gaps are not
+walls, while floor that was never scanned stays outside the walkable region.
+
+One overhead cut-off serves every user: objects and structure whose underside is higher than
+1.9 m (a lintel over a door, a wall-mounted TV, a ceiling lamp) do not block walking. 1.9 m
+clears a tall adult's head (the 99th percentile of stature is about 1.9 m) and every door lintel
+(doors are at least 1.98 m high), so nothing a person walks under is taken for a wall.
 """
 
 from __future__ import annotations
@@ -15,8 +29,11 @@ from skimage.draw import polygon as fill_polygon
 
 from .scene import Scene
 
-# Objects whose underside is higher than this do not block walking (wall-mounted TVs, mirrors).
+# Objects and structure whose underside is higher than this do not block walking (see above).
 OVERHEAD_CLEARANCE = 1.9
+FLOOR_GAP = 0.3  # metres: gaps in a scanned floor up to this wide are closed
+FLOOR_HOLE = 1.0  # square metres: enclosed holes in a scanned floor up to this size are filled
+FLOOR_BAND = 0.15  # metres: a floor mesh's surface within this of z = 0 is floor (not a ramp or a step)
 
 
 @dataclass
@@ -64,7 +81,29 @@ class FloorGrid:
 
 
 def build(scene: Scene, resolution: float = 0.05, margin: float = 0.5, include_objects: bool = True) -> FloorGrid:
-    """Rasterise ``scene``'s floor, walls and (optionally) furniture footprints."""
+    """Rasterise ``scene``'s floor, walls and (optionally) furniture footprints.
+
+    Built once per scene and settings (the arrays are read-only; copy before changing them).
+    """
+    cache = scene.__dict__.setdefault("_floor_grids", {})
+    key = (round(float(resolution), 6), round(float(margin), 6), bool(include_objects))
+    if key not in cache:
+        if include_objects:
+            grid = build(scene, resolution, margin, include_objects=False)
+            grid = FloorGrid(grid.origin, grid.resolution, grid.inside, grid.blocked.copy())
+            for o in scene.objects:
+                if o.box.bottom < OVERHEAD_CLEARANCE:
+                    rr, cc = grid.rasterise(o.box.footprint())
+                    grid.blocked[rr, cc] = True
+        else:
+            grid = _structure_grid(scene, resolution, margin)
+        grid.inside.setflags(write=False)
+        grid.blocked.setflags(write=False)
+        cache[key] = grid
+    return cache[key]
+
+
+def _structure_grid(scene: Scene, resolution: float, margin: float) -> FloorGrid:
     lo, hi = scene.bounds()
     origin = lo[:2] - margin
     w = int(np.ceil((hi[0] - lo[0] + 2 * margin) / resolution)) + 1
@@ -75,14 +114,23 @@ def build(scene: Scene, resolution: float = 0.05, margin: float = 0.5, include_o
             rr, cc = grid.rasterise(room.polygon)
             grid.inside[rr, cc] = True
     else:
-        floors = [s for s in scene.structure if s.kind == "floor" and s.box is not None]
+        floors = [s for s in scene.structure if s.kind == "floor" and (s.box is not None or s.mesh is not None)]
         for s in floors:
-            rr, cc = grid.rasterise(s.box.footprint())
-            grid.inside[rr, cc] = True
+            if s.mesh is not None:
+                grid.inside |= _floor_cells(grid, scene.structure_mesh(s))
+            else:
+                rr, cc = grid.rasterise(s.box.footprint())
+                grid.inside[rr, cc] = True
+        if any(s.mesh is not None for s in floors):
+            grid.inside[:] = _mend_floor(grid.inside, resolution)
         if not floors:
             grid.inside[:] = True
     for s in scene.structure:
-        if s.blocks_walking and s.box is not None and s.box.bottom < OVERHEAD_CLEARANCE:
+        if not s.blocks_walking:
+            continue
+        if s.mesh is not None:
+            grid.blocked |= _surface_cells(grid, scene.structure_mesh(s), 0.05, OVERHEAD_CLEARANCE)
+        elif s.box is not None and s.box.bottom < OVERHEAD_CLEARANCE:
             rr, cc = grid.rasterise(s.box.footprint())
             grid.blocked[rr, cc] = True
     # A door's opening is a passage even where wall boxes overlap it; keep it inside the floor.
@@ -91,12 +139,58 @@ def build(scene: Scene, resolution: float = 0.05, margin: float = 0.5, include_o
             rr, cc = grid.rasterise(s.box.footprint())
             grid.blocked[rr, cc] = False
             grid.inside[rr, cc] = True
-    if include_objects:
-        for o in scene.objects:
-            if o.box.bottom < OVERHEAD_CLEARANCE:
-                rr, cc = grid.rasterise(o.box.footprint())
-                grid.blocked[rr, cc] = True
     return grid
+
+
+def _surface_points(mesh, spacing: float) -> np.ndarray:
+    """The mesh's vertices and seeded surface samples about ``spacing`` apart (a low-poly wall has
+    vertices only at its corners)."""
+    import trimesh
+
+    area = float(mesh.area)
+    n = int(min(max(area / (spacing * spacing), 16), 400_000))
+    pts, _ = trimesh.sample.sample_surface(mesh, n, seed=0)
+    return np.vstack([np.asarray(mesh.vertices, float), np.asarray(pts, float)])
+
+
+def _surface_cells(grid: FloorGrid, mesh, z0: float, z1: float) -> np.ndarray:
+    """Cells holding surface of ``mesh`` between heights z0 and z1, grown by one cell (samples
+    of a thin wall fall either side of a cell border)."""
+    pts = _surface_points(mesh, grid.resolution / 2)
+    pts = pts[(pts[:, 2] > z0) & (pts[:, 2] < z1)]
+    out = np.zeros(grid.shape, bool)
+    if len(pts):
+        rc = grid.to_cell(pts[:, :2])
+        out[rc[:, 0], rc[:, 1]] = True
+        out = ndimage.binary_dilation(out, structure=np.ones((3, 3), bool))
+    return out
+
+
+def _floor_cells(grid: FloorGrid, mesh) -> np.ndarray:
+    """Cells covered by a floor mesh's surface near z = 0."""
+    pts = _surface_points(mesh, grid.resolution / 2)
+    pts = pts[np.abs(pts[:, 2]) <= FLOOR_BAND]
+    out = np.zeros(grid.shape, bool)
+    if len(pts):
+        rc = grid.to_cell(pts[:, :2])
+        out[rc[:, 0], rc[:, 1]] = True
+    return out
+
+
+def _mend_floor(floor: np.ndarray, resolution: float) -> np.ndarray:
+    """A scanned floor with gaps up to FLOOR_GAP closed and enclosed holes up to FLOOR_HOLE filled."""
+    r = max(1, int(round(FLOOR_GAP / 2 / resolution)))
+    yy, xx = np.mgrid[-r:r + 1, -r:r + 1]
+    disc = xx * xx + yy * yy <= r * r
+    # pad so that closing does not eat the floor's edge at the grid border
+    closed = ndimage.binary_closing(np.pad(floor, r + 1), structure=disc)[r + 1:-r - 1, r + 1:-r - 1] | floor
+    holes = ndimage.binary_fill_holes(closed) & ~closed
+    labels, n = ndimage.label(holes)
+    if n:
+        sizes = np.bincount(labels.ravel())[1:] * resolution ** 2
+        small = np.flatnonzero(sizes <= FLOOR_HOLE) + 1
+        closed |= np.isin(labels, small)
+    return closed
 
 
 def room_labels(scene: Scene, grid: FloorGrid) -> np.ndarray:

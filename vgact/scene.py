@@ -194,7 +194,13 @@ class Scene:
         return cache[obj.id]
 
     def structure_mesh(self, s: Structure):
-        return s.box.trimesh() if s.mesh is None else load_mesh(s.mesh)
+        """A structure element's geometry in world coordinates (loaded once; treat as read-only)."""
+        if s.mesh is None:
+            return s.box.trimesh()
+        cache = self.__dict__.setdefault("_structure_meshes", {})
+        if s.mesh not in cache:
+            cache[s.mesh] = load_mesh(s.mesh)
+        return cache[s.mesh]
 
     def bounds(self) -> np.ndarray:
         """Axis-aligned bounds (2, 3) of everything in the scene."""

@@ -4,6 +4,14 @@ Standing characters belong on free floor that a person can reach: cells of the f
 least a body radius (and a cell) from furniture, walls and the floor's edge, in a connected region of
 useful size (a pocket behind a sofa is not reachable). ``penalty`` holds, for every cell, how
 far it is from that region (0 inside), which the collision term reads.
+
+Reachability: two free cells are in the same walkable component when a person can walk from
+one to the other on floor at least ``PASS_CLEARANCE`` from obstacles (a 0.4 m gap is passable
+sideways; animate's tightest path search passes 0.3 m, so whatever place calls connected,
+animate can walk). :meth:`restrict` keeps the region to one component (see
+:mod:`vgact.placement.reach`), after which every standing cell, every seat's approach (reachable
+floor within ``APPROACH`` of the sitting point, the way animate steps out) and every bed's side
+lies in it.
 """
 
 from __future__ import annotations
@@ -18,6 +26,9 @@ from ..scene import Scene
 from .sitting import SeatPredictor, Spot, feet_clear
 
 MIN_REGION_M2 = 2.0  # free-floor regions smaller than this (and than 10% of the largest) are pockets
+PASS_CLEARANCE = 0.2  # metres from obstacles along a walk that joins two places (see above)
+APPROACH = 0.9  # metres from a sitting point to reachable floor, at most (one steps out sideways from a desk)
+BED_SIDE = 1.0  # metres from a bed's (sofa's) footprint to reachable floor, at most
 
 
 class Site:
@@ -42,13 +53,12 @@ class Site:
             self.region = np.isin(labels, keep)
         else:
             self.region = free
-        if self.region.any():
-            dist, idx = ndimage.distance_transform_edt(~self.region, return_indices=True)
-            self.penalty = (dist * resolution).astype(np.float64)
-            self._nearest = idx
-        else:  # no floor at all: every place is as bad as any other
-            self.penalty = np.ones(self.region.shape)
-            self._nearest = None
+        # walkable components: 8-connected, as animate's path search moves
+        passable = self.grid.free(PASS_CLEARANCE) | self.region
+        comp, _ = ndimage.label(passable, structure=np.ones((3, 3), bool))
+        self.component = np.where(self.region, comp, 0)
+        self.home: int | None = None
+        self._fields()
         objs = scene.objects
         self.names = [o.name for o in objs]
         self.index = {o.name: k for k, o in enumerate(objs)}
@@ -58,6 +68,45 @@ class Site:
         self.half = np.array([[o.box.size[0] / 2, o.box.size[1] / 2] for o in objs], float).reshape(-1, 2)
         self._spots: dict[str, dict[str, list[Spot]]] = {}
         self._cells: dict[tuple[str, float], np.ndarray] = {}
+
+    def _fields(self) -> None:
+        if self.region.any():
+            dist, idx = ndimage.distance_transform_edt(~self.region, return_indices=True)
+            self.penalty = (dist * self.res).astype(np.float64)
+            self._nearest = idx
+        else:  # no floor at all: every place is as bad as any other
+            self.penalty = np.ones(self.region.shape)
+            self._nearest = None
+
+    # -- reachability ---------------------------------------------------------------------------
+
+    def components(self) -> dict[int, float]:
+        """The walkable components holding free standing floor: label -> area in m²."""
+        labels, counts = np.unique(self.component[self.component > 0], return_counts=True)
+        return {int(k): float(c) * self.res ** 2 for k, c in zip(labels, counts)}
+
+    def restrict(self, label: int) -> None:
+        """Keep only walkable component ``label``: standing cells, seat approaches and bed sides in it."""
+        self.region = self.region & (self.component == label)
+        self.home = int(label)
+        self._fields()
+        self.__dict__.pop("region_xy", None)
+        self._spots.clear()
+        self._cells.clear()
+
+    def component_of(self, xy: np.ndarray) -> np.ndarray:
+        """The walkable component of each point's nearest standing cell (0 where there is none)."""
+        if self._nearest is None:
+            return np.zeros(len(np.atleast_2d(xy)), int)
+        row, col, _ = self.cells_of(np.atleast_2d(xy))
+        rr, cc = self._nearest[0][row, col], self._nearest[1][row, col]
+        return self.component[rr, cc]
+
+    def reachable(self, name: str, pose: str, stand_reach: float) -> bool:
+        """Whether a character on the region can take ``pose`` at object ``name``."""
+        if pose == "standing":
+            return len(self.cells_near(name, stand_reach)) > 0
+        return bool(self.spots(name)["sitting" if pose == "sitting" else "lying"])
 
     # -- floor ----------------------------------------------------------------------------------
 
@@ -127,7 +176,14 @@ class Site:
             clear = feet_clear(sit, self.walls)
             if any(clear):
                 sit = [s for s, ok in zip(sit, clear) if ok]
-            self._spots[name] = {"sitting": sit, "lying": self.predictor.lying(obj)}
+            lie = self.predictor.lying(obj)
+            if self.home is not None:  # only seats one can walk up to from the region
+                if sit:
+                    hips = np.array([s.position[:2] for s in sit])
+                    sit = [s for s, d in zip(sit, self.floor_penalty(hips)) if d <= APPROACH]
+                if lie and not len(self.cells_near(name, BED_SIDE)):
+                    lie = []
+            self._spots[name] = {"sitting": sit, "lying": lie}
         return self._spots[name]
 
     def sitting(self, name: str) -> list[Spot]:

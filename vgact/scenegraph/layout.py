@@ -8,8 +8,8 @@ views.json) answers steps 1–3; then (4) areas still apart are joined by a mini
 over area distances (networkx), marked ``source: "mst"``.
 
 The distance between two areas is how far one walks from an object of one to an object of the
-other, on a floor grid where walls and windows block and doorways are open (furniture is
-ignored: the grid measures how areas connect), and only between neighbouring areas, whose
+other, on the one floor grid of :mod:`vgact.floorplan` where walls and windows block and
+doorways are open (furniture is ignored: the grid measures how areas connect), and only between neighbouring areas, whose
 walking territories touch; so the tree joins rooms through their doorways, never through a wall
 or across a third room. Areas no walk joins (or a scene without walls) fall back to straight
 lines between object centres.
@@ -25,10 +25,9 @@ import numpy as np
 
 from .. import io, llm
 from ..errors import BadInput
-from ..scene import Box, polygon_contains
+from ..scene import Box
 from ..workdir import Workdir
 
-HEAD_HEIGHT = 1.8  # metres: structure whose bottom is higher (a lintel over a door) does not block walking
 TASK = "scene_graph"
 
 
@@ -294,29 +293,23 @@ class Floor:
         return idx[self.free.ravel()[idx]]
 
 
-def floor_grid(scene: dict, res: float) -> Floor | None:
-    """The walking grid of a scene, or None when it has no walls (straight lines are walks then)."""
-    # A lintel over a doorway is a wall too, but one walks under it: only what reaches below head height blocks.
-    blockers = [b for b in (Box.from_json(s["box"]) for s in scene["structure"] if s["kind"] in ("wall", "window") and "box" in s)
-                if b.bottom < HEAD_HEIGHT and b.top > 0.05]
-    if not blockers:
+def floor_grid(scene: dict, res: float, path=None) -> Floor | None:
+    """The walking grid of a scene (vgact.floorplan's, structure only), or None when nothing
+    blocks walking (straight lines are walks then). ``path`` is the scene file, for its meshes."""
+    from pathlib import Path
+
+    from .. import floorplan
+    from ..scene import check_scene_data
+
+    where = Path(path) if path is not None else Path("scene.json")
+    sc = check_scene_data(scene, where, check_meshes=path is not None)
+    if path is None:  # no folder to load meshes from: structure given as boxes only
+        sc.structure = [s for s in sc.structure if s.mesh is None]
+    if not any(s.blocks_walking and (s.box is not None or s.mesh is not None) for s in sc.structure):
         return None
-    pts = np.vstack([b.footprint() for b in blockers] + [Box.from_json(o["box"]).footprint() for o in scene["objects"]])
-    lo, hi = pts.min(0) - 0.5, pts.max(0) + 0.5
-    w, h = (np.ceil((hi - lo) / res).astype(int) + 1)
-    xs = lo[0] + res * np.arange(w)
-    ys = lo[1] + res * np.arange(h)
-    gx, gy = np.meshgrid(xs, ys)
-    xy = np.c_[gx.ravel(), gy.ravel()]
-    blocked = np.zeros(len(xy), bool)
-    for b in blockers:
-        # grown by half a cell so that a wall thinner than a cell still blocks every row it spans
-        blocked |= b.contains_xy(xy, res / 2)
-    room = np.full(len(xy), -1)
-    rooms = scene.get("rooms") or []
-    for k, r in enumerate(rooms):
-        room[(room < 0) & polygon_contains(np.array(r["polygon"], float), xy)] = k
-    return Floor(lo, res, ~blocked.reshape(h, w), room.reshape(h, w), tuple(r["id"] for r in rooms))
+    grid = floorplan.build(sc, res, include_objects=False)
+    room = floorplan.room_labels(sc, grid) if sc.rooms else None
+    return Floor(grid.origin + res / 2, res, grid.inside & ~grid.blocked, room, tuple(r.id for r in sc.rooms))
 
 
 def _object_geometry(work: Workdir, areas_json: dict, layout: Layout) -> tuple[dict[str, np.ndarray], dict[str, Box], dict | None]:

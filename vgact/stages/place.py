@@ -26,6 +26,7 @@ from ..placement.config import PlaceConfig
 from ..placement.constraints import Avatar
 from ..placement.sitting import predictor
 from ..placement.site import Site
+from ..placement.reach import keep_reachable
 from ..placement.solve import place_keyframe
 from ..scene import load_scene
 from ..workdir import Workdir
@@ -97,15 +98,20 @@ def run(work_dir: Path, cfg: PlaceConfig, seed: int = 0, force: bool = False,
                        "pass --force to overwrite it, or keep it and run the next stage")
     knowledge = kb.load(cfg.interactions or None)
     site = Site(scene, predictor(cfg.seat_predictor, knowledge), cfg.body_radius, cfg.grid_resolution)
+    unreachable: list[str] = []
     if reuse:
         cons = work.read(work.constraints_json, "constraints")
         constraints.check_constraints(cons, scene, str(work.constraints_json))
         _log(f"place: using the hand-edited {work.constraints_json} (pass --force to rebuild it from activity.json)")
         avatar = Avatar.from_json(cons["avatar"])
+        keep_reachable(activity, site, 2 * cfg.stand_search)  # the same home component
         if cfg.avatar and (avatar is None or [avatar.x, avatar.y] != list(cfg.avatar[:2])):
             _log("place: --avatar / [place] avatar is ignored: the hand-edited constraints.json sets the avatar")
     else:
         avatar = _avatar(cfg, activity)
+        activity, unreachable = keep_reachable(activity, site, 2 * cfg.stand_search)
+        for line in unreachable:
+            _log(f"place: unreachable: {line}")
         cons = _constraints(work, cfg, activity, site, knowledge, model, seed, avatar)
     if avatar is not None and site.floor_penalty([[avatar.x, avatar.y]])[0] > 0:
         _log(f"place: warning: the avatar at ({avatar.x:g}, {avatar.y:g}) is not on free floor")
@@ -114,6 +120,8 @@ def run(work_dir: Path, cfg: PlaceConfig, seed: int = 0, force: bool = False,
     placed, prev = [], None
     for kf in cons["keyframes"]:
         prev = place_keyframe(site, kf, cons["spots"], cfg, seed, avatar, prev)
+        # what place had to reroute is said where the keyframe's other shortfalls are
+        prev.warnings[:0] = [n for n in unreachable if n.startswith(f"keyframe {prev.index}:")]
         placed.append(prev)
     elapsed = time.perf_counter() - t0
     entries = [output.keyframe_entry(p, cfg.satisfied) for p in placed]

@@ -55,7 +55,7 @@ def run(work_dir: Path, cfg: ModelConfig, seed: int | None = None, force: bool =
     g = nx.Graph(view_edges)
     g.add_nodes_from(layout.areas)
     apart = nx.number_connected_components(g) > 1
-    floor = floor_grid(scene, graph.grid_resolution) if scene is not None and apart else None
+    floor = floor_grid(scene, graph.grid_resolution, work.scene_json) if scene is not None and apart else None
     mst = mst_edges(layout, view_edges, positions, boxes, floor) if apart else []
     out = assemble(layout, answer.data, mst)
     io.write_json(work.scene_graph_json, out, "scene_graph")

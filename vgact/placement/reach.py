@@ -1,0 +1,105 @@
+"""Reachability as a rule of placement: every character stays where the others can walk to.
+
+The free floor of a scene can fall apart into walkable components that no walk joins (a scan
+whose floor a row of furniture cuts in two, a room whose door was never modelled). Characters
+share one component, the *home*: they meet, talk and hand things over, so each must be able to
+walk to the others, and animate walks each of them between its keyframes. The home is the
+component from which the activity's states can be taken most often (each state counts once;
+ties go to the larger component, then the lower label).
+
+A state the home cannot serve — a standing spot with no reachable floor within reach of its
+reference, a seat whose approach is cut off, a bed with no reachable side — is reported, and the
+best reachable alternative is taken: the nearest object of the same category (else of the same
+shape, else any) that offers the pose from the home; a sitter or sleeper with none stands at its
+reference instead. An interaction aimed at the replaced reference follows it to the new one.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+
+from ..shapes import shape_for
+from .site import Site
+
+
+def _states(activity: dict):
+    for kf in activity["keyframes"]:
+        for st in kf["states"]:
+            yield kf, st
+
+
+def choose_home(activity: dict, site: Site, stand_reach: float) -> int | None:
+    """The walkable component that serves most of the activity's states (None: no floor)."""
+    comps = site.components()
+    if not comps:
+        return None
+    if len(comps) == 1:
+        return next(iter(comps))
+    wanted = {(st["reference"], st["pose"]) for _, st in _states(activity) if st["reference"] in site.index}
+    best, best_key = None, None
+    for label, area in sorted(comps.items()):
+        probe = Site.__new__(Site)  # a cheap view of the site restricted to one component
+        probe.__dict__.update(site.__dict__)
+        probe._spots, probe._cells = {}, {}
+        probe.restrict(label)
+        served = sum(probe.reachable(ref, pose, stand_reach) for ref, pose in sorted(wanted))
+        key = (served, area, -label)
+        if best_key is None or key > best_key:
+            best, best_key = label, key
+    return best
+
+
+def _alternative(site: Site, ref: str, pose: str, stand_reach: float) -> str | None:
+    """The nearest reachable object offering ``pose``: same category, else same shape, else any."""
+    obj = site.scene.by_name[ref]
+    shape = shape_for(obj.category)
+    here = np.array(obj.box.center[:2])
+    ranked = []
+    for o in site.scene.objects:
+        if o.name == ref:
+            continue
+        tier = 0 if o.category == obj.category else 1 if shape_for(o.category) == shape else 2
+        if pose == "standing" and tier > 0:
+            continue  # standing beside another kind of thing is no stand-in for this one
+        ranked.append((tier, float(np.linalg.norm(np.array(o.box.center[:2]) - here)), o.id, o.name))
+    for *_, name in sorted(ranked):
+        if site.reachable(name, pose, stand_reach):
+            return name
+    return None
+
+
+def keep_reachable(activity: dict, site: Site, stand_reach: float) -> tuple[dict, list[str]]:
+    """Restrict ``site`` to the home component and reroute what it cannot serve.
+
+    Returns the activity to place (a copy where something changed) and one line per change.
+    """
+    home = choose_home(activity, site, stand_reach)
+    notes: list[str] = []
+    if home is None:
+        return activity, notes
+    split = len(site.components()) > 1
+    site.restrict(home)
+    out = copy.deepcopy(activity)
+    for kf, st in _states(out):
+        ref, pose = st["reference"], st["pose"]
+        if ref not in site.index or site.reachable(ref, pose, stand_reach):
+            continue
+        why = ("the walkable floor is split and it lies apart from the characters'" if split
+               else "no walkable floor reaches it")
+        alt = _alternative(site, ref, pose, stand_reach)
+        head = f"keyframe {kf['index']}: {st['character']} {pose} at {ref} is unreachable ({why})"
+        if alt is None and pose != "standing" and site.reachable(ref, "standing", stand_reach):
+            st["pose"] = "standing"
+            notes.append(f"{head}; stands at it instead")
+            continue
+        if alt is None:
+            notes.append(f"{head}; stands on the nearest reachable floor instead")
+            continue
+        st["reference"] = alt
+        inter = st.get("interaction") or {}
+        if inter.get("target") == ref:
+            inter["target"] = alt
+        notes.append(f"{head}; {'uses' if pose == 'standing' else 'takes'} {alt} instead")
+    return (out if notes else activity), notes
