@@ -60,10 +60,17 @@ def _wall_stub(s, mesh: trimesh.Trimesh, height: float) -> trimesh.Trimesh | Non
             return None
         stub = Box((b.center[0], b.center[1], (b.bottom + top) / 2), (b.size[0], b.size[1], top - b.bottom), b.yaw)
         return stub.trimesh()
-    try:
-        cut = trimesh.intersections.slice_mesh_plane(mesh, plane_normal=[0, 0, -1], plane_origin=[0, 0, height], cap=True)
-    except Exception:  # an open scan mesh may not cap; a stub without a lid is fine
-        cut = trimesh.intersections.slice_mesh_plane(mesh, plane_normal=[0, 0, -1], plane_origin=[0, 0, height])
+    # A mesh wall (a scan's, a glTF house's) is cut by dropping what lies wholly above the cut
+    # and flattening what crosses it onto the cut height: trimesh's plane slicing needs shapely,
+    # which vgact does not depend on, and a stub only has to show where the wall runs.
+    v = np.asarray(mesh.vertices, float)
+    f = np.asarray(mesh.faces)
+    keep = f[(v[f, 2] < height).any(axis=1)]
+    cut = None
+    if len(keep):
+        cut = trimesh.Trimesh(np.c_[v[:, :2], np.minimum(v[:, 2], height)], keep, process=False)
+        if mesh.visual.kind == "vertex":
+            cut.visual.vertex_colors = np.asarray(mesh.visual.vertex_colors)
     return cut if cut is not None and len(cut.faces) else None
 
 

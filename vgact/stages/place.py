@@ -104,12 +104,12 @@ def run(work_dir: Path, cfg: PlaceConfig, seed: int = 0, force: bool = False,
         constraints.check_constraints(cons, scene, str(work.constraints_json))
         _log(f"place: using the hand-edited {work.constraints_json} (pass --force to rebuild it from activity.json)")
         avatar = Avatar.from_json(cons["avatar"])
-        keep_reachable(activity, site, 2 * cfg.stand_search)  # the same home component
+        keep_reachable(activity, site, cfg.stand_search)  # the same home component
         if cfg.avatar and (avatar is None or [avatar.x, avatar.y] != list(cfg.avatar[:2])):
             _log("place: --avatar / [place] avatar is ignored: the hand-edited constraints.json sets the avatar")
     else:
         avatar = _avatar(cfg, activity)
-        activity, unreachable = keep_reachable(activity, site, 2 * cfg.stand_search)
+        activity, unreachable = keep_reachable(activity, site, cfg.stand_search)
         for line in unreachable:
             _log(f"place: unreachable: {line}")
         cons = _constraints(work, cfg, activity, site, knowledge, model, seed, avatar)

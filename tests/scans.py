@@ -1,0 +1,163 @@
+"""Scan-format test scenes: ScanNet's files (vh_clean_2.ply, segs.json, aggregation.json,
+scene*.txt) for rooms that differ from the fixtures: a floor with holes and an unscanned
+corner, clutter on the floor, every wall in ONE instance (its bounding box covers the room), a
+floor that furniture splits in two, and a scan stored under a tilted axis alignment.
+
+An instance is a list of parts ``(centre xy, size xyz, yaw degrees)``; a part of height 0 is
+floor (a grid of triangles at z = 0 with the ``holes`` cut out). Scans are written unaligned:
+the stored vertices are the inverse of ``<name>.txt``'s axisAlignment applied to the scene.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+FLOOR_Z = 0.061
+
+
+def _floor(size, holes, step=0.2):
+    nx, ny = int(math.ceil(size[0] / step)) + 1, int(math.ceil(size[1] / step)) + 1
+    xs, ys = np.linspace(-size[0] / 2, size[0] / 2, nx), np.linspace(-size[1] / 2, size[1] / 2, ny)
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    v = np.c_[gx.ravel(), gy.ravel(), np.zeros(gx.size)]
+    i = np.arange(nx * ny).reshape(nx, ny)
+    a, b, c, d = i[:-1, :-1].ravel(), i[1:, :-1].ravel(), i[1:, 1:].ravel(), i[:-1, 1:].ravel()
+    f = np.r_[np.c_[a, b, c], np.c_[a, c, d]]
+    mid = v[f].mean(axis=1)
+    keep = np.ones(len(f), bool)
+    for (x0, y0, x1, y1) in holes:
+        keep &= ~((mid[:, 0] > x0) & (mid[:, 0] < x1) & (mid[:, 1] > y0) & (mid[:, 1] < y1))
+    return v, f[keep]
+
+
+def _part(xy, size, yaw, holes=()):
+    if size[2] == 0:
+        v, f = _floor(size, [(x0 - xy[0], y0 - xy[1], x1 - xy[0], y1 - xy[1]) for x0, y0, x1, y1 in holes])
+    else:
+        box = trimesh.creation.box(extents=size)
+        v, f = trimesh.remesh.subdivide_to_size(box.vertices, box.faces, max_edge=0.2)
+        v = v + [0, 0, size[2] / 2]
+    a = math.radians(yaw)
+    rot = np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])
+    return v @ rot.T + [xy[0], xy[1], 0], f
+
+
+def _write_ply(path: Path, vertices, colors, faces) -> None:
+    header = (f"ply\nformat binary_little_endian 1.0\ncomment VCGLIB generated\nelement vertex {len(vertices)}\n"
+              "property float x\nproperty float y\nproperty float z\nproperty uchar red\n"
+              "property uchar green\nproperty uchar blue\nproperty uchar alpha\n"
+              f"element face {len(faces)}\nproperty list uchar int vertex_indices\nend_header\n")
+    vt = np.zeros(len(vertices), dtype=[("p", "<f4", 3), ("c", "u1", 4)])
+    vt["p"], vt["c"] = vertices, colors
+    ft = np.zeros(len(faces), dtype=[("n", "u1"), ("v", "<i4", 3)])
+    ft["n"], ft["v"] = 3, faces
+    path.write_bytes(header.encode() + vt.tobytes() + ft.tobytes())
+
+
+def write_scan(folder: Path, name: str, instances: list[tuple[str, list, tuple]], holes=(),
+               align_yaw_deg: float = 0.0, align_t=(0.0, 0.0, 0.0), seed: int = 0) -> Path:
+    """Write a ScanNet scene folder ``folder/name`` from ``(label, parts, colour)`` instances."""
+    rng = np.random.default_rng(seed)
+    d = Path(folder) / name
+    d.mkdir(parents=True)
+    verts, cols, faces, segs, groups = [], [], [], [], []
+    n, next_seg = 0, 7
+    for oid, (label, parts, colour) in enumerate(instances):
+        ids = []
+        for xy, size, yaw in parts:
+            v, f = _part(xy, size, yaw, holes)
+            # over-segmented like ScanNet: a segment per 0.7 m cell of each part
+            cells = [tuple(c) for c in np.floor(v[:, :2] / 0.7).astype(int)]
+            table = {c: next_seg + k for k, c in enumerate(dict.fromkeys(cells))}
+            next_seg += len(table)
+            s = np.array([table[c] for c in cells])
+            c = np.clip(np.asarray(colour) + rng.integers(-10, 11, size=(len(v), 3)), 0, 255)
+            verts.append(v), faces.append(f + n), segs.append(s), cols.append(np.c_[c, np.full(len(v), 255)])
+            ids += sorted(set(s.tolist()))
+            n += len(v)
+        groups.append({"id": oid, "objectId": oid, "segments": ids, "label": label})
+    v = np.vstack(verts) + [0, 0, FLOOR_Z]
+    a = math.radians(align_yaw_deg)
+    m = np.eye(4)
+    m[:3, :3] = [[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]]
+    m[:3, 3] = align_t
+    v = (v - m[:3, 3]) @ m[:3, :3]
+    (d / f"{name}.txt").write_text("axisAlignment = " + " ".join(f"{x:.9f}" for x in m.ravel())
+                                   + "\nsceneType = Apartment\n")
+    _write_ply(d / f"{name}_vh_clean_2.ply", v, np.vstack(cols).astype(np.uint8), np.vstack(faces))
+    (d / f"{name}_vh_clean_2.0.010000.segs.json").write_text(json.dumps(
+        {"params": {"kThresh": "0.0001", "segMinVerts": "20"}, "sceneId": name,
+         "segIndices": np.concatenate(segs).tolist()}))
+    (d / f"{name}.aggregation.json").write_text(json.dumps(
+        {"sceneId": f"scannet.{name}", "appId": "Aggregator.v2", "segGroups": groups,
+         "segmentsFile": f"scannet.{name}_vh_clean_2.0.010000.segs.json"}))
+    return d
+
+
+def _walls(w: float, d: float, door: tuple[float, float] | None = None) -> list:
+    """The four walls of a w x d room as parts of ONE instance; ``door`` = (x0, x1) gap in the south wall."""
+    t, h = 0.1, 2.5
+    parts = [((0, d / 2 + t / 2), (w + 2 * t, t, h), 0), ((w / 2 + t / 2, 0), (t, d, h), 0),
+             ((-w / 2 - t / 2, 0), (t, d, h), 0)]
+    if door is None:
+        parts.append(((0, -d / 2 - t / 2), (w + 2 * t, t, h), 0))
+    else:
+        x0, x1 = door
+        left, right = -w / 2 - t, w / 2 + t
+        parts.append((((left + x0) / 2, -d / 2 - t / 2), (x0 - left, t, h), 0))
+        parts.append((((x1 + right) / 2, -d / 2 - t / 2), (right - x1, t, h), 0))
+    return parts
+
+
+def split_scan(folder: Path, name: str = "scene0901_00") -> Path:
+    """A 7 x 4.5 m room whose free floor a row of kitchen counters, a bookshelf and a cabinet cuts
+    in two (the gaps left are under 0.2 m), with a lounge on the west side and a dining corner
+    and a bed on the east side; tilted 23 degrees."""
+    w, d = 7.0, 4.5
+    inst = [
+        ("floor", [((0, 0), (w, d, 0), 0)], (140, 118, 92)),
+        ("wall", _walls(w, d), (228, 226, 218)),
+        ("kitchen counter", [((0.3, -1.4), (0.6, 1.7, 0.9), 0)], (200, 200, 205)),
+        ("bookshelf", [((0.3, 0.2), (0.45, 1.5, 1.8), 0)], (150, 100, 60)),
+        ("cabinet", [((0.3, 1.55), (0.5, 1.05, 0.8), 0)], (170, 130, 90)),
+        ("sofa", [((-2.3, 1.6), (2.0, 0.9, 0.8), 0)], (50, 70, 160)),
+        ("coffee table", [((-2.3, 0.5), (1.0, 0.6, 0.45), 0)], (110, 80, 50)),
+        ("armchair", [((-3.0, -1.2), (0.8, 0.8, 0.85), 90)], (160, 90, 60)),
+        ("tv", [((-1.0, -2.1), (1.1, 0.1, 0.65), 0)], (20, 20, 25)),
+        ("table", [((2.2, -1.0), (1.2, 0.8, 0.75), 0)], (120, 85, 50)),
+        ("chair", [((2.2, -0.3), (0.45, 0.45, 0.9), 180)], (180, 40, 40)),
+        ("chair", [((2.2, -1.7), (0.45, 0.45, 0.9), 0)], (180, 40, 40)),
+        ("bed", [((2.4, 1.3), (1.4, 2.0, 0.6), 90)], (230, 230, 240)),
+        ("plant", [((-3.2, 2.0), (0.4, 0.4, 1.0), 0)], (40, 140, 50)),
+    ]
+    return write_scan(folder, name, inst, align_yaw_deg=23.0, align_t=(1.2, -0.4, 0.0), seed=1)
+
+
+def cluttered_scan(folder: Path, name: str = "scene0902_00") -> Path:
+    """A 6 x 5 m room with a doorway, every wall in one instance, a floor with small holes and an
+    unscanned corner, boxes, bags and shoes on the floor; tilted 37 degrees."""
+    w, d = 6.0, 5.0
+    holes = [(-1.0, -0.5, -0.8, -0.3), (0.9, 0.8, 1.1, 1.0), (-0.2, 1.5, 0.0, 1.7),  # scanner gaps
+             (2.0, -2.5, 3.0, -1.0)]  # a corner the scanner never saw (1.5 m²)
+    inst = [
+        ("floor", [((0, 0), (w, d, 0), 0)], (150, 130, 100)),
+        ("wall", _walls(w, d, door=(-0.5, 0.4)), (230, 228, 220)),
+        ("sofa", [((-1.6, 2.0), (2.0, 0.9, 0.8), 0)], (60, 80, 170)),
+        ("coffee table", [((-1.6, 0.9), (1.0, 0.6, 0.45), 0)], (110, 80, 50)),
+        ("desk", [((2.4, 1.5), (1.3, 0.7, 0.75), -90)], (130, 90, 60)),
+        ("office chair", [((1.8, 1.5), (0.6, 0.6, 1.0), 90)], (30, 30, 30)),
+        ("toilet", [((-2.7, -1.8), (0.4, 0.65, 0.8), -90)], (245, 245, 245)),
+        ("sink", [((-2.75, -0.9), (0.5, 0.45, 0.9), -90)], (240, 240, 240)),
+        ("box", [((0.5, -1.0), (0.4, 0.35, 0.3), 15)], (180, 150, 90)),
+        ("box", [((1.2, 0.2), (0.35, 0.3, 0.25), -10)], (175, 145, 85)),
+        ("bag", [((-0.6, -1.7), (0.35, 0.2, 0.4), 30)], (80, 40, 40)),
+        ("shoes", [((-0.2, -2.2), (0.3, 0.25, 0.12), 0)], (40, 40, 40)),
+        ("laundry basket", [((1.5, -1.6), (0.45, 0.35, 0.5), 0)], (200, 200, 170)),
+        ("trash can", [((2.6, 0.4), (0.3, 0.3, 0.45), 0)], (120, 120, 125)),
+    ]
+    return write_scan(folder, name, inst, holes=holes, align_yaw_deg=37.0, align_t=(-0.8, 2.1, 0.0), seed=2)

@@ -1,0 +1,132 @@
+"""Scans end to end: ScanNet-format rooms with holes, clutter, one-instance walls, a tilted axis
+alignment and a floor split in two (tests/scans.py) go through import, place and animate."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from vgact import floorplan, io
+from vgact.importers import scannet
+from vgact.placement import knowledge
+from vgact.placement.site import Site
+from vgact.placement.sitting import GeometricSeats
+from vgact.scene import load_scene
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import scans  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def split(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("split")
+    return scannet.run(scans.split_scan(tmp / "src"), tmp / "scene")
+
+
+@pytest.fixture(scope="module")
+def cluttered(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("cluttered")
+    return scannet.run(scans.cluttered_scan(tmp / "src"), tmp / "scene")
+
+
+def _site(scene_json):
+    return Site(load_scene(scene_json), GeometricSeats(knowledge.load()))
+
+
+def test_one_wall_instance_blocks_only_its_surface(cluttered):
+    """Every wall of the room is one scanned instance; its bounding box covers the room, its
+    surface does not: the room's middle is free floor."""
+    scene = load_scene(cluttered)
+    grid = floorplan.build(scene)
+    free = grid.inside & ~grid.blocked
+    assert free.sum() * grid.resolution ** 2 > 12.0
+    wall = next(s for s in scene.structure if s.kind == "wall")
+    assert wall.box.size[0] > 5.5 and wall.box.size[1] > 4.5  # the box would have blocked it all
+
+
+def test_scanned_floor_holes_filled_unscanned_corner_not_walkable(cluttered):
+    scene = load_scene(cluttered)
+    grid = floorplan.build(scene)
+    # the importer's frame is the aligned one: holes are where tests/scans.py cut them
+    for x, y in [(-0.9, -0.4), (1.0, 0.9), (-0.1, 1.6)]:  # 0.2 m scanner gaps: floor
+        r, c = grid.to_cell(np.array([[x, y]]))[0]
+        assert grid.inside[r, c], (x, y)
+    for x, y in [(2.5, -1.8), (2.8, -1.2)]:  # the corner never scanned: not floor
+        r, c = grid.to_cell(np.array([[x, y]]))[0]
+        assert not grid.inside[r, c], (x, y)
+
+
+def test_split_floor_has_two_components(split):
+    site = _site(split)
+    comps = site.components()
+    assert len(comps) == 2, comps
+
+
+def _activity():
+    def st(c, pose, ref, verb, target=None):
+        return {"character": f"character_{c}", "pose": pose, "reference": ref,
+                "interaction": {"verb": verb, "target": target}, "thought": ""}
+    # west of the counters: sofa, coffee table, armchair; east: chairs, table, bed
+    return {"schema": "vgact.activity/1",
+            "characters": [{"id": "character_0", "role": "host"}, {"id": "character_1", "role": "guest"}],
+            "keyframes": [
+                {"index": 1, "states": [st(0, "sitting", "object_5-sofa", "watch", "object_8-tv"),
+                                        st(1, "sitting", "object_10-chair", "eat", "object_9-table")]},
+                {"index": 2, "states": [st(0, "lying", "object_12-bed", "sleep"),
+                                        st(1, "standing", "object_6-coffee_table", "pick up", "object_6-coffee_table")]},
+                {"index": 3, "states": [st(0, "standing", "object_9-table", "wipe", "object_9-table"),
+                                        st(1, "sitting", "object_7-armchair", "read")]},
+            ]}
+
+
+def test_place_keeps_everyone_reachable_on_a_split_floor(split, tmp_path, cli):
+    """Regression: place used to put characters on both sides of a split floor, and animate then
+    found no walk. Now everyone stays on one walkable component, what lies apart is rerouted and
+    said, and every walk is found."""
+    work = tmp_path / "work"
+    r = cli("areas", split.parent, "-o", work)
+    assert r.exit_code == 0, r.output
+    io.write_json(work / "activity.json", _activity(), "activity")
+    r = cli("place", work)
+    assert r.exit_code == 0, r.output
+    assert "unreachable" in r.output  # stderr is mixed into the runner's output
+    placement = json.loads((work / "placement.json").read_text())
+    site = _site(work / "scene.json")
+    homes = set()
+    for kf in placement["keyframes"]:
+        for c in kf["characters"]:
+            xy = np.array([c["position"][:2]])
+            if c["pose"] == "standing":
+                assert site.floor_penalty(xy)[0] <= 0.05, c
+            homes.add(int(site.component_of(xy)[0]))
+    assert len(homes) == 1
+    warnings = [w for kf in placement["keyframes"] for w in kf["warnings"]]
+    assert any("unreachable" in w and "object_12-bed" in w for w in warnings), warnings
+    r = cli("animate", work, "--no-video")
+    assert r.exit_code == 0, r.output
+    anim = json.loads((work / "animation.json").read_text())
+    assert anim["stats"]["walks"] >= 2, "the characters change places, so they walk"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("which", ["split", "cluttered"])
+def test_scans_run_end_to_end(which, split, cluttered, tmp_path, cli):
+    """`vgact run` on each scan: it finishes, every walk is found, nobody overlaps, every
+    satisfiable constraint is met."""
+    scene = {"split": split, "cluttered": cluttered}[which]
+    work = tmp_path / "work"
+    config = tmp_path / "fast.toml"
+    config.write_text("[animate]\nvideo = false\n")
+    r = cli("run", scene.parent, "-o", work, "--config", config)
+    assert r.exit_code == 0, r.output
+    s = json.loads((work / "report.json").read_text())["summary"]
+    assert s["animation.collision_free"] == 1.0 and s["animation.continuity"] == 1.0, s
+    assert s["placement.character_overlaps"] == 0 and s["placement.furniture_overlaps"] == 0, s
+    assert s["placement.satisfied"] == 1.0, s
+    anim = json.loads((work / "animation.json").read_text())
+    assert anim["stats"]["walks"] >= 1
