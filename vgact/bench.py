@@ -24,17 +24,25 @@ def _log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
+def _scene_dir(root: Path, name: str) -> Path:
+    """A fixture by name, or any scene folder by path (an imported house: --fixtures tiny,scenes/house)."""
+    return Path(name) if ("/" in name or Path(name).is_dir()) and not (root / "fixtures" / name).is_dir() \
+        else root / "fixtures" / name
+
+
 def bench_views(root: Path, fixtures: list[str], tmp: Path) -> dict:
-    """areas + render-views per fixture: wall times, per-view time, cover size vs the exact optimum."""
+    """areas + render-views per scene: wall times, per-view time, cover size vs the exact optimum,
+    view-graph components against rooms, the share of the scene's objects covered."""
     from .config import load
     from .views.selection import greedy_cover, optimal_cover
     from .stages import areas, render_views
 
     out = {}
     for name in fixtures:
-        scene = root / "fixtures" / name
+        scene = _scene_dir(root, name)
         if not (scene / "scene.json").exists():
             continue
+        name = scene.name if scene.parent != root / "fixtures" else name
         work = tmp / name
         t0 = time.perf_counter()
         areas.run(scene, work, load(areas.AreasConfig))
@@ -62,6 +70,8 @@ def bench_views(root: Path, fixtures: list[str], tmp: Path) -> dict:
             "objects_covered": len(covered),
             "uncovered": len(views["uncovered"]),
             "view_graph_components": len(views["view_graph"]["components"]),
+            "rooms": views["summary"]["rooms"],
+            "scene_coverage": views["summary"]["scene_coverage"],
         }
         _log(f"views {name}: {out[name]}")
     return out
@@ -351,7 +361,8 @@ def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path)
-    ap.add_argument("--fixtures", default=",".join(FIXTURES))
+    ap.add_argument("--fixtures", default=",".join(FIXTURES),
+                    help="comma-separated fixture names or scene folders (the views section takes both)")
     ap.add_argument("--only", default="", help="comma-separated sections to run (views, place, activity, animate, run); default: all")
     args = ap.parse_args(argv)
     root = Path(__file__).resolve().parents[1]

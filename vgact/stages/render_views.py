@@ -27,6 +27,7 @@ from scipy import ndimage
 from .. import config as cfgmod
 from .. import floorplan, io
 from ..errors import BadInput
+from ..views.bridges import bridge_cameras
 from ..views.marks import MarkFilters, draw_som, view_marks
 from ..views.render import Intrinsics, SceneRenderer, look_pose
 from ..scene import Scene, load_scene
@@ -57,6 +58,7 @@ class RenderConfig:
     aim_jitter: float = 0.35  # radians, standard deviation
     pair_share: float = 0.4  # share of aimed views that aim between two objects of different areas
     door_views: int = 3  # candidates on each side of every door, looking through it
+    bridge_rounds: int = 3  # rounds of bridge views joining the candidate graph's components (0: none)
     min_mark_share: float = 0.04
     max_mark_distance: float = 10.0
     max_out_of_view: float = 0.2
@@ -209,6 +211,16 @@ def _surface_samples(scene: Scene) -> dict[int, np.ndarray]:
     return out
 
 
+def _summary(scene: Scene, cover: list[set], chosen: list[int], g: nx.Graph) -> dict:
+    """How connected and complete the selection is: view-graph components against the scene's
+    rooms (a scene without rooms counts as one), and the share of all objects covered."""
+    covered = set().union(*(cover[i] for i in chosen)) if chosen else set()
+    n = len(scene.objects)
+    return {"components": nx.number_connected_components(g), "rooms": max(len(scene.rooms), 1),
+            "objects": n, "coverable": len(set().union(*cover)) if cover else 0, "covered": len(covered),
+            "scene_coverage": round(len(covered) / n, 4) if n else 0.0}
+
+
 def _progress():
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
@@ -250,11 +262,11 @@ def run(work_dir: Path, cfg: RenderConfig, seed: int = 0, force: bool = False) -
     samples = _surface_samples(scene)
     ray_scale = intr.ray_scale()
 
-    candidates, cover, seen, filtered = [], [], set(), {}
-    with SceneRenderer(scene, intr) as r, _progress() as prog:
-        task = prog.add_task("render-views", total=len(positions))
-        poses = []
-        for i, (xy, yaw, pitch) in enumerate(zip(positions, headings, pitches)):
+    candidates, cover, seen, filtered, poses = [], [], set(), {}, []
+
+    def render(r, prog, xys, yaws, tilts) -> None:
+        task = prog.add_task("render-views", total=len(xys))
+        for xy, yaw, pitch in zip(xys, yaws, tilts):
             pos = np.array([xy[0], xy[1], cfg.eye_height])
             pose = look_pose(pos, float(yaw), float(pitch))
             ids, depth = r.render_ids(pose)
@@ -266,12 +278,24 @@ def run(work_dir: Path, cfg: RenderConfig, seed: int = 0, force: bool = False) -
             cover.append({m["object"] for m in marks})
             poses.append(pose)
             candidates.append({
-                "index": i, "selected": False,
+                "index": len(candidates), "selected": False,
                 "camera": {"position": [round(float(v), 4) for v in pos], "yaw": round(float(yaw), 5),
                            "pitch": round(float(pitch), 5), "yfov": cfg.yfov, "intrinsics": intr.to_json(),
                            "pose": [[round(float(v), 6) for v in row] for row in pose]},
                 "marks": marks, "dropped": dropped})
             prog.advance(task)
+
+    with SceneRenderer(scene, intr) as r, _progress() as prog:
+        render(r, prog, positions, headings, pitches)
+        if not cfg.candidates:  # --candidates N is exactly N views
+            walls = floorplan.build(scene, include_objects=False)
+            free, tried = grid.free(cfg.clearance), set()
+            for _ in range(cfg.bridge_rounds):
+                bxy, bhead, bpitch = bridge_cameras(scene, cover, free, grid, walls, cfg.yfov,
+                                                    cfg.width / cfg.height, cfg.eye_height, tried)
+                if not len(bxy):
+                    break
+                render(r, prog, bxy, bhead, bpitch)
 
         if not any(cover):
             raise BadInput(f"{work.root}: no candidate view shows any object past the mark filters — "
@@ -319,6 +343,7 @@ def run(work_dir: Path, cfg: RenderConfig, seed: int = 0, force: bool = False) -
                     "components": sorted([sorted(c) for c in nx.connected_components(g)]),
                 },
                 "uncovered": uncovered,
+                "summary": _summary(scene, cover, chosen, g),
             }
             io.check(io.json_roundtrip(views), "views", work.views_json)
             io.replace_dir(tmp, work.views_dir)

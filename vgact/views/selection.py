@@ -1,7 +1,10 @@
 """Choosing views: greedy set cover, then views that join the view graph's components.
 
 "Two views are adjacent if they share an object." Cover sets are the objects whose marks
-survived the filters in each candidate view.
+survived the filters in each candidate view. Joining goes in two steps: single views that
+touch several components (the paper's rule), then, for components no single view joins, the
+shortest chain of candidate views between two of them (a breadth-first search over the graph
+of all candidates), until the selected views' graph is as connected as the candidates' is.
 """
 
 from __future__ import annotations
@@ -69,7 +72,77 @@ def connect(selected: list[int], cover: list[set], min_shared: int = 1, max_adde
             break
         chosen.append(best)
         added.append(best)
+    while max_added is None or len(added) < max_added:
+        chain = shortest_join(chosen, cover, min_shared)
+        if not chain:
+            break
+        if max_added is not None:
+            chain = chain[: max_added - len(added)]
+        chosen += chain
+        added += chain
     return added
+
+
+def _neighbours(cover: list[set], min_shared: int):
+    """Candidate index -> the candidates sharing at least ``min_shared`` objects with it."""
+    by_object: dict = {}
+    for i, c in enumerate(cover):
+        for o in c:
+            by_object.setdefault(o, []).append(i)
+
+    def of(i: int) -> list[int]:
+        counts: dict[int, int] = {}
+        for o in cover[i]:
+            for j in by_object[o]:
+                if j != i:
+                    counts[j] = counts.get(j, 0) + 1
+        return sorted(j for j, n in counts.items() if n >= min_shared)
+
+    return of
+
+
+def shortest_join(selected: list[int], cover: list[set], min_shared: int = 1) -> list[int]:
+    """The fewest unselected views that chain two components of the selected views' graph
+    together (in chain order), or [] when no chain of candidates joins any two.
+
+    A multi-source breadth-first search from every selected view at once, over the graph of all
+    candidates; where two searches from different components meet, the views between are the
+    chain. Ties go to the lower view indices (deterministic).
+    """
+    g = view_graph(selected, cover, min_shared)
+    comp = {v: k for k, c in enumerate(sorted(nx.connected_components(g), key=min)) for v in c}
+    if len(set(comp.values())) < 2:
+        return []
+    neighbours = _neighbours(cover, min_shared)
+    src, parent, dist = dict(comp), {v: None for v in comp}, {v: 0 for v in comp}
+    frontier = sorted(comp)
+    best = None
+    while frontier and best is None:
+        nxt = []
+        for u in frontier:
+            for w in neighbours(u):
+                if w in src:
+                    if src[w] != src[u]:
+                        cost = dist[u] + dist[w]
+                        key = (cost, min(u, w), max(u, w))
+                        if best is None or key < best[0]:
+                            best = (key, u, w)
+                    continue
+                src[w], parent[w], dist[w] = src[u], u, dist[u] + 1
+                nxt.append(w)
+        frontier = sorted(nxt)
+    if best is None:
+        return []
+    _, u, w = best
+
+    def back(v):
+        out = []
+        while v is not None and v not in comp:
+            out.append(v)
+            v = parent[v]
+        return out
+
+    return back(u)[::-1] + back(w)
 
 
 def optimal_cover(cover: list[set], universe: set | None = None) -> list[int]:
