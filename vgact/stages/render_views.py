@@ -289,7 +289,8 @@ def run(work_dir: Path, cfg: RenderConfig, seed: int = 0, force: bool = False) -
         render(r, prog, positions, headings, pitches)
         if not cfg.candidates:  # --candidates N is exactly N views
             walls = floorplan.build(scene, include_objects=False)
-            free, tried = grid.free(cfg.clearance), set()
+            # a bridge camera may stand closer to furniture (a person in a small bathroom does)
+            free, tried = grid.free(min(cfg.clearance, 0.22)), set()
             for _ in range(cfg.bridge_rounds):
                 bxy, bhead, bpitch = bridge_cameras(scene, cover, free, grid, walls, cfg.yfov,
                                                     cfg.width / cfg.height, cfg.eye_height, tried)

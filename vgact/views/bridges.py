@@ -53,28 +53,35 @@ def _sight_clear(walls: FloorGrid, a: np.ndarray, b: np.ndarray, end: float = 0.
     return not walls.blocked[rc[:, 0], rc[:, 1]].any()
 
 
-def _frame(p: np.ndarray, boxes, eye: float, hfov: float, vfov: float):
+_UNIT = np.array([[x, y, z] for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1) if (x, y, z) != (0, 0, 0)]) / 2
+
+
+def _box_points(b) -> np.ndarray:
+    """26 points on a box's surface (corners, edge midpoints, face centres), world coordinates."""
+    return (_UNIT * np.asarray(b.size)) @ b.transform()[:3, :3].T + np.asarray(b.center)
+
+
+def _frame(p: np.ndarray, boxes, eye: float, hfov: float, vfov: float, outside: float = 0.2):
     """Heading, pitch and the smaller estimated pixel share of the boxes seen from ``p``, or None
-    when they do not all fit in the frame (with a margin: the marks' out-of-view filter)."""
-    spans = []
-    for b in boxes:
-        c = b.corners()
-        rel = c[:, :2] - p
-        spans.append((np.arctan2(rel[:, 1], rel[:, 0]), np.arctan2(c[:, 2] - eye, np.hypot(rel[:, 0], rel[:, 1]))))
-    az = np.concatenate([s[0] for s in spans])
-    ref = az[0]
-    az = (az - ref + math.pi) % (2 * math.pi) - math.pi
-    el = np.concatenate([s[1] for s in spans])
-    if az.max() - az.min() > 0.95 * hfov or el.max() - el.min() > 0.95 * vfov:
-        return None
-    heading = ref + (az.max() + az.min()) / 2
-    pitch = float(np.clip((el.max() + el.min()) / 2, -0.9, -0.05))
-    if el.min() < pitch - 0.5 * vfov or el.max() > pitch + 0.5 * vfov:
-        return None
+    when more than ``outside`` of either box's surface points falls out of the frame (the marks'
+    out-of-view filter allows 20%)."""
+    pts = [_box_points(b) for b in boxes]
+    az = [np.arctan2(q[:, 1] - p[1], q[:, 0] - p[0]) for q in pts]
+    el = [np.arctan2(q[:, 2] - eye, np.hypot(q[:, 0] - p[0], q[:, 1] - p[1])) for q in pts]
+    ref = float(az[0][0])
+    az = [(a - ref + math.pi) % (2 * math.pi) - math.pi for a in az]
+    lo, hi = min(a.min() for a in az), max(a.max() for a in az)
+    heading = ref + (lo + hi) / 2
+    pitch = float(np.clip((min(e.min() for e in el) + max(e.max() for e in el)) / 2, -0.9, -0.05))
     shares = []
-    for a, e in spans:
-        a = (a - ref + math.pi) % (2 * math.pi) - math.pi
-        shares.append(0.7 * (a.max() - a.min()) * (e.max() - e.min()) / (hfov * vfov))  # a box's hull is ~0.7 of its span
+    for a, e in zip(az, el):
+        da, de = a - (lo + hi) / 2, e - pitch
+        # a pinhole frame: inside when the tangents fall within the half-widths
+        inside = (np.abs(np.tan(da)) <= math.tan(hfov / 2)) & (np.abs(da) < math.pi / 2) & \
+            (np.abs(np.tan(de)) <= math.tan(vfov / 2))
+        if 1.0 - inside.mean() > outside:
+            return None
+        shares.append(0.7 * (np.ptp(a) * np.ptp(e)) / (hfov * vfov))  # a box's hull is ~0.7 of its span
     return heading, pitch, min(shares)
 
 
