@@ -58,7 +58,7 @@ class RenderConfig:
     aim_jitter: float = 0.35  # radians, standard deviation
     pair_share: float = 0.4  # share of aimed views that aim between two objects of different areas
     door_views: int = 3  # candidates on each side of every door, looking through it
-    bridge_rounds: int = 3  # rounds of bridge views joining the candidate graph's components (0: none)
+    bridge_rounds: int = 5  # rounds of bridge views joining the candidate graph's components (0: none)
     min_mark_share: float = 0.04
     max_mark_distance: float = 10.0
     max_out_of_view: float = 0.2

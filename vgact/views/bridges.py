@@ -61,7 +61,7 @@ def _box_points(b) -> np.ndarray:
     return (_UNIT * np.asarray(b.size)) @ b.transform()[:3, :3].T + np.asarray(b.center)
 
 
-def _frame(p: np.ndarray, boxes, eye: float, hfov: float, vfov: float, outside: float = 0.2):
+def _frame(p: np.ndarray, boxes, eye: float, hfov: float, vfov: float, outside: float = 0.25):
     """Heading, pitch and the smaller estimated pixel share of the boxes seen from ``p``, or None
     when more than ``outside`` of either box's surface points falls out of the frame (the marks'
     out-of-view filter allows 20%)."""
@@ -87,7 +87,7 @@ def _frame(p: np.ndarray, boxes, eye: float, hfov: float, vfov: float, outside: 
 
 def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: FloorGrid, walls: FloorGrid,
                    yfov: float, aspect: float, eye_height: float, tried: set | None = None,
-                   per_component: int = 3, per_pair: int = 3, min_share: float = 0.045
+                   per_component: int = 3, per_pair: int = 6, min_share: float = 0.035
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Positions (N, 2), headings (N,) and pitches (N,) of bridge views (see the module docstring).
 
