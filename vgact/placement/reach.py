@@ -51,6 +51,14 @@ def choose_home(activity: dict, site: Site, stand_reach: float) -> int | None:
     return best
 
 
+def _offers(site: Site, ref: str, pose: str) -> bool:
+    """Whether the object offers the pose at all, reachable or not."""
+    if pose == "standing":
+        return True
+    obj = site.scene.by_name[ref]
+    return bool(site.predictor.sitting(obj) if pose == "sitting" else site.predictor.lying(obj))
+
+
 def _alternative(site: Site, ref: str, pose: str, stand_reach: float) -> str | None:
     """The nearest reachable object offering ``pose``: same category, else same shape, else any."""
     obj = site.scene.by_name[ref]
@@ -84,8 +92,8 @@ def keep_reachable(activity: dict, site: Site, stand_reach: float) -> tuple[dict
     out = copy.deepcopy(activity)
     for kf, st in _states(out):
         ref, pose = st["reference"], st["pose"]
-        if ref not in site.index or site.reachable(ref, pose, stand_reach):
-            continue
+        if ref not in site.index or not _offers(site, ref, pose) or site.reachable(ref, pose, stand_reach):
+            continue  # (a pose the reference cannot take at all is the activity check's to refuse)
         why = ("the walkable floor is split and it lies apart from the characters'" if split
                else "no walkable floor reaches it")
         alt = _alternative(site, ref, pose, stand_reach)

@@ -309,7 +309,14 @@ def floor_grid(scene: dict, res: float, path=None) -> Floor | None:
         return None
     grid = floorplan.build(sc, res, include_objects=False)
     room = floorplan.room_labels(sc, grid) if sc.rooms else None
-    return Floor(grid.origin + res / 2, res, grid.inside & ~grid.blocked, room, tuple(r.id for r in sc.rooms))
+    # The floor's edge is no wall here: a room polygon drawn along the walls' centre lines must
+    # not cut a doorway's cells off, and the walls themselves separate the rooms. Walking has no
+    # body clearance here, so walls are grown by a cell: a wall thinner than a cell, whose
+    # polygon covers few cell corners, must not leak.
+    from scipy import ndimage
+
+    blocked = ndimage.binary_dilation(grid.blocked, structure=ndimage.generate_binary_structure(2, 1))
+    return Floor(grid.origin + res / 2, res, ~blocked, room, tuple(r.id for r in sc.rooms))
 
 
 def _object_geometry(work: Workdir, areas_json: dict, layout: Layout) -> tuple[dict[str, np.ndarray], dict[str, Box], dict | None]:
