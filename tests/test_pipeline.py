@@ -3,16 +3,21 @@
 from __future__ import annotations
 
 import json
+import sys
+from pathlib import Path
 
 import pytest
 
 from testutil import FIXTURES
 
+sys.path.insert(0, str(Path(__file__).parent))
+from fake_openai import error, fake_openai  # noqa: E402,F401
+
 
 @pytest.fixture
 def fast_config(tmp_path):
     f = tmp_path / "fast.toml"
-    f.write_text("[render]\ncandidates = 30\n")
+    f.write_text("[render_views]\ncandidates = 30\n")
     return f
 
 
@@ -25,7 +30,7 @@ def _skipped(stderr: str) -> list[str]:
 
 
 def test_run_then_rerun_redoes_nothing(cli, tmp_path, fast_config):
-    from vgact.pipeline import stage_names
+    from vgact.stages import names as stage_names
 
     work = tmp_path / "w"
     r = cli("run", FIXTURES / "tiny", "-o", work, "--config", fast_config)
@@ -74,3 +79,44 @@ def test_hand_edited_activity_redoes_place_and_animate_only(cli, tmp_path, fast_
     assert r.exit_code == 0, r.output
     assert _ran(r.stderr) == ["place", "animate", "evaluate"]
     assert json.loads((work / "activity.json").read_text()) == act  # the edit is kept
+
+
+def test_status_says_why_a_stage_is_not_up_to_date(cli, tmp_path, fast_config):
+    work = tmp_path / "w"
+    r = cli("status", work)
+    assert r.exit_code == 2 and "work dir not found" in r.stderr
+    assert cli("areas", FIXTURES / "tiny", "-o", work).exit_code == 0
+    r = cli("status", work)
+    assert r.exit_code == 0, r.output
+    lines = dict(line.split(None, 1) for line in r.stdout.splitlines())
+    from vgact.stages import names
+
+    assert list(lines) == names()
+    assert lines["areas"] == "up to date" and lines["render-views"] == "not run"
+    assert cli("render-views", work, "--config", fast_config).exit_code == 0
+    areas = json.loads((work / "areas.json").read_text())
+    areas["areas"]["area_0"]["objects"] = areas["areas"]["area_0"]["objects"][::-1]
+    (work / "areas.json").write_text(json.dumps(areas))
+    lines = dict(line.split(None, 1) for line in cli("status", work).stdout.splitlines())
+    assert lines["areas"] == "edited by hand (areas.json)"
+    assert lines["render-views"] == "stale (areas.json changed)"
+
+
+def _model_config(path, server):
+    path.write_text(f"[render_views]\ncandidates = 30\n[model]\nbase_url = \"{server.base_url}\"\nretries = 0\n"
+                    "repairs = 0\nconnect_timeout = 2.0\nread_timeout = 5.0\n")
+    return path
+
+
+def test_a_stage_alone_and_in_vgact_run_sends_the_same_request(cli, tmp_path, fake_openai):
+    """Seeds mean one thing: `vgact scene-graph` and `vgact run` send the same body (seed included)."""
+    cfg = _model_config(tmp_path / "m.toml", fake_openai)
+    work = tmp_path / "w"
+    fake_openai.enqueue(error(400, "scripted refusal"))
+    r = cli("run", FIXTURES / "tiny", "-o", work, "--config", cfg, "--model", "openai:test", "--cache", "off")
+    assert r.exit_code == 2 and "scene-graph: running" in r.stderr, r.output
+    fake_openai.enqueue(error(400, "scripted refusal"))
+    r = cli("scene-graph", work, "--config", cfg, "--model", "openai:test", "--cache", "off")
+    assert r.exit_code == 2, r.output
+    by_run, alone = (q["body"] for q in fake_openai.chat_requests)
+    assert by_run["seed"] == 0 and by_run == alone

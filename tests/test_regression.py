@@ -80,27 +80,20 @@ def _stage_module(name: str):
 
 def _run_by_hand(stage: str, work, config) -> bool:
     """Run a stage that `vgact run` does not run yet; False when it does not exist yet."""
-    from vgact.config import load
-    from vgact.llm.config import model_config
+    from vgact import stages
 
-    mod = _stage_module(stage)
-    if mod is None:
+    if _stage_module(stage) is None:
         return False
-    if stage == "activity":
-        mod.run(work, model_config(config), load(mod.ActivityConfig, config), seed=0)
-    elif stage == "place":
-        mod.run(work, load(mod.PlaceConfig, config), seed=0, model=model_config(config))
-    elif stage == "animate":
-        mod.run(work, load(mod.AnimateConfig, config))
+    row = stages.get(stage)
+    model = stages.load_model(config) if row.uses_model else None
+    row.run(work, row.load_config(config), stages.context(row, seed=0, model=model))
     return True
 
 
 @pytest.fixture(scope="module", params=sorted(FLOORS))
 def outcome(request, tmp_path_factory):
     """(fixture name, report.json, the stages that ran) of one fixture's whole run."""
-    from vgact import pipeline
-    from vgact.config import load
-    from vgact.stages import evaluate
+    from vgact import pipeline, stages
 
     name = request.param
     root = tmp_path_factory.mktemp(f"regression_{name}")
@@ -108,14 +101,15 @@ def outcome(request, tmp_path_factory):
     config.write_text(FAST)
     work = root / name
     pipeline.run(FIXTURES / name, work, pipeline.Options(seed=0, config=config), log=lambda m: None)
-    ran = set(pipeline.stage_names())
+    ran = set(stages.names())
     by_hand = [s for s in LATER if s not in ran]
     for stage in by_hand:
         if not _run_by_hand(stage, work, config):
             break  # the stages after a missing one have nothing to read
         ran.add(stage)
     if by_hand:
-        evaluate.run(work, load(evaluate.EvaluateConfig, config), force=True, quiet=True)
+        row = stages.get("evaluate")
+        row.run(work, row.load_config(config), stages.context(row, force=True, log=lambda m: None))
     return name, io.read_json(work / "report.json", "report"), ran
 
 

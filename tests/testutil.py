@@ -102,11 +102,10 @@ def handmade_placement(fixture: str) -> dict:
 
 def handmade_work(tmp: Path, fixture: str) -> Path:
     """A work dir of ``fixture`` (after `vgact areas`) with hand-made activity.json and placement.json."""
-    from vgact.config import load
-    from vgact.stages import areas
+    from vgact.stages import Context, areas
 
     work = tmp / f"work_{fixture}"
-    areas.run(FIXTURES / fixture, work, load(areas.AreasConfig))
+    areas.run(work, areas.AreasConfig(), Context(options={"scene": FIXTURES / fixture}))
     (work / "activity.json").write_text(json.dumps(handmade_activity(fixture), indent=1))
     (work / "placement.json").write_text(json.dumps(handmade_placement(fixture), indent=1))
     return work

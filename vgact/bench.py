@@ -16,6 +16,8 @@ import time
 from pathlib import Path
 
 from . import __version__, io
+from .stages import Context
+from .workdir import Workdir
 
 FIXTURES = ["tiny", "apartment", "restaurant", "office", "barbershop", "bar"]
 
@@ -26,7 +28,6 @@ def _log(msg: str) -> None:
 
 def bench_views(root: Path, fixtures: list[str], tmp: Path) -> dict:
     """areas + render-views per fixture: wall times, per-view time, cover size vs the exact optimum."""
-    from .config import load
     from .views.selection import greedy_cover, optimal_cover
     from .stages import areas, render_views
 
@@ -37,9 +38,9 @@ def bench_views(root: Path, fixtures: list[str], tmp: Path) -> dict:
             continue
         work = tmp / name
         t0 = time.perf_counter()
-        areas.run(scene, work, load(areas.AreasConfig))
+        areas.run(work, areas.AreasConfig(), Context(options={"scene": scene}))
         t1 = time.perf_counter()
-        render_views.run(work, load(render_views.RenderConfig), seed=0)
+        render_views.run(work, render_views.RenderConfig(), Context(seed=0))
         t2 = time.perf_counter()
         views = io.read_json(work / "views.json", "views")
         cover = [{m["object"] for m in c["marks"]} for c in views["candidates"]]
@@ -73,22 +74,21 @@ def bench_place(root: Path, fixtures: list[str], tmp: Path, da_keyframes: int = 
     objective (the first ``da_keyframes`` keyframes) as the reference optimiser."""
     import numpy as np
 
-    from .config import load
     from .placement import anneal, scripted, solve
     from .placement.problem import compile_keyframe, group_costs
     from .stages import areas, place
 
-    cfg = load(place.PlaceConfig)
+    cfg = place.PlaceConfig()
     out = {}
     for name in fixtures:
         scene = root / "fixtures" / name
         if not (scene / "scene.json").exists() or name not in scripted.ACTIVITIES:
             continue
         work = tmp / f"place-{name}"
-        areas.run(scene, work, load(areas.AreasConfig))
+        areas.run(work, areas.AreasConfig(), Context(options={"scene": scene}))
         io.write_json(work / "activity.json", scripted.activity(name), "activity")
         t0 = time.perf_counter()
-        place.run(work, cfg, seed=0, force=True)
+        place.run(work, cfg, Context(seed=0, force=True))
         stage_s = time.perf_counter() - t0
         # the placement alone, keyframe by keyframe, without file writing and plans
         from .placement import knowledge as kb
@@ -194,7 +194,6 @@ def bench_activity(root: Path, fixtures: list[str], tmp: Path) -> dict:
     from .activity import knowledge
     from .activity.check import check_activity
     from .activity.world import World
-    from .config import load
     from .llm import ModelConfig
     from .stages import activity, areas, scene_graph
 
@@ -214,14 +213,14 @@ def bench_activity(root: Path, fixtures: list[str], tmp: Path) -> dict:
                 how = "views"
             else:
                 work = tmp / f"activity-{name}"
-                areas.run(scene, work, load(areas.AreasConfig), force=True)
+                areas.run(work, areas.AreasConfig(), Context(force=True, options={"scene": scene}))
                 io.write_json(work / "views.json", empty, "views")
                 how = "walks"
-            scene_graph.run(work, ModelConfig(), force=True)
+            scene_graph.run(work, scene_graph.SceneGraphConfig(), Context(model=ModelConfig(), force=True))
             (work / ".graph_from").write_text(how)
         cfg = activity.ActivityConfig(keyframes=n_kf, characters=n_chars)
         t0 = time.perf_counter()
-        activity.run(work, ModelConfig(), cfg, seed=0, force=True)
+        activity.run(work, cfg, Context(seed=0, model=ModelConfig(), force=True))
         dt = time.perf_counter() - t0
         data = io.read_json(work / "activity.json", "activity")
         world = World.from_artifacts(knowledge.load(), io.read_json(work / "scene.json"),
@@ -251,12 +250,11 @@ def bench_animate(root: Path, fixtures: list[str], tmp: Path, pairs: int = 40) -
     import numpy as np
 
     from .animation.paths import WalkGrid
-    from .config import load
     from .placement import scripted
     from .scene import load_scene
     from .stages import animate, areas, place
 
-    cfg = load(animate.AnimateConfig)
+    cfg = animate.AnimateConfig()
     out = {}
     for name in fixtures:
         scene_dir = root / "fixtures" / name
@@ -295,13 +293,13 @@ def bench_animate(root: Path, fixtures: list[str], tmp: Path, pairs: int = 40) -
         work = tmp / f"place-{name}"
         if name in scripted.ACTIVITIES:
             if not (work / "placement.json").exists():
-                areas.run(scene_dir, work, load(areas.AreasConfig), force=True)
+                areas.run(work, areas.AreasConfig(), Context(force=True, options={"scene": scene_dir}))
                 io.write_json(work / "activity.json", scripted.activity(name), "activity")
-                place.run(work, load(place.PlaceConfig), seed=0, force=True)
+                place.run(work, place.PlaceConfig(), Context(seed=0, force=True))
             t = time.perf_counter()
-            phases: dict = {}
-            animate.run(work, cfg, force=True, timings=phases)
+            animate.run(work, cfg, Context(force=True))
             stage_s = time.perf_counter() - t
+            phases = Workdir(work).ledger.entry("animate")["details"]["phases"]
             doc = io.read_json(work / "animation.json", "animation")
             row.update({"characters": len(doc["characters"]), "keyframes": len(doc["keyframes"]),
                         "stage_s": round(stage_s, 3), "phases_s": phases, "duration_s": doc["duration"],
@@ -333,7 +331,7 @@ def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
             out[name] = {"error": res.stderr.strip().splitlines()[-1:]}
             continue
         wall, rss_kb = res.stdout.split()[-2:]
-        timings = io.read_json(work / "run.json")["last_timings"]
+        timings = {s: e["wall_s"] for s, e in Workdir(work).ledger.entries().items()}
         total = sum(timings.values())
         act = io.read_json(work / "activity.json")
         out[name] = {

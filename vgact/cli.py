@@ -12,7 +12,7 @@ from typing import Optional
 
 import typer
 
-from . import __version__
+from . import __version__, stages
 from .errors import VgactError
 
 app = typer.Typer(
@@ -47,6 +47,25 @@ def emit(*paths: Path) -> None:
         typer.echo(str(p))
 
 
+def run_stage(name: str, work: Path, config: Path | None, overrides: dict | None = None, *,
+              seed: int = stages.DEFAULT_SEED, force: bool = False, model: str | None = None,
+              no_images: bool = False, cache: str | None = None, options: dict | None = None) -> None:
+    """One stage from its command: config from the file and flags, the context `vgact run` would
+    give it (same seed default, same model config), the paths written on stdout."""
+    stage = stages.get(name)
+    cfg = stage.load_config(config, overrides)
+    model_cfg = None
+    if stage.uses_model:
+        model_cfg = stages.load_model(config, model=model, images=False if no_images else None, cache=cache)
+    ctx = stages.context(stage, seed=seed, model=model_cfg, force=force, options=options)
+    emit(*stage.run(work, cfg, ctx))
+
+
+def stage_command(name: str, **kwargs):
+    """Register a typer command for stage ``name``, its help line from the stage table."""
+    return app.command(name, help=stages.get(name).summary, **kwargs)
+
+
 def _version(value: bool):
     if value:
         typer.echo(f"vgact {__version__}")
@@ -77,32 +96,22 @@ ForceOpt = typer.Option(False, "--force", help="Overwrite outputs that were edit
 WorkArg = typer.Argument(..., help="The work dir (made by 'vgact areas SCENE -o WORK').", show_default=False)
 
 
-@app.command()
+@stage_command("areas")
 @user_errors
 def areas(scene: Path = SceneArg, out: Path = OutOpt, config: Optional[Path] = ConfigOpt, force: bool = ForceOpt):
-    """Group the scene's objects into areas by distance and visibility; start a work dir."""
-    from .config import load
-    from .stages import areas as stage
-
-    cfg = load(stage.AreasConfig, config)
-    emit(*stage.run(scene, out, cfg, force=force))
+    run_stage("areas", out, config, force=force, options={"scene": Path(scene).resolve()})
 
 
-@app.command("render-views")
+@stage_command("render-views")
 @user_errors
 def render_views(
     work: Path = WorkArg,
     config: Optional[Path] = ConfigOpt,
-    seed: int = typer.Option(0, help="Seed for camera positions and headings."),
+    seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed for camera positions and headings."),
     candidates: Optional[int] = typer.Option(None, help="Number of candidate views to render."),
     force: bool = ForceOpt,
 ):
-    """Render candidate views, filter Set-of-Mark labels, select a covering connected set."""
-    from .config import load
-    from .stages import render_views as stage
-
-    cfg = load(stage.RenderConfig, config, {"candidates": candidates})
-    emit(*stage.run(work, cfg, seed=seed, force=force))
+    run_stage("render-views", work, config, {"candidates": candidates}, seed=seed, force=force)
 
 
 @import_app.command("glb")
@@ -154,26 +163,22 @@ NoImagesOpt = typer.Option(False, "--no-images", help="Send each view's marks as
 CacheOpt = typer.Option(None, "--cache", help="Model answer cache: use (default), refresh, off, or replay (offline).")
 
 
-@app.command("scene-graph")
+@stage_command("scene-graph")
 @user_errors
 def scene_graph(work: Path = WorkArg, model: Optional[str] = ModelOpt, config: Optional[Path] = ConfigOpt,
-                seed: Optional[int] = typer.Option(None, help="Seed sent to the model (the built-in reasoner needs none)."),
+                seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed sent to the model (the built-in reasoner "
+                                         "needs none)."),
                 no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt, force: bool = ForceOpt):
-    """Task I: connect the areas into a scene graph (Layout Chain-of-Thought over the views)."""
-    from .config import load
-    from .llm.config import model_config
-    from .stages import scene_graph as stage
-
-    cfg = model_config(config, model=model, images=False if no_images else None, cache=cache)
-    emit(stage.run(work, cfg, seed=seed, force=force, graph=load(stage.SceneGraphConfig, config)))
+    run_stage("scene-graph", work, config, seed=seed, force=force, model=model, no_images=no_images, cache=cache)
 
 
 @app.command("run")
 @user_errors
 def run_all(scene: Path = SceneArg, out: Path = OutOpt, config: Optional[Path] = ConfigOpt,
-            seed: int = typer.Option(0, help="Seed for every stage that samples."),
+            seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed for every stage that samples."),
             model: Optional[str] = ModelOpt, no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt,
-            from_stage: Optional[str] = typer.Option(None, "--from", help="Redo this stage and every stage after it.")):
+            from_stage: Optional[str] = typer.Option(None, "--from", help="Redo this stage and every stage after it: "
+                                                     + ", ".join(stages.names()) + ".")):
     """Run every stage in order; skip those whose artifacts are up to date with their inputs."""
     from . import pipeline
 
@@ -196,20 +201,16 @@ def view(work: Path = WorkArg,
         viewer.serve(work, port=port)
 
 
-@app.command()
+@stage_command("place")
 @user_errors
 def place(work: Path = WorkArg, config: Optional[Path] = ConfigOpt,
-          seed: int = typer.Option(0, help="Seed of the annealer (same seed, same placement)."),
+          seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed of the annealer (same seed, same placement)."),
           iterations: Optional[int] = typer.Option(None, help="Annealing steps per keyframe (default 1500; 'iterations' in the config's place section)."),
           avatar: Optional[str] = typer.Option(None, help="A fixed user avatar at 'X,Y' or 'X,Y,YAW' (metres, radians): "
                                                "everyone keeps clear; the activity's \"user\" character is pinned there."),
           plans: Optional[bool] = typer.Option(None, "--plans/--no-plans", help="Draw plans/keyframe_NN.png (default: on)."),
           model: Optional[str] = ModelOpt, cache: Optional[str] = CacheOpt, force: bool = ForceOpt):
-    """Place every character: interactions to constraints, simulated annealing, plans/*.png."""
-    from .config import load
     from .errors import BadInput
-    from .llm.config import model_config
-    from .stages import place as stage
 
     at = None
     if avatar is not None:
@@ -217,36 +218,37 @@ def place(work: Path = WorkArg, config: Optional[Path] = ConfigOpt,
             at = [float(v) for v in avatar.split(",")]
         except ValueError:
             raise BadInput(f"--avatar {avatar!r}: give 'X,Y' or 'X,Y,YAW' in metres and radians") from None
-    cfg = load(stage.PlaceConfig, config, {"iterations": iterations, "avatar": at, "plans": plans})
-    emit(*stage.run(work, cfg, seed=seed, force=force, model=model_config(config, model=model, cache=cache)))
+    run_stage("place", work, config, {"iterations": iterations, "avatar": at, "plans": plans}, seed=seed,
+              force=force, model=model, cache=cache)
+
+
+@stage_command("evaluate")
+@user_errors
+def evaluate(work: Path = WorkArg, config: Optional[Path] = ConfigOpt, force: bool = ForceOpt):
+    run_stage("evaluate", work, config, force=force)
 
 
 @app.command()
 @user_errors
-def evaluate(work: Path = WorkArg, config: Optional[Path] = ConfigOpt, force: bool = ForceOpt):
-    """Score every artifact of a run (views, scene graph, activity, placement, animation, cost): report.json."""
-    from .config import load
-    from .stages import evaluate as stage
+def status(work: Path = WorkArg):
+    """Say for every stage whether it is up to date, stale (which input changed), not run, or edited by hand."""
+    from . import pipeline
 
-    emit(stage.run(work, load(stage.EvaluateConfig, config), force=force))
+    for line in pipeline.status(work):
+        typer.echo(line)
 
 
-@app.command()
+@stage_command("animate")
 @user_errors
 def animate(work: Path = WorkArg, config: Optional[Path] = ConfigOpt,
             speed: Optional[float] = typer.Option(None, help="Walking speed in m/s ([animate] speed, default 1.2)."),
             video: Optional[bool] = typer.Option(None, "--video/--no-video", help="Write preview.mp4 (default: on)."),
             glb: Optional[bool] = typer.Option(None, "--glb/--no-glb", help="Write animation.glb (default: on)."),
             force: bool = ForceOpt):
-    """Walk the characters between keyframes: animation.json, frames/*.png, preview.mp4, animation.glb."""
-    from .config import load
-    from .stages import animate as stage
-
-    cfg = load(stage.AnimateConfig, config, {"speed": speed, "video": video, "glb": glb})
-    emit(*stage.run(work, cfg, force=force))
+    run_stage("animate", work, config, {"speed": speed, "video": video, "glb": glb}, force=force)
 
 
-@app.command()
+@stage_command("activity")
 @user_errors
 def activity(
     work: Path = WorkArg,
@@ -264,19 +266,13 @@ def activity(
     scene_type: Optional[str] = typer.Option(None, "--scene-type", help="home, restaurant, office, barbershop, bar or "
                                              "generic (default: inferred from the objects)."),
     model: Optional[str] = ModelOpt, config: Optional[Path] = ConfigOpt,
-    seed: int = typer.Option(0, help="Seed of the built-in reasoner (and sent to the model)."),
+    seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed of the built-in reasoner (and sent to the model)."),
     no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt, force: bool = ForceOpt,
 ):
-    """Task II: the characters and what each does, keyframe by keyframe (activity.json)."""
-    from .config import load
-    from .llm.config import model_config
-    from .stages import activity as stage
-
-    act = load(stage.ActivityConfig, config, {"characters": characters, "roles": roles, "brief": brief,
-                                              "keyframes": keyframes, "keyframes_per_query": keyframes_per_query,
-                                              "scene_type": scene_type})
-    cfg = model_config(config, model=model, images=False if no_images else None, cache=cache)
-    emit(stage.run(work, cfg, act, seed=seed, user=user, extend=extend, force=force))
+    overrides = {"characters": characters, "roles": roles, "brief": brief, "keyframes": keyframes,
+                 "keyframes_per_query": keyframes_per_query, "scene_type": scene_type}
+    run_stage("activity", work, config, overrides, seed=seed, force=force, model=model, no_images=no_images,
+              cache=cache, options={"user": user, "extend": extend})
 
 
 def run_cli():  # console-script entry point

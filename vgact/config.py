@@ -1,62 +1,53 @@
-"""Typed, frozen stage configs: dataclass defaults, overridden by a TOML file, then by CLI flags.
+"""Typed, frozen configs: dataclass defaults, overridden by a TOML file, then by CLI flags.
 
-Each stage has a dataclass here whose field defaults are vgact's defaults (the paper's values
-where the paper gives one). ``configs/default.toml`` lists the same values for reference and a
-test keeps the two in step. ``--config FILE.toml`` overrides any of them, by stage section:
+This module is mechanism only: it is handed the config type, its section and the sections a
+file may hold (the stage table, vgact/stages/__init__.py, knows them). Each stage's dataclass
+field defaults are vgact's defaults (the paper's values where the paper gives one);
+``configs/default.toml`` lists the same values and a test keeps the two in step.
+``--config FILE.toml`` overrides any of them, by section:
 
-    [render]
+    [render_views]
     min_mark_share = 0.03
 """
 
 from __future__ import annotations
 
 import dataclasses
+import sys
 import typing
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, Iterable, Mapping, TypeVar
 
 from .errors import BadInput
 
 T = TypeVar("T")
-
-# section name in the TOML file -> dataclass; filled by register()
-SECTIONS: dict[str, type] = {}
+_noted: set[tuple[str, str]] = set()  # (file, old section): the deprecation note is printed once per file
 
 
-def register(section: str):
-    """Class decorator: make a frozen config dataclass loadable from ``[section]``."""
-
-    def deco(cls):
-        SECTIONS[section] = cls
-        cls._section = section
-        return cls
-
-    return deco
-
-
-def _register_all() -> None:
-    """Import every module that registers a section, so one file can configure every stage."""
-    import importlib
-    import pkgutil
-
-    from . import stages
-
-    for m in pkgutil.iter_modules(stages.__path__, "vgact.stages."):
-        importlib.import_module(m.name)
-    importlib.import_module("vgact.llm.config")
-
-
-def read_toml(path: Path | None) -> dict:
-    """Parse a config file; a missing or malformed file is a one-line BadInput."""
+def read_toml(path: Path | None, known: Iterable[str] | None = None,
+              renamed: Mapping[str, str] | None = None) -> dict:
+    """Parse a config file; a missing or malformed file, or a section not in ``known``, is a one-line
+    BadInput. A section under an old name in ``renamed`` is read as the new one, with a note on stderr."""
     if path is None:
         return {}
     from .io import load_toml
 
     data = load_toml(path, "config file", "check the --config path")
-    _register_all()
-    unknown = sorted(set(data) - set(SECTIONS))
-    if unknown:
-        raise BadInput(f"{path}: unknown section [{unknown[0]}] — known sections: {', '.join(sorted(SECTIONS))}")
+    for old, new in (renamed or {}).items():
+        if old not in data:
+            continue
+        if new in data:
+            raise BadInput(f"{path}: both [{old}] and [{new}] — [{old}] is the old name of [{new}]; merge them into [{new}]")
+        data[new] = data.pop(old)
+        if (str(path), old) not in _noted:
+            _noted.add((str(path), old))
+            print(f"note: {path}: [{old}] is now called [{new}] — rename the section (the old name still works)",
+                  file=sys.stderr)
+    if known is not None:
+        known = set(known)
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise BadInput(f"{path}: unknown section [{unknown[0]}] — known sections: {', '.join(sorted(known))}")
     return data
 
 
@@ -87,10 +78,12 @@ def _coerce(cls, name: str, value: Any, where: str):
     return float(value) if want is float else value
 
 
-def load(cls: type[T], file: Path | None = None, overrides: dict | None = None) -> T:
-    """Build ``cls`` from its defaults, the file's ``[section]`` and CLI ``overrides`` (None = unset)."""
-    section = cls._section
-    data = read_toml(file).get(section, {})
+def load(cls: type[T], file: Path | None = None, overrides: Mapping[str, Any] | None = None, *, section: str,
+         known: Iterable[str] | None = None, renamed: Mapping[str, str] | None = None) -> T:
+    """Build ``cls`` from its defaults, the file's ``[section]`` and CLI ``overrides`` (None = unset).
+
+    ``known`` lists every section the file may hold (None: any), ``renamed`` old section names."""
+    data = read_toml(file, known, renamed).get(section, {})
     fields = {f.name for f in dataclasses.fields(cls)}
     unknown = sorted(set(data) - fields)
     if unknown:
@@ -107,5 +100,5 @@ def load(cls: type[T], file: Path | None = None, overrides: dict | None = None) 
 
 
 def as_dict(cfg) -> dict:
-    """The resolved config as plain JSON-ready data, for ``<stage>.config.json``."""
+    """The resolved config as plain data, for the ledger."""
     return dataclasses.asdict(cfg)

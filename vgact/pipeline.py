@@ -1,195 +1,88 @@
-"""`vgact run SCENE -o WORK`: every stage in order, each skipped when its artifact is up to date.
+"""`vgact run SCENE -o WORK`: every stage of the table in order, each skipped when it is up to date.
 
 Stages exchange nothing in memory: each one reads its inputs from the work dir, exactly as when
-run by hand. A stage is up to date when its ``<stage>.config.json`` exists, every input it
-recorded still has the recorded hash, its outputs exist, and the options ``vgact run`` would
-pass it now are the ones it last passed (kept in WORK/run.json). So a rerun with nothing changed
+run by hand, and with the same :class:`~vgact.stages.Context` (so the same seed and model
+request). A stage is up to date when its ledger entry (WORK/ledger.json) exists, every input it
+recorded still has the recorded hash, its outputs exist, and the settings, options, seed and
+model config this run would pass it are the ones it ran with. So a rerun with nothing changed
 redoes nothing, a changed input (a hand-edited activity.json) redoes the stages after it, and
 ``--from STAGE`` redoes that stage and everything after it.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable, Mapping
 
-from . import __version__, io
+from . import stages
 from .errors import BadInput
-from .workdir import Workdir
+from .stages import DEFAULT_SEED, Stage
+from .workdir import Workdir, intent
 
 
 @dataclass(frozen=True)
 class Options:
     """What `vgact run` passes to the stages."""
 
-    seed: int = 0
+    seed: int = DEFAULT_SEED
     config: Path | None = None
     model: str | None = None
     no_images: bool = False
     cache: str | None = None
-    stage_options: dict = field(default_factory=dict)  # per stage: extra keyword options
+    overrides: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    """Per stage name, config overrides as its command's flags give them (None = unset)."""
+    options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    """Per stage name, context options (activity: ``user``), as its command passes them."""
 
 
-
-def fingerprint(stage: "Stage", o: Options) -> str:
-    """A hash of what ``stage`` would be run with: its resolved settings, seed, model options."""
-    blob = json.dumps({"version": __version__, "stage": stage.name, "settings": stage.settings(o),
-                       "extra": o.stage_options.get(stage.name, {})}, sort_keys=True, default=str)
-    return hashlib.sha256(blob.encode()).hexdigest()
-
-
-def _cfg(module: str, cls: str):
-    def settings(o: Options) -> dict:
-        import importlib
-
-        from .config import as_dict, load
-
-        return as_dict(load(getattr(importlib.import_module(module), cls), o.config))
-
-    return settings
-
-
-def _with_seed(settings):
-    return lambda o: {"config": settings(o), "seed": o.seed}
-
-
-def _with_model(settings):
-    return lambda o: {"config": settings(o), "seed": o.seed, "model": _model_cfg(o).resolved(), "cache": o.cache}
-
-
-def _areas(scene: Path, work: Path, o: Options, force: bool) -> list[Path]:
-    from .config import load
-    from .stages import areas
-
-    return areas.run(scene, work, load(areas.AreasConfig, o.config), force=force)
-
-
-def _render_views(scene: Path, work: Path, o: Options, force: bool) -> list[Path]:
-    from .config import load
-    from .stages import render_views
-
-    return render_views.run(work, load(render_views.RenderConfig, o.config), seed=o.seed, force=force)
-
-
-def _model_cfg(o: Options):
-    from .llm.config import model_config
-
-    return model_config(o.config, model=o.model, images=False if o.no_images else None, cache=o.cache)
-
-
-def _scene_graph(scene: Path, work: Path, o: Options, force: bool) -> list[Path]:
-    from .config import load
-    from .stages import scene_graph
-
-    out = scene_graph.run(work, _model_cfg(o), seed=o.seed, force=force,
-                          graph=load(scene_graph.SceneGraphConfig, o.config))
-    return out if isinstance(out, list) else [out]
-
-
-def _evaluate(scene: Path, work: Path, o: Options, force: bool) -> list[Path]:
-    from .config import load
-    from .stages import evaluate
-
-    return [evaluate.run(work, load(evaluate.EvaluateConfig, o.config), force=force)]
-
-
-def _evaluate_settings(o: Options) -> dict:
-    # which stages the pipeline has: a stage that lands makes the report rescore its new artifact
-    return {"config": _cfg("vgact.stages.evaluate", "EvaluateConfig")(o), "stages": stage_names()}
-
-
-def _activity(scene: Path, work: Path, o: Options, force: bool) -> list[Path]:
-    from .config import load
-    from .stages import activity
-
-    return [activity.run(work, _model_cfg(o), load(activity.ActivityConfig, o.config), seed=o.seed, force=force)]
-
-
-def _place(scene: Path, work: Path, o: Options, force: bool) -> list[Path]:
-    from .config import load
-    from .stages import place
-
-    return place.run(work, load(place.PlaceConfig, o.config), seed=o.seed, force=force, model=_model_cfg(o))
-
-
-def _animate(scene: Path, work: Path, o: Options, force: bool) -> list[Path]:
-    from .config import load
-    from .stages import animate
-
-    return animate.run(work, load(animate.AnimateConfig, o.config), force=force)
-
-
-@dataclass(frozen=True)
-class Stage:
-    name: str
-    run: Callable[[Path, Path, Options, bool], list[Path]]
-    settings: Callable[[Options], dict]  # what the stage's output depends on besides its input files
-
-
-STAGES: list[Stage] = [
-    Stage("areas", _areas, _cfg("vgact.stages.areas", "AreasConfig")),
-    Stage("render-views", _render_views, _with_seed(_cfg("vgact.stages.render_views", "RenderConfig"))),
-    Stage("scene-graph", _scene_graph, _with_model(_cfg("vgact.stages.scene_graph", "SceneGraphConfig"))),
-    Stage("activity", _activity, _with_model(_cfg("vgact.stages.activity", "ActivityConfig"))),
-    Stage("place", _place, _with_model(_cfg("vgact.stages.place", "PlaceConfig"))),
-    Stage("animate", _animate, _cfg("vgact.stages.animate", "AnimateConfig")),
-    Stage("evaluate", _evaluate, _evaluate_settings),  # last: scores whatever the stages before it made
-]
-
-
-def stage_names() -> list[str]:
-    return [s.name for s in STAGES]
-
-
-def _state_path(work: Workdir) -> Path:
-    return work.root / "run.json"
-
-
-def _load_state(work: Workdir) -> dict:
-    p = _state_path(work)
-    if not p.exists():
-        return {}
-    try:
-        data = io.read_json(p)
-    except BadInput:
-        return {}
-    return data.get("stages", {}) if isinstance(data, dict) else {}
-
-
-def is_fresh(work: Workdir, stage: str, fingerprint: str, state: dict) -> bool:
-    """True when ``stage``'s recorded run still holds and its options match this run's."""
-    return state.get(stage) == fingerprint and work.recorded_run_holds(stage)
+def prepare(stage: Stage, scene: Path, o: Options, force: bool = False,
+            log: Callable[[str], None] | None = None) -> tuple[Any, stages.Context]:
+    """The config and context ``stage`` gets from ``vgact run`` with options ``o``."""
+    cfg = stage.load_config(o.config, o.overrides.get(stage.name))
+    model = None
+    if stage.uses_model:
+        model = stages.load_model(o.config, model=o.model, images=False if o.no_images else None, cache=o.cache)
+    extra = dict(o.options.get(stage.name, {}))
+    if stage.name == stages.STAGES[0].name:
+        extra["scene"] = Path(scene).resolve()  # the first stage starts the work dir from the scene
+    ctx = stages.context(stage, seed=o.seed, model=model, force=force, options=extra, run_by="vgact run",
+                         **({"log": log} if log else {}))
+    return cfg, ctx
 
 
 def run(scene: Path, work_dir: Path, options: Options, from_stage: str | None = None,
         log: Callable[[str], None] | None = None) -> list[Path]:
     """Run every stage in order on ``work_dir``; return the paths the last stage wrote."""
-    names = stage_names()
+    names = stages.names()
     if from_stage is not None and from_stage not in names:
         raise BadInput(f"--from {from_stage}: no such stage — use one of {', '.join(names)}")
     log = log or (lambda msg: print(msg, file=sys.stderr))
     work = Workdir(work_dir)
-    state = _load_state(work)
-    redo = from_stage is not None
-    start = names.index(from_stage) if from_stage else 0
+    start = names.index(from_stage) if from_stage else len(names)
     written: list[Path] = []
-    timings = {}
-    for k, stage in enumerate(STAGES):
-        fp = fingerprint(stage, options)
-        forced = redo and k >= start
-        if not forced and is_fresh(work, stage.name, fp, state):
-            log(f"{stage.name}: up to date, skipped")
-            continue
-        t0 = time.perf_counter()
+    for k, stage in enumerate(stages.STAGES):
+        forced = k >= start
+        cfg, ctx = prepare(stage, scene, options, forced, log)
+        if not forced:
+            status = work.ledger.status(stage.name, intent(stage.name, cfg, ctx))
+            if status.fresh:
+                log(f"{stage.name}: up to date, skipped")
+                continue
+            if status.state != "not run":
+                log(f"{stage.name}: {status.state} ({'; '.join(status.reasons)})")
         log(f"{stage.name}: running")
-        written = stage.run(Path(scene), work.root, options, forced)
-        timings[stage.name] = round(time.perf_counter() - t0, 3)
-        log(f"{stage.name}: done in {timings[stage.name]:.1f} s")
-        state[stage.name] = fp
-        io.write_json(_state_path(work), {"schema": "vgact.run/1", "stages": state, "last_timings": timings}, "run")
+        t0 = time.perf_counter()
+        written = stage.run(work.root, cfg, stages.restarted(ctx))
+        log(f"{stage.name}: done in {time.perf_counter() - t0:.1f} s")
     return written
+
+
+def status(work_dir: Path) -> list[str]:
+    """One line per stage of the table: up to date, stale (and why), not run, or edited by hand."""
+    work = Workdir(work_dir)
+    if not work.root.is_dir():
+        raise BadInput(f"{work.root}: work dir not found — run 'vgact run SCENE -o {work.root}' first")
+    return [work.ledger.status(name).line() for name in stages.names()]

@@ -40,7 +40,7 @@ import urllib.parse
 from importlib import resources
 from pathlib import Path
 
-from . import io
+from . import io, stages
 from .errors import BadInput
 from .workdir import Workdir
 
@@ -52,12 +52,8 @@ ARTIFACTS = {
     "animation": ("animation.json", "animation"),
 }
 
-# What the page needs to be more than an empty room, and the command that makes it.
-_HINTS = {
-    "activity.json": "vgact activity {work}",
-    "placement.json": "vgact place {work}",
-    "animation.glb": "vgact animate {work}",
-}
+# What the page needs to be more than an empty room (the stage table names the command that makes it).
+_HINTS = ("activity.json", "placement.json", "animation.glb")
 
 # A page export is recognised by these, so that --export never overwrites an unrelated folder.
 _EXPORT_MARKERS = ("index.html", "run.js", "viewer")
@@ -116,7 +112,7 @@ def manifest(work: Path | Workdir, *, inline: bool = False) -> dict:
     glb = wd.animation_glb
     out["glb"] = wd.rel(glb) if glb.is_file() else None
     out["up"] = glb_up_axis(glb, scene) if glb.is_file() else "z"
-    out["missing"] = [f"{name} (run '{cmd.format(work=wd.root)}')" for name, cmd in _HINTS.items()
+    out["missing"] = [f"{name} (run '{stages.producer(name).command(wd.root)}')" for name in _HINTS
                       if not (wd.root / name).is_file()]
     if inline:
         # The page parses animation.glb when there is one, else the scene's own meshes.

@@ -20,15 +20,13 @@ NO_VIEWS = {"schema": "vgact.views/1", "image_size": [640, 480], "candidates": [
 
 def graph_only_work(folder: Path, name: str) -> Path:
     """WORK for fixture ``name``: areas.json by the areas stage, scene_graph.json from walks only."""
-    from vgact.config import load
-    from vgact.llm import ModelConfig
-    from vgact.stages import areas, scene_graph
+    from vgact.stages import Context, areas, scene_graph
 
     scene = FIXTURES / name if name in FIXTURES_NAMES else Path(name)
     work = Path(folder)
-    areas.run(scene, work, load(areas.AreasConfig), force=True)
+    areas.run(work, areas.AreasConfig(), Context(force=True, options={"scene": scene}))
     io.write_json(work / "views.json", NO_VIEWS, "views")
-    scene_graph.run(work, ModelConfig(), force=True)
+    scene_graph.run(work, scene_graph.SceneGraphConfig(), Context(force=True))
     return work
 
 
@@ -36,11 +34,10 @@ def studio_work(folder: Path) -> Path:
     """The paper's studio (tests/studio.py) with its scene graph."""
     import studio
 
-    from vgact.llm import ModelConfig
-    from vgact.stages import scene_graph
+    from vgact.stages import Context, scene_graph
 
     work = studio.make_work(Path(folder))
-    scene_graph.run(work, ModelConfig())
+    scene_graph.run(work, scene_graph.SceneGraphConfig(), Context())
     return work
 
 

@@ -18,6 +18,7 @@ from vgact.activity import knowledge
 from vgact.activity.check import check_activity, state_key
 from vgact.activity.reasoner import Ledger, Reasoner, St
 from vgact.llm import ModelConfig
+from vgact.stages import Context
 from vgact.stages import activity as stage
 
 
@@ -36,7 +37,7 @@ def works(tmp_path_factory):
 
 
 def make(work, seed=0, **kw):
-    path = stage.run(work, ModelConfig(), stage.ActivityConfig(**kw), seed=seed, force=True)
+    [path] = stage.run(work, stage.ActivityConfig(**kw), Context(seed=seed, model=ModelConfig(), force=True))
     return io.read_json(path, "activity")
 
 

@@ -10,7 +10,6 @@ import pytest
 from vgact import io
 from vgact.animation import clips as clipmod
 from vgact.animation.frames import body_points
-from vgact.config import load
 from vgact.scene import load_scene
 from vgact.stages import animate
 from vgact.workdir import Workdir
@@ -24,7 +23,7 @@ def _build(tmp, fixture):
     table = clipmod.load()
     chars, per = animate.key_states(work, scene, io.read_json(work.activity_json, "activity"),
                                     io.read_json(work.placement_json, "placement"), table)
-    cfg = load(animate.AnimateConfig)
+    cfg = animate.AnimateConfig()
     grid, tls, kfs, duration = animate.build_timelines(scene, chars, per, cfg, table)
     return scene, grid, tls, kfs, duration, cfg
 

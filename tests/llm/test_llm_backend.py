@@ -93,7 +93,9 @@ def test_model_option_and_config(tmp_path):
     f.write_text('[model]\nstructured = "xml"\n')
     with pytest.raises(BadInput, match="structured"):
         model_config(f)
-    assert "model" in config.SECTIONS
+    from vgact import stages
+
+    assert "model" in stages.known_sections()
 
 
 def test_endpoint_and_key_variables(monkeypatch):

@@ -10,7 +10,7 @@ from vgact import io
 from vgact.llm import Image, PromptError, Task
 from vgact.llm import prompts
 from vgact.llm.parse import check_answer, extract_json, strict_compatible
-from vgact.stages import scene_graph as sg
+from vgact.scenegraph import layout as sg
 
 import studio
 

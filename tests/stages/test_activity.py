@@ -17,6 +17,7 @@ from activity_worlds import graph_only_work, studio_work, world_of  # noqa: E402
 from fake_openai import FakeOpenAI, fake_openai, reply  # noqa: E402,F401
 
 from vgact import io  # noqa: E402
+from vgact.workdir import Workdir
 from vgact.activity.check import check_activity, state_key  # noqa: E402
 
 
@@ -70,8 +71,8 @@ def test_studio_with_the_builtin_reasoner(tmp_path, cli):
     assert data["scene_type"] == "home" and len(data["keyframes"]) == 8
     assert check_activity(world_of(work), data) == []
     assert "Built-in reasoner (rule-based" in data["thought"] and "[keyframes 4-7]" in data["thought"]
-    rec = io.read_json(work / "activity.config.json", "stage_config")
-    assert rec["config"]["model"]["backend"] == "builtin" and rec["seed"] == 0
+    rec = Workdir(work).ledger.entry("activity")
+    assert rec["model"]["backend"] == "builtin" and rec["seed"] == 0
     assert {"scene.json", "areas.json", "scene_graph.json"} <= set(rec["inputs"]) and "views.json" not in rec["inputs"]
     t = io.read_json(work / "llm" / "activity.transcript.json", "llm_transcript")
     assert len(t["exchanges"]) == 2 and all(ex["errors"] == [] for ex in t["exchanges"])  # two chunks of 4
@@ -141,7 +142,7 @@ def test_chunked_generation_sends_one_query_per_chunk_with_the_history(tmp_path,
     assert [[state_key(s) for s in kf["states"]] for kf in got["keyframes"]] == \
         [[state_key(s) for s in kf["states"]] for kf in want["keyframes"]]
     assert got["thought"].startswith("[keyframes 0-1] chunk 0")
-    rec = io.read_json(work / "activity.config.json")
+    rec = Workdir(work).ledger.entry("activity")
     assert "views.json" in rec["inputs"] and "views/som_000.png" in rec["inputs"]
     assert io.read_json(work / "llm" / "activity.usage.json")["requests"] == 3
 
@@ -194,7 +195,7 @@ def test_repairs_run_out_cleanly(tmp_path, cli, fake_openai, tiny):
     assert r.exit_code == 2, r.output
     assert "still invalid after 2 repairs" in r.output and "object_99-lamp is not an object" in r.output
     assert "nothing was written" in r.output and len(fake_openai.chat_requests) == 3
-    assert not (work / "activity.json").exists() and not (work / "activity.config.json").exists()
+    assert not (work / "activity.json").exists() and Workdir(work).ledger.entry("activity") is None
 
 
 def test_the_model_keeps_the_cast_it_was_given(tmp_path, cli, fake_openai, tiny):
@@ -273,7 +274,7 @@ def test_extend_end_to_end(tmp_path, cli, restaurant, fake_openai):
     assert check_activity(world_of(work), after) == []
     mine = [next(s for s in kf["states"] if s["character"] == "character_0") for kf in after["keyframes"][8:]]
     assert all(s["reference"] == "object_62-sink" for s in mine) and mine[0]["path"][-1] == world_of(work).objects["object_62-sink"].area
-    assert io.read_json(work / "activity.config.json")["config"]["extend"] == 2
+    assert Workdir(work).ledger.entry("activity")["options"]["extend"] == 2
     # extending again without a user file: the avatar stays where it is
     assert cli("activity", work, "--extend", 1).exit_code == 0
     last = io.read_json(work / "activity.json")["keyframes"][-1]

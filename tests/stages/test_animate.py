@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from vgact import io
+from vgact.workdir import Workdir
 from vgact.animation import mannequin as mq
 from vgact.animation.frames import ActivityRenderer
 from vgact.animation.gltf import accessor_array, read_glb
@@ -64,7 +65,7 @@ def test_prints_every_output(animated):
     assert lines[0] == str(work / "animation.json")
     assert [str(work / "frames" / f"keyframe_{k:02d}.png") for k in range(3)] == lines[1:4]
     assert lines[4:] == [str(work / "preview.mp4"), str(work / "animation.glb")]
-    rec = io.read_json(work / "animate.config.json", "stage_config")
+    rec = Workdir(work).ledger.entry("animate")
     assert set(rec["inputs"]) == {"scene.json", "activity.json", "placement.json"}
     assert "animation.glb" in rec["outputs"] and "frames/keyframe_02.png" in rec["outputs"]
 

@@ -108,7 +108,7 @@ def test_cli_writes_scene_and_areas(cli, tmp_path):
     r = cli("areas", src, "-o", work)
     assert r.exit_code == 0, r.output
     assert r.stdout.split() == [str(work / "scene.json"), str(work / "areas.json")]
-    assert json.loads((work / "areas.config.json").read_text())["stage"] == "areas"
+    assert json.loads((work / "ledger.json").read_text())["stages"]["areas"]["run_by"] == "vgact areas"
     assert load_scene(work).objects[0].name == "object_0-chair"
 
 

@@ -17,6 +17,7 @@ import pytest
 from testutil import FIXTURES, handmade_activity
 
 from vgact import io
+from vgact.workdir import Workdir
 
 APARTMENT = FIXTURES / "apartment"
 
@@ -25,17 +26,17 @@ APARTMENT = FIXTURES / "apartment"
 @pytest.fixture(scope="module")
 def base(tmp_path_factory):
     """fixtures/apartment after areas, render-views (40 candidates) and scene-graph."""
-    from vgact.config import load
-    from vgact.llm.config import model_config
-    from vgact.stages import areas, render_views, scene_graph
+    from vgact import stages
+    from vgact.stages import Context, areas, scene_graph
 
     root = tmp_path_factory.mktemp("evaluate")
     fast = root / "fast.toml"
-    fast.write_text("[render]\ncandidates = 40\n")
+    fast.write_text("[render_views]\ncandidates = 40\n")
     work = root / "apartment"
-    areas.run(APARTMENT, work, load(areas.AreasConfig))
-    render_views.run(work, load(render_views.RenderConfig, fast), seed=0)
-    scene_graph.run(work, model_config(None))
+    areas.run(work, areas.AreasConfig(), Context(options={"scene": APARTMENT}))
+    row = stages.get("render-views")
+    row.run(work, row.load_config(fast), Context(seed=0))
+    scene_graph.run(work, scene_graph.SceneGraphConfig(), Context())
     return work
 
 
@@ -43,12 +44,12 @@ def base(tmp_path_factory):
 def placed(base, tmp_path_factory):
     """``base`` with a hand-made activity placed by `vgact place`."""
     from vgact.placement.config import PlaceConfig
-    from vgact.stages import place
+    from vgact.stages import Context, place
 
     work = tmp_path_factory.mktemp("placed") / "apartment"
     shutil.copytree(base, work)
     io.write_json(work / "activity.json", handmade_activity("apartment"), "activity")
-    place.run(work, PlaceConfig(plans=False), seed=0)
+    place.run(work, PlaceConfig(plans=False), Context(seed=0))
     return work
 
 
@@ -96,7 +97,7 @@ def test_cli_writes_report_and_table(cli, work):
     for later, cmd in (("activity", "vgact activity"), ("placement", "vgact place"), ("animation", "vgact animate")):
         assert _sec(report, later)["status"] == "missing" and cmd in _sec(report, later)["reason"]
         assert all(v is None for k, v in report["summary"].items() if k.startswith(later + "."))
-    assert (work / "evaluate.config.json").exists()
+    assert Workdir(work).ledger.entry("evaluate")["outputs"] == {"report.json": io.sha256_file(work / "report.json")}
     # a hand-edited report is kept unless --force
     (work / "report.json").write_text((work / "report.json").read_text().replace('"apartment"', '"edited"'))
     r = cli("evaluate", work)
@@ -407,8 +408,10 @@ def test_animation_detects_breaks_in_a_timeline(work):
 
 # --- cost ----------------------------------------------------------------------------------------
 def test_cost_reads_timings_and_usage(work):
-    (work / "run.json").write_text(json.dumps({"schema": "vgact.run/1", "stages": {},
-                                               "last_timings": {"areas": 0.5, "render-views": 2.0}}))
+    ledger = json.loads((work / "ledger.json").read_text())
+    ledger["stages"]["areas"]["wall_s"], ledger["stages"]["render-views"]["wall_s"] = 0.5, 2.0
+    ledger["stages"]["render-views"]["run_by"] = "vgact run"
+    (work / "ledger.json").write_text(json.dumps(ledger))
     usage = json.loads((work / "llm" / "scene-graph.usage.json").read_text())
     usage.update(backend="openai", model="gpt-4o", requests=1, prompt_tokens=1200, completion_tokens=300,
                  total_tokens=1500, latency_s=2.5)
@@ -416,17 +419,18 @@ def test_cost_reads_timings_and_usage(work):
     rep = _sec(_report(work), "cost")
     st = rep["stages"]
     assert st["areas"]["wall_s"] == 0.5 and st["render-views"]["wall_s"] == 2.0
-    assert st["scene-graph"]["wall_s"] is None and "scene-graph" in rep["untimed"]  # run by hand: no time
+    assert st["render-views"]["timed_by"] == "vgact run" and st["areas"]["timed_by"] == "vgact areas"
+    assert st["scene-graph"]["timed_by"] == "vgact scene-graph" and rep["untimed"] == []  # run by hand: timed too
     assert st["scene-graph"]["total_tokens"] == 1500 and st["scene-graph"]["model"] == "openai:gpt-4o"
     assert rep["total_tokens"] == 1500 and rep["wall_s"] >= 2.5
 
 
 def test_vgact_run_ends_with_evaluate_and_keeps_timings_of_skipped_stages(cli, tmp_path):
-    from vgact.pipeline import stage_names
+    from vgact import stages
 
-    assert stage_names()[-1] == "evaluate"
+    assert stages.names()[-1] == "evaluate"
     fast = tmp_path / "fast.toml"
-    fast.write_text("[render]\ncandidates = 30\n")
+    fast.write_text("[render_views]\ncandidates = 30\n")
     work = tmp_path / "w"
     r = cli("run", FIXTURES / "tiny", "-o", work, "--config", fast)
     assert r.exit_code == 0, r.output

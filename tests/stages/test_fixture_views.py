@@ -8,7 +8,7 @@ import networkx as nx
 import pytest
 
 from vgact import io
-from vgact.config import load
+from vgact.stages import Context
 from vgact.scene import load_scene
 from vgact.stages import areas as areas_stage
 from vgact.stages import render_views
@@ -20,7 +20,7 @@ ALL = ["tiny", "apartment", "restaurant", "office", "barbershop", "bar"]
 
 def _run_areas(name, tmp):
     work = tmp / name
-    areas_stage.run(FIXTURES / name, work, load(areas_stage.AreasConfig))
+    areas_stage.run(work, areas_stage.AreasConfig(), Context(options={"scene": FIXTURES / name}))
     return work, io.read_json(work / "areas.json", "areas")
 
 
@@ -60,8 +60,8 @@ def test_office_desks_split_into_several_areas(tmp_path):
 @pytest.mark.parametrize("name", ALL)
 def test_render_views_on_fixture(name, tmp_path):
     work, _ = _run_areas(name, tmp_path)
-    cfg = load(render_views.RenderConfig)
-    render_views.run(work, cfg, seed=0)
+    cfg = render_views.RenderConfig()
+    render_views.run(work, cfg, Context(seed=0))
     views = io.read_json(work / "views.json", "views")
     cover = [{m["object"] for m in c["marks"]} for c in views["candidates"]]
     coverable = set().union(*cover)
@@ -78,5 +78,5 @@ def test_render_views_on_fixture(name, tmp_path):
     if name == "tiny":  # deterministic: the same views.json twice
         again = tmp_path / "again"
         shutil.copytree(work, again)
-        render_views.run(again, cfg, seed=0, force=True)
+        render_views.run(again, cfg, Context(seed=0, force=True))
         assert (again / "views.json").read_bytes() == (work / "views.json").read_bytes()

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from vgact import io
+from vgact.workdir import Workdir
 from vgact.placement import scripted
 from vgact.placement.problem import KNEE_AHEAD, LIE_DISCS
 from vgact.scene import load_scene
@@ -128,7 +129,7 @@ def test_place_cli_on_tiny(tmp_path, cli):
     assert all(c["satisfied"] for k in placement["keyframes"] for c in k["characters"])
     img = io.read_png(work / "plans" / "keyframe_01.png")
     assert img.ndim == 3 and img.shape[2] == 3 and img.shape[0] > 300
-    rec = io.read_json(work / "place.config.json", "stage_config")
+    rec = Workdir(work).ledger.entry("place")
     assert set(rec["inputs"]) == {"activity.json", "scene.json"} and "placement.json" in rec["outputs"]
     before = (work / "placement.json").read_bytes()
     r = cli("place", work)  # same seed: the same bytes
@@ -155,13 +156,12 @@ def test_every_fixture_meets_the_acceptance_checks(tmp_path, cli, fixture):
 def test_office_forty_people_eight_keyframes_is_fast(tmp_path):
     import time
 
-    from vgact.config import load
-    from vgact.stages import place
+    from vgact.stages import Context, place
 
     work = make_work(tmp_path, "office")
-    cfg = load(place.PlaceConfig, None, {"plans": False})
+    cfg = place.PlaceConfig(plans=False)
     t = time.perf_counter()
-    place.run(work, cfg)
+    place.run(work, cfg, Context())
     assert time.perf_counter() - t < 20  # 10 s is the benchmark's figure on a quiet machine
     p = io.read_json(work / "placement.json", "placement")
     assert len(p["keyframes"]) == 8 and all(len(k["characters"]) == 40 for k in p["keyframes"])

@@ -45,7 +45,7 @@ def rendered(tmp_path_factory):
 
     tmp = tmp_path_factory.mktemp("rv")
     src = write_scene(tmp / "scene", two_room_scene())
-    (tmp / "c.toml").write_text("[render]\ncandidates = 40\n")
+    (tmp / "c.toml").write_text("[render_views]\ncandidates = 40\n")
     work = tmp / "work"
     runner = CliRunner()
     r = runner.invoke(app, ["areas", str(src), "-o", str(work)])
@@ -142,7 +142,7 @@ def test_camera_that_sees_nothing_keeps_earlier_views(rendered, cli, tmp_path):
     w = tmp_path / "w"
     shutil.copytree(work, w)
     before = _snapshot(w)
-    (tmp_path / "blind.toml").write_text("[render]\ncandidates = 10\neye_height = 40.0\n")
+    (tmp_path / "blind.toml").write_text("[render_views]\ncandidates = 10\neye_height = 40.0\n")
     r = cli("render-views", w, "--config", tmp_path / "blind.toml")
     assert r.exit_code == 2 and "no candidate view shows any object" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1

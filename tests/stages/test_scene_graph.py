@@ -13,7 +13,9 @@ import pytest
 from vgact import io
 from vgact.llm import ModelConfig
 from vgact.scenegraph import layout as task1
+from vgact.stages import Context
 from vgact.stages import scene_graph as sg
+from vgact.workdir import Workdir
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -21,6 +23,12 @@ import studio  # noqa: E402
 from fake_openai import FakeOpenAI, error, fake_openai, hang, reply  # noqa: E402,F401
 
 STUDIO_EDGES = {("area_0", "area_2"), ("area_1", "area_2")}
+
+
+def _sg(work, model=None):
+    """scene-graph on ``work`` (the built-in reasoner by default); the path of scene_graph.json."""
+    [path] = sg.run(work, sg.SceneGraphConfig(), Context(model=model or ModelConfig()))
+    return path
 
 
 @pytest.fixture(autouse=True)
@@ -66,16 +74,16 @@ def test_studio_gives_exactly_the_papers_edges(tmp_path, cli):
     for step in ("Step 1", "Step 2", "Step 3", "Step 4"):
         assert step in g["thought"]
     assert "view 0 and view 3 share object_11-sofa" in g["thought"]
-    rec = io.read_json(work / "scene-graph.config.json", "stage_config")
-    assert rec["config"]["model"]["backend"] == "builtin" and "scene.json" in rec["inputs"]
+    rec = Workdir(work).ledger.entry("scene-graph")
+    assert rec["model"]["backend"] == "builtin" and "scene.json" in rec["inputs"] and rec["seed"] == 0
     usage = io.read_json(work / "llm" / "scene-graph.usage.json", "llm_usage")
     assert usage["backend"] == "builtin" and usage["total_tokens"] == 0
 
 
 def test_builtin_is_deterministic(tmp_path):
     work = studio.make_work(tmp_path / "w")
-    first = sg.run(work, ModelConfig()).read_bytes()
-    assert sg.run(work, ModelConfig()).read_bytes() == first
+    first = _sg(work).read_bytes()
+    assert _sg(work).read_bytes() == first
 
 
 def three_rooms() -> tuple[dict, dict, dict]:
@@ -106,7 +114,7 @@ def three_rooms() -> tuple[dict, dict, dict]:
 def test_mst_joins_the_bathroom_through_its_door_not_through_the_wall(tmp_path):
     scene, areas, views = three_rooms()
     work = studio.make_work(tmp_path / "w", areas=areas, views=views, selected=[0, 1], scene=scene)
-    g = io.read_json(sg.run(work, ModelConfig()), "scene_graph")
+    g = io.read_json(_sg(work), "scene_graph")
     assert edges(g, "views") == {("area_0", "area_2")}
     (mst,) = [e for e in g["edges"] if e["source"] == "mst"]
     assert (mst["a"], mst["b"]) == ("area_0", "area_1"), "the bathroom joins the bedroom it opens onto"
@@ -116,7 +124,7 @@ def test_mst_joins_the_bathroom_through_its_door_not_through_the_wall(tmp_path):
     # without walls, straight lines decide: the toilet is nearest the sofa
     no_walls = {**scene, "structure": []}
     work2 = studio.make_work(tmp_path / "w2", areas=areas, views=views, selected=[0, 1], scene=no_walls)
-    g2 = io.read_json(sg.run(work2, ModelConfig()), "scene_graph")
+    g2 = io.read_json(_sg(work2), "scene_graph")
     (mst2,) = [e for e in g2["edges"] if e["source"] == "mst"]
     assert (mst2["a"], mst2["b"]) == ("area_1", "area_2") and mst2["evidence"]["measure"] == "straight"
 
@@ -127,13 +135,13 @@ def test_without_scene_json_the_centroids_are_used(tmp_path):
     data = io.read_json(work / "areas.json")
     data["centroids"] = {"area_0": [2, 4, 0.5], "area_1": [1, 1, 0.4], "area_2": [4, 0.8, 0.5]}
     io.write_json(work / "areas.json", data, "areas")
-    g = io.read_json(sg.run(work, ModelConfig()), "scene_graph")
+    g = io.read_json(_sg(work), "scene_graph")
     assert len([e for e in g["edges"] if e["source"] == "mst"]) == 1
     (work / "areas.json").write_text(json.dumps({"schema": "vgact.areas/1", "areas": data["areas"]}))
     from vgact.errors import BadInput
 
     with pytest.raises(BadInput, match="scene.json not found .* no centroids"):
-        sg.run(work, ModelConfig())
+        _sg(work)
 
 
 def test_missing_inputs_and_edits(tmp_path, cli):
@@ -216,8 +224,8 @@ def test_model_answer_writes_the_same_artifact(tmp_path, cli, fake_openai):
     (ex,) = t["exchanges"]
     assert ex["errors"] == [] and ex["usage"]["total_tokens"] == 1500 and ex["tries"][0]["status"] == 200
     assert "base64" not in json.dumps(t), "transcripts hold image hashes, not image bytes"
-    rec = io.read_json(work / "scene-graph.config.json", "stage_config")
-    assert rec["config"]["model"]["base_url"] == fake_openai.base_url
+    rec = Workdir(work).ledger.entry("scene-graph")
+    assert rec["model"]["base_url"] == fake_openai.base_url
     assert "views/som_000.png" in rec["inputs"]
 
 
@@ -261,7 +269,7 @@ def test_exhausted_repairs_fail_cleanly_and_write_nothing(tmp_path, cli, fake_op
     assert "still invalid after 2 repairs" in r.output and "object_99-lamp is not an object of this scene" in r.output
     assert "nothing was written" in r.output and "scene-graph.transcript.json" in r.output
     assert len(fake_openai.chat_requests) == 3
-    assert not (work / "scene_graph.json").exists() and not (work / "scene-graph.config.json").exists()
+    assert not (work / "scene_graph.json").exists() and Workdir(work).ledger.entry("scene-graph") is None
     t = io.read_json(work / "llm" / "scene-graph.transcript.json", "llm_transcript")
     assert len(t["exchanges"]) == 3 and all(ex["errors"] for ex in t["exchanges"])
 
@@ -310,8 +318,8 @@ def test_a_server_without_vision_and_no_images(tmp_path, cli):
         assert r.exit_code == 0, r.output
         user = server.chat_requests[-1]["body"]["messages"][1]["content"]
         assert isinstance(user, str) and "view 2 shows: object_5-bed, object_12-tv, object_6-nightstand" in user
-    rec = io.read_json(work / "scene-graph.config.json")
-    assert rec["config"]["model"]["images"] is False and "views/som_000.png" not in rec["inputs"]
+    rec = Workdir(work).ledger.entry("scene-graph")
+    assert rec["model"]["images"] is False and "views/som_000.png" not in rec["inputs"]
 
 
 def test_cache_rerun_sends_nothing_and_replay_works_offline(tmp_path, cli):
@@ -332,7 +340,7 @@ def test_cache_rerun_sends_nothing_and_replay_works_offline(tmp_path, cli):
     assert (work / "scene_graph.json").read_bytes() == first
     # a recorded run replays in another work dir too (the key holds image hashes, not paths)
     other = tmp_path / "copy"
-    shutil.copytree(work, other, ignore=shutil.ignore_patterns("scene_graph.json", "scene-graph.config.json"))
+    shutil.copytree(work, other, ignore=shutil.ignore_patterns("scene_graph.json"))
     assert cli("scene-graph", other, "--model", "openai:test", "--config", cfg, "--cache", "replay").exit_code == 0
     # a miss in replay mode is a clear error
     r = cli("scene-graph", work, "--model", "openai:other", "--config", cfg, "--cache", "replay")
@@ -392,22 +400,21 @@ FIXTURES = Path(__file__).resolve().parents[2] / "fixtures"
 
 
 def _fixture_work(name: str, tmp: Path) -> Path:
-    from vgact.config import load
     from vgact.stages import areas as areas_stage
     from vgact.stages import render_views
 
     if not (FIXTURES / name / "scene.json").exists():
         pytest.skip(f"fixtures/{name} not generated")
     work = tmp / name
-    areas_stage.run(FIXTURES / name, work, load(areas_stage.AreasConfig))
-    render_views.run(work, load(render_views.RenderConfig), seed=0)
+    areas_stage.run(work, areas_stage.AreasConfig(), Context(options={"scene": FIXTURES / name}))
+    render_views.run(work, render_views.RenderConfig(), Context(seed=0))
     return work
 
 
 @pytest.fixture(scope="module")
 def apartment(tmp_path_factory):
     work = _fixture_work("apartment", tmp_path_factory.mktemp("fx"))
-    sg.run(work, ModelConfig())
+    _sg(work)
     return work
 
 

@@ -22,7 +22,7 @@ def _world(run: Run):
     from ..activity import knowledge
     from ..activity.world import World
 
-    folder = run.stage_settings("activity", "activity").get("knowledge") or None
+    folder = run.stage_settings("activity").get("knowledge") or None
     kb = knowledge.load(folder)
     return World.from_artifacts(kb, run.get("scene.json"), run.get("areas.json"), run.get("scene_graph.json"))
 

@@ -14,9 +14,7 @@ MIN_STRAIGHT = 0.3  # metres: shorter walks (a step aside) say nothing about det
 
 
 def _grid_settings(run: Run) -> tuple[float, float]:
-    rec = run.record("animate")
-    cfg = (rec or {}).get("config") or {}
-    cfg = cfg.get("animate", cfg) if isinstance(cfg, dict) else {}
+    cfg = run.stage_settings("animate")
     grid = run.get("animation.json").get("grid") or {}
     res = grid.get("resolution") or cfg.get("grid_resolution") or 0.05
     clearance = grid.get("clearance", cfg.get("clearance", 0.25))

@@ -8,7 +8,7 @@ from functools import cached_property
 from pathlib import Path
 from typing import Any
 
-from .. import io
+from .. import io, stages
 from ..errors import VgactError
 from ..scene import Scene, load_scene
 from ..workdir import Workdir
@@ -22,17 +22,6 @@ class NotApplicable(Exception):
     """A section has nothing to measure in this scene (a scene without rooms has no room adjacency)."""
 
 
-# artifact name -> (schema, command that writes it)
-ARTIFACTS = {
-    "scene.json": ("scene", "vgact areas SCENE -o {work}"),
-    "areas.json": ("areas", "vgact areas SCENE -o {work}"),
-    "views.json": ("views", "vgact render-views {work}"),
-    "scene_graph.json": ("scene_graph", "vgact scene-graph {work}"),
-    "activity.json": ("activity", "vgact activity {work}"),
-    "constraints.json": ("constraints", "vgact place {work}"),
-    "placement.json": ("placement", "vgact place {work}"),
-    "animation.json": ("animation", "vgact animate {work}"),
-}
 
 
 @dataclass
@@ -41,7 +30,7 @@ class Run:
 
     work: Workdir
     read_paths: list[Path] = field(default_factory=list)
-    """Every artifact read so far: the inputs recorded in evaluate.config.json."""
+    """Every artifact read so far: evaluate's inputs in the ledger."""
     warnings: list[str] = field(default_factory=list)
     """Artifacts older than an input they were made from (their scores may not match the rest)."""
 
@@ -55,12 +44,12 @@ class Run:
         """Artifact ``name`` (``views.json``), validated; Missing when it is not there."""
         if name not in self._cache:
             path = self.work.root / name
-            schema, cmd = ARTIFACTS[name]
+            maker = stages.artifacts()[name]  # the schema of WORK/<x>.json is vgact.<x>/1
             if not path.exists():
-                raise Missing(f"{name} not found — run '{cmd.format(work=self.work.root)}'")
-            self._cache[name] = io.read_json(path, schema)
+                raise Missing(f"{name} not found — run '{maker.command(self.work.root)}'")
+            self._cache[name] = io.read_json(path, Path(name).stem)
             self.read_paths.append(path)
-            self.warnings += self.work.stale_inputs(path)
+            self.warnings += self.work.ledger.stale_inputs(path)
         return self._cache[name]
 
     def maybe(self, name: str) -> dict | None:
@@ -77,21 +66,16 @@ class Run:
         return load_scene(self.work.scene_json, check_meshes=False)
 
     def record(self, stage: str) -> dict | None:
-        """``<stage>.config.json`` (the stage's resolved config and hashes), or None."""
-        p = self.work.stage_config(stage)
-        if not p.exists():
-            return None
+        """``stage``'s ledger entry (its settings, seed, model and hashes), or None."""
         try:
-            return io.read_json(p, "stage_config")
+            return self.work.ledger.entry(stage)
         except VgactError:
             return None
 
-    def stage_settings(self, stage: str, section: str) -> dict:
-        """The ``[section]`` settings ``stage`` last ran with (empty when unknown)."""
-        rec = self.record(stage)
-        cfg = (rec or {}).get("config") or {}
-        sec = cfg.get(section)
-        return sec if isinstance(sec, dict) else {}
+    def stage_settings(self, stage: str) -> dict:
+        """The settings (its config section) ``stage`` last ran with (empty when unknown)."""
+        settings = (self.record(stage) or {}).get("settings")
+        return settings if isinstance(settings, dict) else {}
 
 
 def share(num: int, den: int) -> float | None:

@@ -20,7 +20,7 @@ from .context import Run, config_from, rnd, share
 def _place_config(run: Run):
     from ..placement.config import PlaceConfig
 
-    return config_from(PlaceConfig, run.stage_settings("place", "place"))
+    return config_from(PlaceConfig, run.stage_settings("place"))
 
 
 def discs(pose: str, position, body_yaw: float, pcfg) -> list[tuple[np.ndarray, float]]:

@@ -14,7 +14,8 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..config import load, register
+from .. import stages
+from ..config import load
 from ..errors import BadInput
 
 OPENAI_URL = "https://api.openai.com/v1"
@@ -24,7 +25,6 @@ STRUCTURED = ("auto", "json_schema", "json_object", "off")
 DETAILS = ("auto", "low", "high")
 
 
-@register("model")
 @dataclass(frozen=True)
 class ModelConfig:
     """How model tasks (scene graph, activity, constraints) are answered."""
@@ -120,4 +120,10 @@ def model_config(file: Path | None = None, *, model: str | None = None, images: 
                  cache: str | None = None, **overrides) -> ModelConfig:
     """The [model] config from defaults, the file, then the CLI options (None = not given)."""
     values = {**parse_model_option(model), "images": images, "cache": cache, **overrides}
-    return load(ModelConfig, file, values)
+    return load(ModelConfig, file, values, section=stages.MODEL_SECTION, known=stages.known_sections(),
+                renamed=stages.renamed_sections())
+
+
+def with_model(ctx):
+    """``ctx`` (a stage Context) with the default [model] config where it carries none."""
+    return ctx if ctx.model is not None else dataclasses.replace(ctx, model=ModelConfig())

@@ -5,11 +5,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..config import register
 from ..errors import BadInput
 
 
-@register("place")
 @dataclass(frozen=True)
 class PlaceConfig:
     """Settings of ``vgact place``."""

@@ -13,12 +13,10 @@ passes the checks).
 
 from __future__ import annotations
 
-import dataclasses
 import random
 from dataclasses import dataclass
 from pathlib import Path
 
-from .. import config as cfgmod
 from .. import io, llm
 from ..activity import cast as castmod
 from ..activity import knowledge, task
@@ -27,14 +25,14 @@ from ..activity.reasoner import Reasoner, summary
 from ..activity.user import UserPlan, load_user
 from ..activity.world import World
 from ..errors import BadInput
-from ..llm.config import ModelConfig
+from ..llm.config import with_model
 from ..workdir import Workdir
+from . import Context
 
 STAGE = "activity"
 VIEWS = ("first", "every", "none")
 
 
-@cfgmod.register("activity")
 @dataclass(frozen=True)
 class ActivityConfig:
     """How many keyframes and characters, and how the activity is asked for."""
@@ -102,16 +100,20 @@ def _with_paths(world: World, keyframes: list[dict], before: dict[str, dict]) ->
     return out
 
 
-def run(work_dir: Path, cfg: ModelConfig, act: ActivityConfig | None = None, seed: int = 0, user: Path | None = None,
-        extend: int = 0, force: bool = False) -> Path:
-    """Plan the activity (see the module docstring); write activity.json and its provenance."""
-    act = act or ActivityConfig()
+def run(work_dir: Path, cfg: ActivityConfig, ctx: Context) -> list[Path]:
+    """Plan the activity (see the module docstring); write activity.json and its ledger entry.
+
+    ``ctx.options``: ``user`` (the avatar's states file) and ``extend`` (keyframes to append)."""
+    ctx = with_model(ctx)
+    model_cfg, seed, force = ctx.model, ctx.seed, ctx.force
+    user = Path(ctx.options["user"]) if ctx.options.get("user") else None
+    extend = int(ctx.options.get("extend", 0))
     work = Workdir(work_dir)
-    kb = knowledge.load(act.knowledge or None)
+    kb = knowledge.load(cfg.knowledge or None)
     graph = work.read(work.scene_graph_json, "scene_graph")
     areas = work.read(work.areas_json, "areas")
     scene = work.read(work.scene_json, "scene")
-    want_views = cfg.backend == "openai" and act.views != "none"
+    want_views = model_cfg.backend == "openai" and cfg.views != "none"
     views = work.read(work.views_json, "views") if want_views else None
     world = World.from_artifacts(kb, scene, areas, graph)
     if extend < 0:
@@ -129,15 +131,15 @@ def run(work_dir: Path, cfg: ModelConfig, act: ActivityConfig | None = None, see
         indices = list(range(last + 1, last + 1 + extend))
     else:
         work.guard_edits(STAGE, force)
-        indices = list(range(act.keyframes))
+        indices = list(range(cfg.keyframes))
 
-    override = act.scene_type or (existing.get("scene_type") if existing and existing.get("scene_type") in kb.scene_types
+    override = cfg.scene_type or (existing.get("scene_type") if existing and existing.get("scene_type") in kb.scene_types
                                   else None)
     guess = castmod.infer_scene_type(world, kb, override)
     stype = kb.scene_types[guess.name]
-    brief_text = act.brief or (existing.get("brief", "") if existing else "")
+    brief_text = cfg.brief or (existing.get("brief", "") if existing else "")
     brief = castmod.read_brief(brief_text, kb, stype)
-    roles_opt = castmod.parse_roles(act.roles)
+    roles_opt = castmod.parse_roles(cfg.roles)
 
     # the user's avatar
     plan = None
@@ -163,11 +165,11 @@ def run(work_dir: Path, cfg: ModelConfig, act: ActivityConfig | None = None, see
 
     # the cast: fixed when extending; else the built-in reasoner's or the model's first answer
     rng = random.Random(f"vgact-cast:{seed}")
-    n = act.characters or None
+    n = cfg.characters or None
     cast = None
     if existing is not None:
         cast = castmod.cast_from_activity(world, kb, stype, existing)
-    elif cfg.backend == "builtin":
+    elif model_cfg.backend == "builtin":
         seats = sorted({(s["reference"], s["pose"]) for s in plan.states.values()}) if plan is not None else []
         cast = castmod.build_cast(world, kb, stype, brief, n, roles_opt, rng, user_role, seats)
     estimate = None
@@ -181,7 +183,7 @@ def run(work_dir: Path, cfg: ModelConfig, act: ActivityConfig | None = None, see
     fixed = plan.states if plan is not None else {}
     reasoner = None
     if cast is not None:
-        reasoner = Reasoner(world, kb, cast, stype, seed, brief.boosted, act.max_change_share,
+        reasoner = Reasoner(world, kb, cast, stype, seed, brief.boosted, cfg.max_change_share,
                             user_states=fixed, guess=guess)
     images = []
     if views is not None and want_views:
@@ -191,8 +193,8 @@ def run(work_dir: Path, cfg: ModelConfig, act: ActivityConfig | None = None, see
 
     thoughts = []
     new_keyframes: list[dict] = []
-    with llm.connect(cfg, work, STAGE, seed=seed) as model:
-        for k, chunk in enumerate(_chunks(indices, act.keyframes_per_query)):
+    with llm.connect(model_cfg, work, STAGE, seed=seed) as model:
+        for k, chunk in enumerate(_chunks(indices, cfg.keyframes_per_query)):
             q = task.Query(chunk, history, characters, first=(k == 0 and existing is None), n_characters=n,
                            roles=roles_opt, user_id=user_id, user_role=user_role, fixed=fixed, brief=brief_text)
 
@@ -204,9 +206,9 @@ def run(work_dir: Path, cfg: ModelConfig, act: ActivityConfig | None = None, see
                         "characters": [{"id": c["id"], "role": c["role"], "party": c.get("party")}
                                        for c in (characters or [])], "keyframes": kfs}
 
-            shown = images if (act.views == "every" or (act.views == "first" and k == 0)) else []
+            shown = images if (cfg.views == "every" or (cfg.views == "first" and k == 0)) else []
             t = task.build(world, graph, guess, stype.description, q, shown, solve if reasoner else None, estimate,
-                           act.history)
+                           cfg.history)
             answer = model.ask(t).data
             if characters is None:
                 characters = [{k2: v for k2, v in (("id", c["id"]), ("role", c["role"]), ("party", c.get("party")))
@@ -240,13 +242,11 @@ def run(work_dir: Path, cfg: ModelConfig, act: ActivityConfig | None = None, see
     io.write_json(work.activity_json, out, "activity")
     inputs = [work.scene_json, work.areas_json, work.scene_graph_json]
     if views is not None and want_views:
-        inputs += [work.views_json] + ([i.path for i in images] if cfg.images else [])
+        inputs += [work.views_json] + ([i.path for i in images] if model_cfg.images else [])
     if user is not None:
         inputs.append(Path(user))
-    record = {"model": cfg.resolved(), "activity": dataclasses.asdict(act), "extend": extend,
-              "user": str(user) if user is not None else None, "knowledge": list(kb.sources)}
-    work.record(STAGE, record, seed, inputs, [work.activity_json])
-    return work.activity_json
+    work.ledger.record(STAGE, cfg, ctx, inputs, [work.activity_json], details={"knowledge": list(kb.sources)})
+    return [work.activity_json]
 
 
 def changed_share(data: dict) -> float:

@@ -28,17 +28,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import config as cfgmod
 from .. import io
 from ..errors import BadInput, RenderError
 from ..scene import Scene, load_scene
 from ..workdir import Workdir
+from . import Context
 
 STAGE = "animate"
 CROWD = 12  # with more characters, the pictures tag them by number only (the clips are in animation.json)
 
 
-@cfgmod.register("animate")
 @dataclass(frozen=True)
 class AnimateConfig:
     """Settings of animate: timing, the walk grid, the pictures."""
@@ -307,11 +306,11 @@ def animation_json(timelines, keyframes, duration, cfg: AnimateConfig, table, ma
     }
 
 
-def run(work_dir: Path, cfg: AnimateConfig, force: bool = False, timings: dict | None = None) -> list[Path]:
+def run(work_dir: Path, cfg: AnimateConfig, ctx: Context) -> list[Path]:
     """Animate the placed activity; write animation.json, frames/, preview.mp4, animation.glb.
 
-    ``timings``, when given, receives the seconds each phase took (paths, frames, video, glb);
-    they stay out of animation.json so that the same inputs give the same bytes.
+    The seconds each phase took (paths, frames, video, glb) go into the ledger entry's details,
+    not into animation.json, so that the same inputs give the same bytes.
     """
     from ..animation import clips as clipmod
     from ..animation import mannequin as mq
@@ -320,7 +319,7 @@ def run(work_dir: Path, cfg: AnimateConfig, force: bool = False, timings: dict |
     work.require(work.scene_json)
     activity = work.read(work.activity_json, "activity")
     placement = work.read(work.placement_json, "placement")
-    work.guard_edits(STAGE, force)
+    work.guard_edits(STAGE, ctx.force)
     scene = load_scene(work.scene_json)
     table = clipmod.load(cfg.clips or None)
     chars, per = key_states(work, scene, activity, placement, table)
@@ -381,10 +380,10 @@ def run(work_dir: Path, cfg: AnimateConfig, force: bool = False, timings: dict |
         written.append(work.preview_mp4)
     if glb is not None:
         written.append(work.animation_glb)
-    work.record(STAGE, cfgmod.as_dict(cfg), None, [work.scene_json, work.activity_json, work.placement_json], written)
-    if timings is not None:
-        timings.update({"paths": round(t_paths, 3), "frames": round(t2 - t1, 3), "video": round(t3 - t2, 3),
-                        "glb": round(t4 - t3, 3)})
+    phases = {"paths": round(t_paths, 3), "frames": round(t2 - t1, 3), "video": round(t3 - t2, 3),
+              "glb": round(t4 - t3, 3)}
+    work.ledger.record(STAGE, cfg, ctx, [work.scene_json, work.activity_json, work.placement_json], written,
+                       details={"phases": phases})
     n_walks = sum(1 for tl in timelines for s in tl.segments if s.move == "walk")
     _log(f"animate: {len(timelines)} characters, {len(keyframes)} keyframes, {duration:.1f} s, {n_walks} walks "
          f"(paths {t_paths:.1f} s, frames {t2 - t1:.1f} s, video {t3 - t2:.1f} s, glb {t4 - t3:.1f} s)")

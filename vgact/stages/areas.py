@@ -20,17 +20,16 @@ import numpy as np
 from scipy.cluster.hierarchy import fcluster, linkage
 from scipy.spatial.distance import squareform
 
-from .. import config as cfgmod
 from .. import io
 from ..errors import BadInput
 from ..scene import Scene, load_scene
 from ..views.visibility import pair_visibility
 from ..workdir import Workdir
+from . import Context
 
 _FAR = 1e6  # stands for "never in one area" in the linkage's distance matrix
 
 
-@cfgmod.register("areas")
 @dataclass(frozen=True)
 class AreasConfig:
     """Settings of the areas stage."""
@@ -178,13 +177,16 @@ def _copy_file(src: Path, dest: Path) -> None:
     os.replace(tmp, dest)
 
 
-def run(scene_path: Path, work_dir: Path, cfg: AreasConfig, force: bool = False) -> list[Path]:
-    """Load and check the scene, compute areas, write WORK/scene.json and WORK/areas.json."""
-    scene = load_scene(scene_path)
+def run(work_dir: Path, cfg: AreasConfig, ctx: Context) -> list[Path]:
+    """Load and check the scene ``ctx.options["scene"]``, compute areas, write WORK/scene.json and
+    WORK/areas.json."""
+    if "scene" not in ctx.options:
+        raise BadInput("areas: no scene given — run 'vgact areas SCENE -o WORK'")
+    scene = load_scene(Path(ctx.options["scene"]))
     work = Workdir(work_dir)
     if work.root.exists() and not work.root.is_dir():
         raise BadInput(f"{work.root}: exists and is not a folder — choose another -o")
-    work.guard_edits("areas", force)
+    work.guard_edits("areas", ctx.force)
     areas = compute_areas(scene, cfg)
     data, copies = _normalised_scene(scene, work)
     for src, dest in copies:
@@ -192,5 +194,5 @@ def run(scene_path: Path, work_dir: Path, cfg: AreasConfig, force: bool = False)
     if scene.path.resolve() != work.scene_json.resolve():
         io.write_json(work.scene_json, data, "scene")
     io.write_json(work.areas_json, areas, "areas")
-    work.record("areas", cfgmod.as_dict(cfg), None, [scene.path], [work.scene_json, work.areas_json])
+    work.ledger.record("areas", cfg, ctx, [scene.path], [work.scene_json, work.areas_json])
     return [work.scene_json, work.areas_json]

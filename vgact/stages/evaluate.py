@@ -17,9 +17,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .. import __version__, io
-from .. import config as cfgmod
 from ..errors import BadInput, VgactError
 from ..workdir import Workdir
+from . import STAGES, Context
 
 STAGE = "evaluate"
 
@@ -46,10 +46,10 @@ SUMMARY: tuple[tuple[str, str], ...] = (
     ("cost.wall_s", "low"),
     ("cost.total_tokens", "low"),
 )
-SECTIONS = ("views", "scene_graph", "activity", "placement", "animation", "cost")
+SECTIONS = tuple(s.report for s in STAGES if s.report) + ("cost",)
+"""report.json's sections: one per stage that the table gives a report section, then the cost."""
 
 
-@cfgmod.register("evaluate")
 @dataclass(frozen=True)
 class EvaluateConfig:
     """Tolerances of the scores (see the README, "vgact evaluate")."""
@@ -111,7 +111,9 @@ def summary(sections: dict) -> dict:
 
 def evaluate(work_dir: Path, cfg: EvaluateConfig | None = None, previous: dict | None = None) -> tuple[dict, list[Path]]:
     """Score the run in ``work_dir``: (report.json's content, the artifacts read)."""
-    from ..evaluation import Run, activity, animation, cost, graph, placement, views
+    import importlib
+
+    from ..evaluation import Run, cost
 
     cfg = cfg or EvaluateConfig()
     t0 = time.perf_counter()
@@ -121,13 +123,7 @@ def evaluate(work_dir: Path, cfg: EvaluateConfig | None = None, previous: dict |
     run = Run(work)
     if not run.has("scene.json"):
         work.require(work.scene_json)  # nothing to score without the scene: say which command makes it
-    sections = {
-        "views": _section(views.score, run, cfg),
-        "scene_graph": _section(graph.score, run, cfg),
-        "activity": _section(activity.score, run, cfg),
-        "placement": _section(placement.score, run, cfg),
-        "animation": _section(animation.score, run, cfg),
-    }
+    sections = {s.report: _section(importlib.import_module(s.scorer).score, run, cfg) for s in STAGES if s.report}
     sections["cost"] = _section(cost.score, run, cfg, previous=previous, own_s=time.perf_counter() - t0)
     scene = run.maybe("scene.json") or {}
     report = {"schema": "vgact.report/1", "scene": scene.get("name"), "vgact_version": __version__,
@@ -172,19 +168,21 @@ def table(report: dict):
     return t
 
 
-def print_table(report: dict) -> None:
-    """The table on stderr (stdout stays the list of written paths)."""
+def rendered_table(report: dict) -> str:
+    """The table as text for stderr (in colour when stderr is a terminal)."""
     from rich.console import Console
 
-    Console(stderr=True).print(table(report))
+    console = Console(stderr=True)
+    with console.capture() as cap:
+        console.print(table(report))
+    return cap.get().rstrip("\n")
 
 
-def run(work_dir: Path, cfg: EvaluateConfig | None = None, force: bool = False, quiet: bool = False) -> Path:
-    """Score the run in ``work_dir``; write report.json and evaluate.config.json; return the report's path."""
-    cfg = cfg or EvaluateConfig()
+def run(work_dir: Path, cfg: EvaluateConfig, ctx: Context) -> list[Path]:
+    """Score the run in ``work_dir``; write report.json and its ledger entry; log the table."""
     work = Workdir(work_dir)
     if work.root.is_dir():
-        work.guard_edits(STAGE, force)
+        work.guard_edits(STAGE, ctx.force)
     previous = None
     if work.report_json.exists():
         try:
@@ -193,10 +191,9 @@ def run(work_dir: Path, cfg: EvaluateConfig | None = None, force: bool = False, 
             previous = None
     report, inputs = evaluate(work.root, cfg, previous)
     io.write_json(work.report_json, report, "report")
-    work.record(STAGE, {"evaluate": cfgmod.as_dict(cfg)}, None, inputs, [work.report_json])
-    if not quiet:
-        print_table(report)
-        for w in report["warnings"]:
-            print(f"warning: {w}", file=sys.stderr)
-    return work.report_json
+    work.ledger.record(STAGE, cfg, ctx, inputs, [work.report_json])
+    ctx.log(rendered_table(report))
+    for w in report["warnings"]:
+        ctx.log(f"warning: {w}")
+    return [work.report_json]
 

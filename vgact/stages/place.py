@@ -16,10 +16,9 @@ import sys
 import time
 from pathlib import Path
 
-from .. import config as cfgmod
 from .. import io
 from ..errors import BadInput
-from ..llm.config import ModelConfig
+from ..llm.config import with_model
 from ..placement import agent, constraints, output, plan
 from ..placement import knowledge as kb
 from ..placement.config import PlaceConfig
@@ -29,6 +28,7 @@ from ..placement.site import Site
 from ..placement.solve import place_keyframe
 from ..scene import load_scene
 from ..workdir import Workdir
+from . import Context
 
 __all__ = ["PlaceConfig", "run"]
 
@@ -58,14 +58,13 @@ def _avatar(cfg: PlaceConfig, activity: dict) -> Avatar | None:
 
 def _kept_before(work: Workdir, cons_rel: str) -> bool:
     """Whether the last run used a hand-edited constraints.json (kept until --force rebuilds it)."""
-    rec_path = work.stage_config(STAGE)
-    if not rec_path.exists() or not work.constraints_json.exists():
+    if not work.constraints_json.exists():
         return False
     try:
-        rec = io.read_json(rec_path, "stage_config")
+        rec = work.ledger.entry(STAGE)
     except BadInput:
         return False
-    return cons_rel in rec["inputs"]
+    return rec is not None and cons_rel in rec["inputs"]
 
 
 def _spots(activity: dict, site: Site) -> dict:
@@ -82,13 +81,14 @@ def _constraints(work: Workdir, cfg: PlaceConfig, activity: dict, site: Site, kn
     return constraints.build(activity, knowledge, sets, _spots(activity, site), avatar, meta)
 
 
-def run(work_dir: Path, cfg: PlaceConfig, seed: int = 0, force: bool = False,
-        model: ModelConfig | None = None) -> list[Path]:
+def run(work_dir: Path, cfg: PlaceConfig, ctx: Context) -> list[Path]:
     """Place every character of every keyframe; write constraints.json, placement.json and the plans."""
+    ctx = with_model(ctx)
+    model, seed, force = ctx.model, ctx.seed, ctx.force
     work = Workdir(work_dir)
     activity = work.read(work.activity_json, "activity")
     scene = load_scene(work.require(work.scene_json), check_meshes=False)
-    edited = work.edited_outputs(STAGE)
+    edited = work.ledger.edited_outputs(STAGE)
     cons_rel = work.rel(work.constraints_json)
     reuse = not force and (cons_rel in edited or _kept_before(work, cons_rel))
     others = [e for e in edited if e != cons_rel]
@@ -155,8 +155,5 @@ def run(work_dir: Path, cfg: PlaceConfig, seed: int = 0, force: bool = False,
     _log(f"place: {n_chars} character placements over {len(entries)} keyframes in {elapsed:.2f} s; "
          f"{n_sat}/{n_rows} constraints satisfied (C < {cfg.satisfied:g})")
     inputs = [work.activity_json, work.scene_json] + ([work.constraints_json] if reuse else [])
-    recorded = {"place": cfgmod.as_dict(cfg)}
-    if model is not None:
-        recorded["model"] = model.resolved()
-    work.record(STAGE, recorded, seed, inputs, written)
+    work.ledger.record(STAGE, cfg, ctx, inputs, written)
     return written

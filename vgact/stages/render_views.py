@@ -24,7 +24,6 @@ import numpy as np
 import trimesh
 from scipy import ndimage
 
-from .. import config as cfgmod
 from .. import floorplan, io
 from ..errors import BadInput
 from ..views.marks import MarkFilters, draw_som, view_marks
@@ -32,11 +31,11 @@ from ..views.render import Intrinsics, SceneRenderer, look_pose
 from ..scene import Scene, load_scene
 from ..views.selection import connect, greedy_cover, view_graph
 from ..workdir import Workdir
+from . import Context
 
 N_SAMPLES = 256  # surface samples per object for the out-of-view and occlusion shares
 
 
-@cfgmod.register("render")
 @dataclass(frozen=True)
 class RenderConfig:
     """Settings of render-views (mark filters are the paper's defaults)."""
@@ -67,9 +66,9 @@ class RenderConfig:
 
     def check(self):
         if self.width < 16 or self.height < 16:
-            raise BadInput("[render] width and height must be at least 16 pixels")
+            raise BadInput("[render_views] width and height must be at least 16 pixels")
         if not 0.1 < self.yfov < 3.0:
-            raise BadInput("[render] yfov must be between 0.1 and 3.0 radians")
+            raise BadInput("[render_views] yfov must be between 0.1 and 3.0 radians")
         if self.candidates < 0:
             raise BadInput("--candidates must be >= 0 (0 = automatic)")
 
@@ -92,7 +91,7 @@ def camera_positions(scene: Scene, cfg: RenderConfig, rng: np.random.Generator,
     parts = [p for p in parts if len(p) * grid.resolution ** 2 >= 0.25]
     if not parts:
         raise BadInput(f"{scene.path}: no free floor at least {cfg.clearance} m from obstacles — "
-                       "add a floor or rooms to the scene, or lower [render] clearance")
+                       "add a floor or rooms to the scene, or lower [render_views] clearance")
     areas = np.array([len(p) * grid.resolution ** 2 for p in parts])
     if cfg.candidates > 0:
         # exactly cfg.candidates: shares by area, remainders to the largest fractions
@@ -217,12 +216,12 @@ def _progress():
                     console=Console(stderr=True), transient=True, disable=not sys.stderr.isatty())
 
 
-def run(work_dir: Path, cfg: RenderConfig, seed: int = 0, force: bool = False) -> list[Path]:
+def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
     """Render candidates, select views, write views.json and views/*.png; return the paths."""
     work = Workdir(work_dir)
     work.require(work.scene_json)
     areas = work.read(work.areas_json, "areas")
-    work.guard_edits("render-views", force)
+    work.guard_edits("render-views", ctx.force)
     scene = load_scene(work.scene_json)
     if not scene.objects:
         raise BadInput(f"{work.scene_json}: $.objects: the scene has no objects — nothing to render")
@@ -232,7 +231,7 @@ def run(work_dir: Path, cfg: RenderConfig, seed: int = 0, force: bool = False) -
             if name not in known:
                 raise BadInput(f"{work.areas_json}: $.areas.{area}: {name} is not in scene.json — rerun 'vgact areas'")
 
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(ctx.seed)
     intr = Intrinsics(cfg.width, cfg.height, cfg.yfov)
     area_of = {n: a for a, body in areas["areas"].items() for n in body["objects"]}
     grid = floorplan.build(scene)
@@ -275,7 +274,7 @@ def run(work_dir: Path, cfg: RenderConfig, seed: int = 0, force: bool = False) -
 
         if not any(cover):
             raise BadInput(f"{work.root}: no candidate view shows any object past the mark filters — "
-                           "check [render] eye_height, pitch and yfov, or lower min_mark_share")
+                           "check [render_views] eye_height, pitch and yfov, or lower min_mark_share")
         chosen = greedy_cover(cover)
         chosen += connect(chosen, cover, cfg.min_shared)
         g = view_graph(chosen, cover, cfg.min_shared)
@@ -327,5 +326,5 @@ def run(work_dir: Path, cfg: RenderConfig, seed: int = 0, force: bool = False) -
                 shutil.rmtree(tmp, ignore_errors=True)
     io.write_json(work.views_json, views, "views")
     outputs = [work.views_json] + sorted(work.views_dir.glob("*.png"))
-    work.record("render-views", cfgmod.as_dict(cfg), seed, [work.scene_json, work.areas_json], outputs)
+    work.ledger.record("render-views", cfg, ctx, [work.scene_json, work.areas_json], outputs)
     return [work.views_json] + sorted(work.views_dir.glob("som_*.png"))

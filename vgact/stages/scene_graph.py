@@ -2,23 +2,21 @@
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
 import networkx as nx
 
-from .. import config as cfgmod
 from .. import io, llm
 from ..errors import BadInput
-from ..llm.config import ModelConfig
+from ..llm.config import with_model
 from ..scenegraph.layout import Layout, _object_geometry, _pair, assemble, build_task, floor_grid, mst_edges
 from ..workdir import Workdir
+from . import Context
 
 STAGE = "scene-graph"
 
 
-@cfgmod.register("scene_graph")
 @dataclass(frozen=True)
 class SceneGraphConfig:
     """How areas that no view connects are joined."""
@@ -33,14 +31,14 @@ class SceneGraphConfig:
 
 
 
-def run(work_dir: Path, cfg: ModelConfig, seed: int | None = None, force: bool = False,
-        graph: SceneGraphConfig | None = None) -> Path:
+def run(work_dir: Path, cfg: SceneGraphConfig, ctx: Context) -> list[Path]:
     """Ask Task I (built-in reasoner or MLLM), join what stays apart, write scene_graph.json."""
-    graph = graph or SceneGraphConfig()
+    ctx = with_model(ctx)
+    model_cfg = ctx.model
     work = Workdir(work_dir)
     areas_json = work.read(work.areas_json, "areas")
     views_json = work.read(work.views_json, "views")
-    work.guard_edits(STAGE, force)
+    work.guard_edits(STAGE, ctx.force)
     layout = Layout.from_artifacts(areas_json, views_json)
     positions, boxes, scene = _object_geometry(work, areas_json, layout)
     scene_objects = set(positions) if scene is not None else None
@@ -49,19 +47,18 @@ def run(work_dir: Path, cfg: ModelConfig, seed: int | None = None, force: bool =
         raise BadInput(f"{work.views_json}: view marks name {stray[0]}, which no area of areas.json holds — "
                        "rerun 'vgact render-views' after 'vgact areas'")
     task = build_task(work, areas_json, views_json, layout, scene_objects)
-    with llm.connect(cfg, work, STAGE, seed=seed) as model:
+    with llm.connect(model_cfg, work, STAGE, seed=ctx.seed) as model:
         answer = model.ask(task)
     view_edges = [_pair(e["a"], e["b"]) for e in answer.data["edges"]]
     g = nx.Graph(view_edges)
     g.add_nodes_from(layout.areas)
     apart = nx.number_connected_components(g) > 1
-    floor = floor_grid(scene, graph.grid_resolution) if scene is not None and apart else None
+    floor = floor_grid(scene, cfg.grid_resolution) if scene is not None and apart else None
     mst = mst_edges(layout, view_edges, positions, boxes, floor) if apart else []
     out = assemble(layout, answer.data, mst)
     io.write_json(work.scene_graph_json, out, "scene_graph")
     inputs = [work.areas_json, work.views_json] + ([work.scene_json] if work.scene_json.exists() else [])
-    if cfg.backend == "openai" and cfg.images:
+    if model_cfg.backend == "openai" and model_cfg.images:
         inputs += [i.path for i in task.images]
-    work.record(STAGE, {"model": cfg.resolved(), "scene_graph": dataclasses.asdict(graph)}, seed, inputs,
-                [work.scene_graph_json])
-    return work.scene_graph_json
+    work.ledger.record(STAGE, cfg, ctx, inputs, [work.scene_graph_json])
+    return [work.scene_graph_json]
