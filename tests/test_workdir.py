@@ -74,12 +74,12 @@ def test_status_stale_edited_and_not_run(tmp_path):
     w.guard_edits("render-views", force=True)
     io.write_json(w.areas_json, {"schema": "vgact.areas/1", "areas": {"area_0": {"objects": []}}})
     st = w.ledger.status("render-views")
-    assert st.state == "stale" and st.reasons == ("areas.json changed",) and not st.fresh
-    assert st.line() == "render-views  stale (areas.json changed)"
+    assert st.state == "stale" and st.reasons == ("areas.json changed", "views.json edited by hand") and not st.fresh
+    assert st.line() == "render-views  stale (areas.json changed; views.json edited by hand)"
     assert w.ledger.stale_inputs(w.views_json) == [
         f"views.json is older than areas.json (changed since) — rerun 'vgact render-views {tmp_path}'"]
     w.areas_json.unlink()
-    assert w.ledger.status("render-views").reasons == ("areas.json is gone",)
+    assert w.ledger.status("render-views").reasons == ("areas.json is gone", "views.json edited by hand")
 
 
 def test_invalid_ledger_is_one_line_and_replaced_on_record(tmp_path):

@@ -432,12 +432,3 @@ def posed_triangles(bodies: list[tuple[Mannequin, Pose]]) -> tuple[np.ndarray, n
         tris.append(np.einsum("cab,nb->cna", t, local).reshape(-1, 3))
         cols.append(np.concatenate([m.face_rgb[j] for m, _ in bodies]))
     return np.concatenate(tris).reshape(-1, 3, 3), np.concatenate(cols)
-
-
-def posed_mesh(bodies: list[tuple[Mannequin, Pose]]) -> trimesh.Trimesh | None:
-    """All posed bodies as one coloured mesh (for looking at; the renderer uses posed_triangles)."""
-    if not bodies:
-        return None
-    tris, cols = posed_triangles(bodies)
-    rgba = np.c_[(cols * 255).astype(np.uint8), np.full(len(cols), 255, np.uint8)]
-    return trimesh.Trimesh(tris.reshape(-1, 3), np.arange(3 * len(tris)).reshape(-1, 3), face_colors=rgba, process=False)

@@ -23,7 +23,7 @@ from scipy.spatial import cKDTree
 
 from .anneal import AnnealStats, anneal, initial_state, pin
 from .constraints import Avatar
-from .problem import STAND, Problem, State, collisions, compile_keyframe, detail, group_costs
+from .problem import STAND, Problem, State, collisions, compile_keyframe, detail
 from .site import Site
 
 
@@ -241,8 +241,3 @@ def _warnings(spec: dict, P: Problem, s: State, scores: dict, threshold: float) 
     for i, v in hit.items():
         out.append(f"keyframe {k}: {P.chars[i]} overlaps a fixed obstacle (the avatar) by {(v - 0.5) * 0.1:.2f} m")
     return out
-
-
-def group_cost_table(P: Problem, s: State) -> np.ndarray:
-    """C(G) per group of ``P`` at state ``s``."""
-    return group_costs(P, s)
