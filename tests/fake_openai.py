@@ -40,6 +40,10 @@ class Scripted:
     content: str | None = None
     usage: dict | None = None
     finish_reason: str = "stop"
+    echo: bool = False
+    """Put the request's headers into the error body (a server that echoes what it got)."""
+    trickle: float = 0.0
+    """Send the body one byte every ``trickle`` seconds (a server that keeps a request alive)."""
 
 
 def reply(content: Any, usage: dict | None = None, finish_reason: str = "stop") -> Scripted:
@@ -62,6 +66,17 @@ def hang(seconds: float, then: Scripted | None = None) -> Scripted:
     """Wait ``seconds`` before answering (past the client's read timeout), then answer ``then``."""
     s = then or reply("{}")
     return Scripted(s.status, s.body, s.headers, seconds, s.content, s.usage, s.finish_reason)
+
+
+def echo_headers(status: int = 401) -> Scripted:
+    """An error whose body repeats the request's headers, Authorization included."""
+    return Scripted(status, None, {}, 0.0, None, None, "stop", echo=True)
+
+
+def trickle(interval: float, then: Scripted | None = None) -> Scripted:
+    """Answer ``then`` (a good reply by default) one byte every ``interval`` seconds."""
+    s = then or reply("{}")
+    return Scripted(s.status, s.body, s.headers, s.delay, s.content, s.usage, s.finish_reason, trickle=interval)
 
 
 def _completion(text: str, usage: dict | None, finish_reason: str = "stop", model: str = "fake") -> dict:
@@ -171,15 +186,21 @@ class FakeOpenAI:
                 s = server._next(body)
                 if s.delay and server._stopping.wait(s.delay):
                     return
+                if s.echo:
+                    echoed = "; ".join(f"{k}: {v}" for k, v in self.headers.items())
+                    self._json(s.status, {"error": {"message": f"rejected request with headers {echoed}",
+                                                    "headers": dict(self.headers.items())}})
+                    return
                 if s.status == 200 and s.body is None:
                     if body.get("stream"):
                         self._stream(s.content or "", s.usage, body.get("model", "fake"))
                         return
-                    self._json(200, _completion(s.content or "", s.usage, s.finish_reason, body.get("model", "fake")), s.headers)
+                    self._json(200, _completion(s.content or "", s.usage, s.finish_reason, body.get("model", "fake")), s.headers,
+                               s.trickle)
                     return
                 self._json(s.status, s.body, s.headers)
 
-            def _json(self, status, payload, headers=None):
+            def _json(self, status, payload, headers=None, trickle=0.0):
                 data = json.dumps(payload).encode()
                 try:
                     self.send_response(status)
@@ -188,7 +209,13 @@ class FakeOpenAI:
                     for k, v in (headers or {}).items():
                         self.send_header(k, v)
                     self.end_headers()
-                    self.wfile.write(data)
+                    if not trickle:
+                        self.wfile.write(data)
+                    for i in range(len(data) if trickle else 0):
+                        if server._stopping.wait(trickle):
+                            return
+                        self.wfile.write(data[i:i + 1])
+                        self.wfile.flush()
                 except (BrokenPipeError, ConnectionResetError):
                     pass  # the client gave up (a timeout test)
 

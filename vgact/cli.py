@@ -28,14 +28,17 @@ app.add_typer(import_app, name="import")
 
 
 def user_errors(fn):
-    """Turn VgactError into one line on stderr and exit status 2."""
+    """Turn VgactError (and environment faults: a full disk, a read-only folder) into one line on
+    stderr and exit status 2; secrets are redacted from the line."""
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
+        from .secrets import redact
+
         try:
             return fn(*args, **kwargs)
         except VgactError as e:
-            typer.echo(f"error: {e}", err=True)
+            typer.echo(f"error: {redact(str(e))}", err=True)
             raise typer.Exit(e.exit_code) from None
 
     return wrapper

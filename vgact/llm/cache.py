@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from .. import io
+from ..secrets import redact_data
 from .errors import CacheMiss
 
 ENTRY_SCHEMA = "vgact.llm_cache/1"
@@ -75,5 +76,5 @@ class Cache:
         """Store ``response`` under ``key`` (in modes use and refresh); return its file."""
         if self.mode not in ("use", "refresh"):
             return None
-        entry = {"schema": ENTRY_SCHEMA, "key": key, "request": request, "response": response}
+        entry = redact_data({"schema": ENTRY_SCHEMA, "key": key, "request": request, "response": response})
         return io.write_json(self.path(key), entry, "llm_cache")

@@ -1,6 +1,8 @@
 """One HTTP client for any OpenAI-compatible chat-completions endpoint (httpx).
 
-Explicit connect/read timeouts; retries with exponential backoff and jitter on 429, 5xx,
+Explicit connect/read timeouts and an overall deadline per request (connect and every byte of the
+answer: a server that trickles bytes is cut off) and per stage (all requests, retries and waits);
+retries with exponential backoff and jitter on 429, 5xx,
 connection errors and timeouts, honouring Retry-After (and OpenAI's retry-after-ms); after the
 last try a one-line error that names the endpoint and the status. The key is read from the
 environment when the first request is sent, only ever put in the request header, and never
@@ -21,6 +23,7 @@ from urllib.parse import urlsplit, urlunsplit
 
 import httpx
 
+from ..secrets import redact, remember
 from .config import OPENAI_URL, ModelConfig
 from .errors import ImagesRefused, ModelUnavailable
 from .prompts import has_images
@@ -38,8 +41,8 @@ def redact_url(url: str) -> str:
 
 
 def log(msg: str) -> None:
-    """A progress line on stderr (stdout stays the list of written paths)."""
-    print(msg, file=sys.stderr, flush=True)
+    """A progress line on stderr (stdout stays the list of written paths), secrets redacted."""
+    print(redact(msg), file=sys.stderr, flush=True)
 
 
 @dataclass
@@ -75,12 +78,13 @@ def retry_after(headers: httpx.Headers) -> float | None:
     return max(0.0, when.timestamp() - time.time())
 
 
-def _error_text(r: httpx.Response) -> str:
-    """The server's error message in one short line."""
+def _error_text(content: bytes) -> str:
+    """The server's error message in one short line, with anything it echoed of the key removed."""
+    raw = content.decode("utf-8", errors="replace")
     try:
-        body = r.json()
+        body = json.loads(raw)
     except ValueError:
-        text = r.text
+        text = raw
     else:
         err = body.get("error") if isinstance(body, dict) else None
         if isinstance(err, dict):
@@ -89,8 +93,29 @@ def _error_text(r: httpx.Response) -> str:
             text = str(err)
         else:
             text = json.dumps(body)[:300]
-    text = " ".join(text.split())
+    text = redact(" ".join(text.split()))
     return text[:300] + ("..." if len(text) > 300 else "")
+
+
+class DeadlinePassed(Exception):
+    """A request ran past its overall deadline (a server trickling bytes, or one that hangs)."""
+
+
+MAX_RESPONSE_BYTES = 64 << 20  # far above any chat completion; a runaway stream stops here
+
+
+def read_before(r: httpx.Response, deadline: float) -> bytes:
+    """The response body, read chunk by chunk; DeadlinePassed once ``deadline`` (monotonic) is past."""
+    buf = bytearray()
+    for chunk in r.iter_bytes():
+        buf += chunk
+        if time.monotonic() > deadline:
+            raise DeadlinePassed()
+        if len(buf) > MAX_RESPONSE_BYTES:
+            raise ValueError(f"the answer is larger than {MAX_RESPONSE_BYTES >> 20} MiB")
+    if time.monotonic() > deadline:
+        raise DeadlinePassed()
+    return bytes(buf)
 
 
 def assemble_stream(lines: Iterable[str]) -> dict:
@@ -162,6 +187,8 @@ class ChatClient:
         self._http: httpx.Client | None = None
         self._auth: dict[str, str] | None = None
         self._rng = random.Random()
+        self._stage_t0: float | None = None
+        """When this stage's first request went out (the stage deadline counts from there)."""
         self.format_level = 0
         """How far response_format was stepped down after refusals (see :meth:`_step_down`);
         kept for the session, so later requests do not ask again."""
@@ -169,7 +196,9 @@ class ChatClient:
     def _headers(self) -> dict[str, str]:
         # Read at first use, never at import or config time; kept only in this header dict.
         if self._auth is None:
-            key = next((os.environ[v] for v in self.cfg.key_variables() if os.environ.get(v)), None)
+            found = next((v for v in self.cfg.key_variables() if os.environ.get(v)), None)
+            key = os.environ[found] if found else None
+            remember(key, found)
             if key is None and self.base_url.rstrip("/") == OPENAI_URL:
                 raise ModelUnavailable(f"no API key for {self.shown_url}: set {' or '.join(self.cfg.key_variables())} "
                                        "(the key is read from the environment, never from a file)")
@@ -190,20 +219,40 @@ class ChatClient:
             self._http.close()
             self._http = None
 
-    def _post(self, body: dict) -> tuple[httpx.Response, dict | None]:
-        """One try: the response, and the parsed completion when it succeeded."""
+    def _post(self, body: dict, deadline: float) -> tuple[httpx.Response, bytes, dict | None]:
+        """One try: the response, its body, and the parsed completion when it succeeded.
+
+        Every read waits at most until ``deadline``, and the body is read in chunks against it,
+        so neither a silent server nor one that trickles a byte at a time outlives the deadline.
+        """
         http = self._client()
         headers = {**self._headers(), "Accept": "application/json"}
-        if body.get("stream"):
-            with http.stream("POST", self.url, json=body, headers=headers) as r:
-                if r.status_code != 200:
-                    r.read()
-                    return r, None
-                return r, assemble_stream(r.iter_lines())
-        r = http.post(self.url, json=body, headers=headers)
+        c, left = self.cfg, max(0.01, deadline - time.monotonic())
+        timeout = httpx.Timeout(connect=min(c.connect_timeout, left), read=min(c.read_timeout, left),
+                                write=min(c.read_timeout, left), pool=min(c.connect_timeout, left))
+        with http.stream("POST", self.url, json=body, headers=headers, timeout=timeout) as r:
+            content = read_before(r, deadline)
         if r.status_code != 200:
-            return r, None
-        return r, r.json()
+            return r, content, None
+        text = content.decode("utf-8")
+        if body.get("stream"):
+            return r, content, assemble_stream(text.splitlines())
+        parsed = json.loads(text)
+        if not isinstance(parsed, dict):
+            raise ValueError("the answer is not a JSON object")
+        return r, content, parsed
+
+    def _deadline(self) -> float:
+        """When the next try must be done: the request deadline, or the stage's if sooner."""
+        if self._stage_t0 is None:
+            self._stage_t0 = time.monotonic()
+        now = time.monotonic()
+        spent = now - self._stage_t0
+        if spent >= self.cfg.stage_deadline:
+            raise ModelUnavailable(f"the model requests of this stage passed [model] stage_deadline "
+                                   f"({self.cfg.stage_deadline:g} s) after {spent:.1f} s — raise it, or check the "
+                                   f"server at {self.shown_url}")
+        return now + min(self.cfg.request_deadline, self.cfg.stage_deadline - spent)
 
     def complete(self, body: dict) -> Completion:
         """Send ``body``; retry what is worth retrying; raise ModelUnavailable when out of tries."""
@@ -217,20 +266,28 @@ class ChatClient:
             t0 = time.monotonic()
             wait: float | None = None
             status: int | None = None
+            deadline = self._deadline()
             try:
-                r, parsed = self._post(body)
+                r, content, parsed = self._post(body, deadline)
+            except DeadlinePassed:
+                problem = (f"ran past its deadline ({deadline - t0:.3g} s, [model] request_deadline / "
+                           f"stage_deadline) after {time.monotonic() - t0:.1f} s")
             except httpx.TimeoutException as e:
-                problem = f"timed out ({type(e).__name__}; connect {cfg.connect_timeout:g} s, read {cfg.read_timeout:g} s)"
+                if time.monotonic() >= deadline - 0.02:
+                    problem = (f"ran past its deadline ({deadline - t0:.3g} s, [model] request_deadline / "
+                               f"stage_deadline) after {time.monotonic() - t0:.1f} s")
+                else:
+                    problem = f"timed out ({type(e).__name__}; connect {cfg.connect_timeout:g} s, read {cfg.read_timeout:g} s)"
             except httpx.TransportError as e:
-                problem = f"connection failed ({type(e).__name__}: {' '.join(str(e).split())[:160]})"
+                problem = f"connection failed ({type(e).__name__}: {redact(' '.join(str(e).split()))[:160]})"
             except ValueError as e:  # a 200 whose body is not JSON, or a broken stream
-                problem = f"sent an unreadable answer ({' '.join(str(e).split())[:160]})"
+                problem = f"sent an unreadable answer ({redact(' '.join(str(e).split()))[:160]})"
             else:
                 status = r.status_code
                 if parsed is not None:
                     tries.append({"status": status, "latency_s": round(time.monotonic() - t0, 3)})
                     return Completion(parsed, time.monotonic() - t_all, tries, sent or None)
-                text = _error_text(r)
+                text = _error_text(content)
                 problem = f"HTTP {status}: {text}"
                 if status != 429 and self._refuses_response_format(body, text, cfg):
                     # llama-cpp-python answers 500, others 400: step down to what the server takes
@@ -249,7 +306,8 @@ class ChatClient:
                     raise ImagesRefused(self._refused_images(status, text), status)
                 wait = retry_after(r.headers)
             tries.append({"status": status, "error": problem, "latency_s": round(time.monotonic() - t0, 3)})
-            if attempt >= cfg.retries:
+            left = cfg.stage_deadline - (time.monotonic() - self._stage_t0)
+            if attempt >= cfg.retries or left <= 0:
                 hint = self._hint(status, problem)
                 if status is not None and status >= 500 and has_images(body["messages"]):
                     hint += "; if the server cannot take images, rerun with --no-images"
@@ -257,7 +315,7 @@ class ChatClient:
                                        f"tr{'y' if attempt == 0 else 'ies'}{hint}", status)
             if wait is None:
                 wait = cfg.backoff * (2 ** attempt) * (0.5 + 0.5 * self._rng.random())
-            wait = min(wait, cfg.backoff_max)
+            wait = max(0.0, min(wait, cfg.backoff_max, left))
             tries[-1]["wait_s"] = round(wait, 3)
             log(f"model: {problem[:120]}; retrying in {wait:.1f} s (try {attempt + 2} of {cfg.retries + 1})")
             self._sleep(wait)
@@ -294,6 +352,8 @@ class ChatClient:
             return f" — check [model] base_url ({self.base_url}, it should end in /v1) and the model name {self.cfg.name!r}"
         if status == 429:
             return " — the server is rate limiting; wait, or raise [model] retries / backoff"
+        if problem.startswith("ran past its deadline"):
+            return " — the server is slow or trickling; raise [model] request_deadline or stage_deadline, or check the server"
         if problem.startswith("timed out"):
             return " — the server is slow or stuck; raise [model] read_timeout, or check the server"
         if status is None:

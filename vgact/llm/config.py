@@ -16,6 +16,7 @@ from pathlib import Path
 
 from ..config import load, register
 from ..errors import BadInput
+from ..secrets import has_userinfo, redact
 
 OPENAI_URL = "https://api.openai.com/v1"
 BACKENDS = ("builtin", "openai")
@@ -53,6 +54,10 @@ class ModelConfig:
     connect_timeout: float = 10.0
     read_timeout: float = 180.0
     """Seconds to wait for the server between bytes; a long multimodal answer can take a minute."""
+    request_deadline: float = 600.0
+    """Seconds one request may take in all (connecting, sending, every byte of the answer)."""
+    stage_deadline: float = 1800.0
+    """Seconds all model requests of one stage may take, retries and their waits included."""
     retries: int = 4
     """Extra tries after a 429, a 5xx, a connection error or a timeout."""
     backoff: float = 1.0
@@ -73,7 +78,7 @@ class ModelConfig:
                 raise BadInput(f"[model] {field} = {getattr(self, field)!r} is not one of {', '.join(allowed)} — fix the value")
         if not self.name.strip():
             raise BadInput("[model] name is empty — give the model name the server knows (e.g. gpt-4o)")
-        for field in ("connect_timeout", "read_timeout"):
+        for field in ("connect_timeout", "read_timeout", "request_deadline", "stage_deadline"):
             if getattr(self, field) <= 0:
                 raise BadInput(f"[model] {field} must be > 0 seconds, got {getattr(self, field)}")
         for field in ("retries", "repairs", "max_tokens"):
@@ -82,11 +87,13 @@ class ModelConfig:
         if self.backoff < 0 or self.backoff_max < 0:
             raise BadInput("[model] backoff and backoff_max must not be negative")
         if self.base_url and not self.base_url.startswith(("http://", "https://")):
-            raise BadInput(f"[model] base_url {self.base_url!r} must start with http:// or https://")
+            raise BadInput(f"[model] base_url {redact(self.base_url)!r} must start with http:// or https://")
+        _no_userinfo(self.base_url, "[model] base_url")
 
     def endpoint(self) -> str:
         """The base URL in force: the config's, else $VGACT_BASE_URL, else OpenAI's."""
         url = self.base_url or os.environ.get("VGACT_BASE_URL", "") or OPENAI_URL
+        _no_userinfo(url, "[model] base_url" if self.base_url else "VGACT_BASE_URL")
         return url.rstrip("/")
 
     def key_variables(self) -> tuple[str, ...]:
@@ -97,8 +104,16 @@ class ModelConfig:
         """The config as recorded in provenance: the base URL resolved, no key (only its variable)."""
         d = dataclasses.asdict(self)
         if self.backend == "openai":
-            d["base_url"] = self.endpoint()
+            d["base_url"] = redact(self.endpoint())
         return d
+
+
+def _no_userinfo(url: str, where: str) -> None:
+    # httpx would send the user info as Basic auth instead of the Bearer key, and the URL is
+    # written into provenance records: refuse it rather than strip it silently.
+    if url and has_userinfo(url):
+        raise BadInput(f"{where} {redact(url)!r} has a user name or password in it — remove the 'user:password@' "
+                       "part; the key goes in $VGACT_API_KEY (or the variable [model] api_key_env names)")
 
 
 def parse_model_option(value: str | None) -> dict:

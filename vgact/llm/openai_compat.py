@@ -3,8 +3,11 @@
 One :meth:`OpenAIBackend.ask` is a conversation: the system prompt and the task prompt (with the
 views as images, or as text), then the answer; if the answer is not JSON, breaks the schema or
 fails the task's scene check, the errors go back as the next user message in the same
-conversation, at most ``[model] repairs`` times. Each exchange is cached under its own key, so a
-rerun replays the whole conversation, repairs included, without a request.
+conversation, at most ``[model] repairs`` times. Once an answer validated, each exchange of the
+conversation is cached under its own key, so a rerun replays the whole conversation, repairs
+included, without a request. A conversation that ends without a valid answer (an empty reply,
+answers still invalid after the repairs, a server that gave up) caches nothing: its exchanges are
+kept in the transcript, and a rerun asks again.
 """
 
 from __future__ import annotations
@@ -64,12 +67,15 @@ class OpenAIBackend:
         usage = Usage()
         turns = self.cfg.repairs + 1
         errors: list[str] = []
+        pending: list[tuple[str, dict, dict]] = []  # cached only once an answer validates
+        any_cached = False
         for turn in range(turns):
             request = {"model": self.cfg.name, "messages": messages, **self.params(task, schema)}
             key = request_key(request)
             what = f"task {task.name}, turn {turn}"
             response = self.cache.get(key, what)
             cached = response is not None
+            any_cached = any_cached or cached
             entry: dict = {"turn": turn, "cached": cached, "key": key, "request": request}
             latency = 0.0
             if not cached:
@@ -88,7 +94,7 @@ class OpenAIBackend:
                 entry["tries"] = completion.tries
                 if completion.sent:
                     entry["sent"] = completion.sent
-                self.cache.put(key, request, response)
+                pending.append((key, request, response))
             text, problem = content_of(response)
             if problem and text is None:
                 errors = [problem]
@@ -102,6 +108,8 @@ class OpenAIBackend:
             self.recorder.add(task.name, {**entry, "answer": text, "errors": errors, "usage": u,
                                           "latency_s": round(latency, 3)}, u, latency, cached)
             if not errors:
+                for k, req, resp in pending:
+                    self.cache.put(k, req, resp)
                 return Answer(data, "openai", self.cfg.name, turn + 1, usage)
             log(f"model: the answer to {task.name} has {len(errors)} problem(s): {errors[0][:150]}")
             if turn + 1 < turns:
@@ -109,10 +117,13 @@ class OpenAIBackend:
                     {"role": "assistant", "content": text or ""},
                     {"role": "user", "content": render("repair", {"errors": "\n".join(f"- {e}" for e in errors),
                                                                   "task": task.name})}]
+        fix = ("some answers came from the cache: rerun with --cache refresh to ask the model again, or try another "
+               "model" if any_cached else "rerun to ask again (nothing of it was cached), try another model, or raise "
+               "[model] repairs")
         raise ModelError(
             f"the model's answer to {task.name} is still invalid after {self.cfg.repairs} repair"
             f"{'s' if self.cfg.repairs != 1 else ''}: {'; '.join(errors[:5])} — nothing was written; the "
-            f"conversation is in {self.recorder.transcript_path} (try another model, or raise [model] repairs)", errors)
+            f"conversation is in {self.recorder.transcript_path} ({fix})", errors)
 
     def close(self) -> None:
         """Write the usage summary; close the HTTP client."""

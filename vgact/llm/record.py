@@ -4,7 +4,8 @@
 the checks' errors, token usage, latency, HTTP tries, whether the cache answered);
 ``llm/<stage>.usage.json`` sums the tokens, requests and cache hits per stage and per task.
 Both are rewritten atomically after every exchange, so a failed run keeps what happened.
-Neither holds headers, so neither can hold the key.
+Neither holds headers, and both pass through :func:`vgact.secrets.redact_data`, so neither can
+hold the key, even where a server echoed it back.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .. import io
+from ..secrets import redact_data
 from .base import Usage
 
 
@@ -55,4 +57,5 @@ class Recorder:
         u = {"schema": "vgact.llm_usage/1", "stage": self.stage, "backend": self.backend, "model": self.model,
              "endpoint": self.endpoint, "exchanges": len(self.exchanges), **self.usage.as_dict(),
              "by_task": {k: v.as_dict() for k, v in sorted(self.by_task.items())}}
-        return [io.write_json(self.transcript_path, t, "llm_transcript"), io.write_json(self.usage_path, u, "llm_usage")]
+        return [io.write_json(self.transcript_path, redact_data(t), "llm_transcript"),
+                io.write_json(self.usage_path, redact_data(u), "llm_usage")]
