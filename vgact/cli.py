@@ -13,7 +13,7 @@ from typing import Optional
 import typer
 
 from . import __version__
-from .errors import VgactError
+from .errors import VgactError, environment_fault
 
 app = typer.Typer(
     help="vgact: populate 3D indoor scenes with believable multi-character activities.\n\n"
@@ -40,8 +40,21 @@ def user_errors(fn):
         except VgactError as e:
             typer.echo(f"error: {redact(str(e))}", err=True)
             raise typer.Exit(e.exit_code) from None
+        except OSError as e:
+            fault = environment_fault(e)
+            if fault is None:
+                raise
+            typer.echo(f"error: {redact(str(fault))}", err=True)
+            raise typer.Exit(fault.exit_code) from None
 
     return wrapper
+
+
+def in_stage(work: Path, stage: str):
+    """The stage's writes as one commit under the work dir's lock (see vgact/txn.py)."""
+    from .txn import stage_transaction
+
+    return stage_transaction(Path(work), stage)
 
 
 def emit(*paths: Path) -> None:
@@ -88,7 +101,9 @@ def areas(scene: Path = SceneArg, out: Path = OutOpt, config: Optional[Path] = C
     from .stages import areas as stage
 
     cfg = load(stage.AreasConfig, config)
-    emit(*stage.run(scene, out, cfg, force=force))
+    with in_stage(out, "areas"):
+        written = stage.run(scene, out, cfg, force=force)
+    emit(*written)
 
 
 @app.command("render-views")
@@ -105,7 +120,9 @@ def render_views(
     from .stages import render_views as stage
 
     cfg = load(stage.RenderConfig, config, {"candidates": candidates})
-    emit(*stage.run(work, cfg, seed=seed, force=force))
+    with in_stage(work, "render-views"):
+        written = stage.run(work, cfg, seed=seed, force=force)
+    emit(*written)
 
 
 @import_app.command("glb")
@@ -168,7 +185,9 @@ def scene_graph(work: Path = WorkArg, model: Optional[str] = ModelOpt, config: O
     from .stages import scene_graph as stage
 
     cfg = model_config(config, model=model, images=False if no_images else None, cache=cache)
-    emit(stage.run(work, cfg, seed=seed, force=force, graph=load(stage.SceneGraphConfig, config)))
+    with in_stage(work, "scene-graph"):
+        written = stage.run(work, cfg, seed=seed, force=force, graph=load(stage.SceneGraphConfig, config))
+    emit(written)
 
 
 @app.command("run")
@@ -221,7 +240,9 @@ def place(work: Path = WorkArg, config: Optional[Path] = ConfigOpt,
         except ValueError:
             raise BadInput(f"--avatar {avatar!r}: give 'X,Y' or 'X,Y,YAW' in metres and radians") from None
     cfg = load(stage.PlaceConfig, config, {"iterations": iterations, "avatar": at, "plans": plans})
-    emit(*stage.run(work, cfg, seed=seed, force=force, model=model_config(config, model=model, cache=cache)))
+    with in_stage(work, "place"):
+        written = stage.run(work, cfg, seed=seed, force=force, model=model_config(config, model=model, cache=cache))
+    emit(*written)
 
 
 @app.command()
@@ -231,7 +252,9 @@ def evaluate(work: Path = WorkArg, config: Optional[Path] = ConfigOpt, force: bo
     from .config import load
     from .stages import evaluate as stage
 
-    emit(stage.run(work, load(stage.EvaluateConfig, config), force=force))
+    with in_stage(work, "evaluate"):
+        written = stage.run(work, load(stage.EvaluateConfig, config), force=force)
+    emit(written)
 
 
 @app.command()
@@ -246,7 +269,9 @@ def animate(work: Path = WorkArg, config: Optional[Path] = ConfigOpt,
     from .stages import animate as stage
 
     cfg = load(stage.AnimateConfig, config, {"speed": speed, "video": video, "glb": glb})
-    emit(*stage.run(work, cfg, force=force))
+    with in_stage(work, "animate"):
+        written = stage.run(work, cfg, force=force)
+    emit(*written)
 
 
 @app.command()
@@ -279,7 +304,9 @@ def activity(
                                               "keyframes": keyframes, "keyframes_per_query": keyframes_per_query,
                                               "scene_type": scene_type})
     cfg = model_config(config, model=model, images=False if no_images else None, cache=cache)
-    emit(stage.run(work, cfg, act, seed=seed, user=user, extend=extend, force=force))
+    with in_stage(work, "activity"):
+        written = stage.run(work, cfg, act, seed=seed, user=user, extend=extend, force=force)
+    emit(written)
 
 
 def run_cli():  # console-script entry point

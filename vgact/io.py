@@ -150,34 +150,80 @@ _UMASK = os.umask(0)
 os.umask(_UMASK)
 
 
+def _tx():
+    from . import txn
+
+    return txn.active()
+
+
+def _staged(path: Path) -> Path | None:
+    """Where ``path`` is written while a stage transaction runs (None: written in place)."""
+    tx = _tx()
+    return None if tx is None else tx.staged(path)
+
+
 def atomic_write_bytes(path: Path, payload: bytes) -> Path:
-    """Write ``payload`` to a temporary file beside ``path``, then rename it into place."""
+    """Write ``payload`` to a temporary file beside ``path``, then rename it into place.
+
+    Inside a stage transaction (:mod:`vgact.txn`) the file goes to the stage's staging folder
+    and into place when the stage commits.
+    """
+    from .txn import write_point
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    target = _staged(path) or path
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=target.parent)
     try:
         os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; artifacts get the usual permissions
         with os.fdopen(fd, "wb") as f:
             f.write(payload)
-        os.replace(tmp, path)
+        write_point(f"write {path.name}")
+        os.replace(tmp, target)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+    if target != path:
+        _tx().note(path, "file")
     return path
+
+
+def make_temp_dir(parent: Path, prefix: str) -> Path:
+    """A new folder with a unique name for a stage's scratch work, with normal permissions
+    (0755 under the usual umask); inside a stage transaction it lies in the staging folder."""
+    parent = Path(parent)
+    tx = _tx()
+    where = tx.scratch if tx is not None and tx.staged(parent / "x") is not None else parent
+    where.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=prefix, dir=where))
+    os.chmod(tmp, 0o777 & ~_UMASK)
+    return tmp
 
 
 def replace_dir(tmp: Path, dest: Path) -> Path:
     """Put the finished folder ``tmp`` at ``dest`` (same parent), replacing what was there.
 
     The old folder is moved aside first and only removed once the new one is in place, so a
-    failure leaves one of the two whole.
+    failure leaves one of the two whole. Inside a stage transaction the swap happens at commit.
     """
+    from .txn import write_point
+
     tmp, dest = Path(tmp), Path(dest)
+    os.chmod(tmp, 0o777 & ~_UMASK)
+    staged = _staged(dest)
+    if staged is not None:
+        if staged.exists():
+            shutil.rmtree(staged)
+        staged.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(tmp, staged)
+        _tx().note(dest, "dir")
+        return dest
     old = None
     if dest.exists():
         old = Path(tempfile.mkdtemp(prefix=f".{dest.name}.old-", dir=dest.parent))
         os.rmdir(old)
         os.replace(dest, old)
+        write_point(f"swap {dest.name}")
     try:
         os.replace(tmp, dest)
     except BaseException:
@@ -187,6 +233,78 @@ def replace_dir(tmp: Path, dest: Path) -> Path:
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
     return dest
+
+
+def move_file(src: Path, dest: Path) -> Path:
+    """Rename the finished file ``src`` to ``dest`` (at commit, inside a stage transaction)."""
+    src, dest = Path(src), Path(dest)
+    target = _staged(dest) or dest
+    target.parent.mkdir(parents=True, exist_ok=True)
+    os.chmod(src, 0o666 & ~_UMASK)
+    os.replace(src, target)
+    if target != dest:
+        _tx().note(dest, "file")
+    return dest
+
+
+def copy_file(src: Path, dest: Path) -> Path:
+    """Copy ``src``'s bytes to ``dest`` atomically: a real copy, never a hard link, so that
+    editing one never changes the other."""
+    src, dest = Path(src), Path(dest)
+    if exists(dest) and sha256_file(dest) == sha256_file(src):
+        return dest
+    target = _staged(dest) or dest
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=target.parent)
+    os.close(fd)
+    try:
+        shutil.copyfile(src, tmp)
+        os.chmod(tmp, 0o666 & ~_UMASK)
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    if target != dest:
+        _tx().note(dest, "file")
+    return dest
+
+
+def remove(path: Path) -> None:
+    """Delete ``path`` if it is there (at commit, inside a stage transaction)."""
+    path = Path(path)
+    staged = _staged(path)
+    if staged is None:
+        path.unlink(missing_ok=True)
+        return
+    staged.unlink(missing_ok=True)
+    _tx().note(path, "delete")
+
+
+def current(path: Path) -> Path | None:
+    """Where ``path``'s bytes are now as the running stage sees them (None: it removed them)."""
+    tx = _tx()
+    return Path(path) if tx is None else tx.current(path)
+
+
+def exists(path: Path) -> bool:
+    """Whether ``path`` exists as the running stage sees it (its own staged writes included)."""
+    p = current(path)
+    return p is not None and p.exists()
+
+
+def glob(folder: Path, pattern: str) -> list[Path]:
+    """Sorted paths in ``folder`` matching ``pattern``, as the running stage sees the folder."""
+    folder = Path(folder)
+    names = {p.name for p in folder.glob(pattern)} if folder.is_dir() else set()
+    tx = _tx()
+    if tx is not None:
+        here = tx.current(folder)
+        if here is not None and here != folder:  # the folder itself was swapped by this stage
+            names = {p.name for p in here.glob(pattern)} if here.is_dir() else set()
+        staged = tx.staged(folder)
+        if staged is not None and staged.is_dir():
+            names |= {p.name for p in staged.glob(pattern) if not p.name.startswith(".")}
+    return sorted(folder / n for n in names if exists(folder / n))
 
 
 def write_json(path: Path, data: Any, name: str | None = None) -> Path:
@@ -227,9 +345,12 @@ def read_png(path: Path) -> np.ndarray:
 
 
 def sha256_file(path: Path) -> str:
-    """Hex sha256 of a file's bytes."""
+    """Hex sha256 of a file's bytes (as the running stage sees them: its staged writes count)."""
     h = hashlib.sha256()
-    with open(path, "rb") as f:
+    where = current(path)
+    if where is None:
+        raise FileNotFoundError(path)
+    with open(where, "rb") as f:
         for chunk in iter(lambda: f.read(1 << 20), b""):
             h.update(chunk)
     return h.hexdigest()

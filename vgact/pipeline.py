@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-from . import __version__, io
+from . import __version__, io, txn
 from .errors import BadInput
 from .workdir import Workdir
 
@@ -174,22 +174,25 @@ def run(scene: Path, work_dir: Path, options: Options, from_stage: str | None = 
         raise BadInput(f"--from {from_stage}: no such stage — use one of {', '.join(names)}")
     log = log or (lambda msg: print(msg, file=sys.stderr))
     work = Workdir(work_dir)
-    state = _load_state(work)
     redo = from_stage is not None
     start = names.index(from_stage) if from_stage else 0
-    written: list[Path] = []
-    timings = {}
-    for k, stage in enumerate(STAGES):
-        fp = fingerprint(stage, options)
-        forced = redo and k >= start
-        if not forced and is_fresh(work, stage.name, fp, state):
-            log(f"{stage.name}: up to date, skipped")
-            continue
-        t0 = time.perf_counter()
-        log(f"{stage.name}: running")
-        written = stage.run(Path(scene), work.root, options, forced)
-        timings[stage.name] = round(time.perf_counter() - t0, 3)
-        log(f"{stage.name}: done in {timings[stage.name]:.1f} s")
-        state[stage.name] = fp
-        io.write_json(_state_path(work), {"schema": "vgact.run/1", "stages": state, "last_timings": timings}, "run")
+    with txn.locked(work.root):  # the whole run holds the lock; each stage commits on its own
+        state = _load_state(work)
+        written: list[Path] = []
+        timings = {}
+        for k, stage in enumerate(STAGES):
+            fp = fingerprint(stage, options)
+            forced = redo and k >= start
+            if not forced and is_fresh(work, stage.name, fp, state):
+                log(f"{stage.name}: up to date, skipped")
+                continue
+            t0 = time.perf_counter()
+            log(f"{stage.name}: running")
+            with txn.stage_transaction(work.root, stage.name):
+                written = stage.run(Path(scene), work.root, options, forced)
+                timings[stage.name] = round(time.perf_counter() - t0, 3)
+                state[stage.name] = fp
+                io.write_json(_state_path(work), {"schema": "vgact.run/1", "stages": state, "last_timings": timings},
+                              "run")
+            log(f"{stage.name}: done in {timings[stage.name]:.1f} s")
     return written

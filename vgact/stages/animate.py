@@ -18,10 +18,8 @@ renamed into place at the end, so a failure leaves the earlier artifacts as they
 from __future__ import annotations
 
 import math
-import os
 import shutil
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -332,8 +330,8 @@ def run(work_dir: Path, cfg: AnimateConfig, force: bool = False, timings: dict |
     t_paths = time.perf_counter() - t0
     mannequins = [mq.Mannequin(i) for i in range(len(timelines))]
 
-    tmp_dir = Path(tempfile.mkdtemp(prefix=".frames.", dir=work.root))
-    tmp_video = work.root / ".preview.tmp.mp4"  # OpenCV picks the container by the extension
+    tmp_dir = io.make_temp_dir(work.root, ".frames.")
+    tmp_video = io.make_temp_dir(work.root, ".preview.tmp.") / "preview.mp4"  # OpenCV picks the container by the extension
     try:
         from ..animation.frames import ActivityRenderer
         from ..views.render import Intrinsics
@@ -364,18 +362,18 @@ def run(work_dir: Path, cfg: AnimateConfig, force: bool = False, timings: dict |
         io.replace_dir(tmp_dir, work.frames_dir)
         frame_paths = [work.frames_dir / p.name for p in frame_paths]
         if video is not None:
-            os.replace(tmp_video, work.preview_mp4)
-        elif work.preview_mp4.exists():
-            work.preview_mp4.unlink()  # a stale preview of an earlier run would mislead
+            io.move_file(tmp_video, work.preview_mp4)
+        else:
+            io.remove(work.preview_mp4)  # a stale preview of an earlier run would mislead
         if glb is not None:
             io.atomic_write_bytes(work.animation_glb, glb)
-        elif work.animation_glb.exists():
-            work.animation_glb.unlink()
+        else:
+            io.remove(work.animation_glb)
         io.write_json(work.animation_json, doc, "animation")
     finally:
         if tmp_dir.exists():
             shutil.rmtree(tmp_dir, ignore_errors=True)
-        tmp_video.unlink(missing_ok=True)
+        shutil.rmtree(tmp_video.parent, ignore_errors=True)
     written = [work.animation_json] + frame_paths
     if video is not None:
         written.append(work.preview_mp4)

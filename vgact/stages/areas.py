@@ -11,8 +11,6 @@ join their support's area. Areas are named area_0, area_1, ... in order of their
 from __future__ import annotations
 
 import math
-import os
-import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -166,18 +164,6 @@ def _normalised_scene(scene: Scene, work: Workdir) -> tuple[dict, list[tuple[Pat
     return data, copies
 
 
-def _copy_file(src: Path, dest: Path) -> None:
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    if dest.exists() and io.sha256_file(dest) == io.sha256_file(src):
-        return
-    tmp = dest.with_name(f".{dest.name}.tmp")
-    try:
-        os.link(src, tmp)
-    except OSError:
-        shutil.copyfile(src, tmp)
-    os.replace(tmp, dest)
-
-
 def run(scene_path: Path, work_dir: Path, cfg: AreasConfig, force: bool = False) -> list[Path]:
     """Load and check the scene, compute areas, write WORK/scene.json and WORK/areas.json."""
     scene = load_scene(scene_path)
@@ -188,7 +174,7 @@ def run(scene_path: Path, work_dir: Path, cfg: AreasConfig, force: bool = False)
     areas = compute_areas(scene, cfg)
     data, copies = _normalised_scene(scene, work)
     for src, dest in copies:
-        _copy_file(src, dest)
+        io.copy_file(src, dest)  # a copy, never a hard link: editing WORK's mesh leaves the scene's
     if scene.path.resolve() != work.scene_json.resolve():
         io.write_json(work.scene_json, data, "scene")
     io.write_json(work.areas_json, areas, "areas")

@@ -140,9 +140,9 @@ def run(work_dir: Path, cfg: PlaceConfig, seed: int = 0, force: bool = False,
     written.append(work.placement_json)
     written += [io.write_png(path, img) for path, img in images]
     keep = {w.name for w in written}
-    for old in work.plans_dir.glob("keyframe_*.png"):  # plans of another run (other keyframes, --no-plans)
+    for old in io.glob(work.plans_dir, "keyframe_*.png"):  # plans of another run (other keyframes, --no-plans)
         if old.name not in keep:
-            old.unlink()
+            io.remove(old)
 
     warnings = [w for e in entries for w in e["warnings"]]
     for w in warnings[:MAX_WARNINGS_SHOWN]:

@@ -15,7 +15,6 @@ import dataclasses
 import math
 import shutil
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -280,7 +279,7 @@ def run(work_dir: Path, cfg: RenderConfig, seed: int = 0, force: bool = False) -
         chosen += connect(chosen, cover, cfg.min_shared)
         g = view_graph(chosen, cover, cfg.min_shared)
 
-        tmp = Path(tempfile.mkdtemp(prefix=".views.", dir=work.root))
+        tmp = io.make_temp_dir(work.root, ".views.")
         try:
             keep = range(len(candidates)) if cfg.save_candidates else chosen
             for i in keep:
@@ -326,6 +325,6 @@ def run(work_dir: Path, cfg: RenderConfig, seed: int = 0, force: bool = False) -
             if tmp.exists():
                 shutil.rmtree(tmp, ignore_errors=True)
     io.write_json(work.views_json, views, "views")
-    outputs = [work.views_json] + sorted(work.views_dir.glob("*.png"))
+    outputs = [work.views_json] + io.glob(work.views_dir, "*.png")
     work.record("render-views", cfgmod.as_dict(cfg), seed, [work.scene_json, work.areas_json], outputs)
-    return [work.views_json] + sorted(work.views_dir.glob("som_*.png"))
+    return [work.views_json] + io.glob(work.views_dir, "som_*.png")

@@ -1,0 +1,335 @@
+"""All-or-nothing stage commits and the work-dir lock.
+
+A stage runs inside :func:`stage_transaction`: it holds ``WORK/.vgact.lock`` (an advisory
+``fcntl`` lock whose file names the holder's pid and command), and every output it writes through
+:mod:`vgact.io` (files, swapped folders, copies, removals) lands in a private staging folder
+``WORK/.vgact-txn.<stage>.<random>/`` instead of its place. When the stage returns, the commit
+writes a journal (``WORK/.vgact-journal.json``, itself renamed into place) that lists the staged
+outputs, then moves them into place one rename at a time, then drops the journal. A run killed
+before the journal exists leaves the work dir as before (the staging folder is removed by the
+next run); one killed after it is completed by the next run, which replays the remaining
+renames: either way the next command finds the work dir as before or as after the stage, with
+outputs and their provenance record from the same run, so the hand-edit guard never fires on a
+half-written stage. Model transcripts and the answer cache (``WORK/llm/``) are a log, written
+directly, so that a failed stage keeps the record of what happened.
+
+A second process on the same work dir fails at once with one line naming the holder. The kernel
+drops an ``fcntl`` lock when its holder dies, so the lock of a killed run is simply taken over.
+
+``VGACT_FAULT_KILL_AT=N`` / ``VGACT_FAULT_ENOSPC_AT=N`` (tests only) stop the process with
+SIGKILL, or fail with ENOSPC, at the N-th write point (each file written, each commit step);
+``VGACT_FAULT_LOG=FILE`` appends every write point's label to FILE.
+"""
+
+from __future__ import annotations
+
+import errno
+import fcntl
+import json
+import os
+import shutil
+import signal
+import sys
+import time
+import uuid
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator
+
+from .errors import BadInput
+
+LOCK_FILE = ".vgact.lock"
+JOURNAL = ".vgact-journal.json"
+STAGING_PREFIX = ".vgact-txn."
+LOGS = ("llm",)  # written directly: a failed stage keeps its model transcript
+# Temporary names vgact has used in a work dir; whatever of them a killed run left is removed.
+_TEMP_PREFIXES = (STAGING_PREFIX, ".views.", ".frames.", ".preview.tmp")
+
+_active: "Transaction | None" = None
+_locks: dict[str, list] = {}  # resolved root -> [fd, depth]
+_points = 0
+
+
+# --- test hook -----------------------------------------------------------------------------
+
+def write_point(label: str) -> None:
+    """A point between two writes where the fault tests stop the process (see module docstring)."""
+    global _points
+    log = os.environ.get("VGACT_FAULT_LOG")
+    kill_at = os.environ.get("VGACT_FAULT_KILL_AT")
+    full_at = os.environ.get("VGACT_FAULT_ENOSPC_AT")
+    if not (log or kill_at or full_at):
+        return
+    _points += 1
+    if log:
+        with open(log, "a", encoding="utf-8") as f:
+            f.write(f"{_points} {label}\n")
+    if kill_at and int(kill_at) == _points:
+        os.kill(os.getpid(), signal.SIGKILL)
+    if full_at and int(full_at) == _points:
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), label)
+
+
+# --- the lock ------------------------------------------------------------------------------
+
+def _holder(fd: int) -> dict:
+    try:
+        os.lseek(fd, 0, os.SEEK_SET)
+        return json.loads(os.read(fd, 4096).decode("utf-8") or "{}")
+    except (OSError, ValueError):
+        return {}
+
+
+def _alive(pid) -> bool:
+    try:
+        os.kill(int(pid), 0)
+    except (OSError, ValueError, TypeError):
+        return False
+    return True
+
+
+@contextmanager
+def locked(root: Path, command: str | None = None) -> Iterator[None]:
+    """Hold the work dir's lock (re-entrant within this process); BadInput if another holds it."""
+    root = Path(root)
+    key = str(root.resolve())
+    if key in _locks:
+        _locks[key][1] += 1
+        try:
+            yield
+        finally:
+            _locks[key][1] -= 1
+        return
+    made = not root.exists()
+    root.mkdir(parents=True, exist_ok=True)
+    fd = os.open(root / LOCK_FILE, os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        h = _holder(fd)
+        os.close(fd)
+        since = f", since {h['started']}" if h.get("started") else ""
+        raise BadInput(f"{root} is in use by pid {h.get('pid', '?')} ({h.get('command', 'another vgact')}{since}) — "
+                       "wait for it to finish, or use another work dir") from None
+    old = _holder(fd)
+    if old.get("pid") and old.get("pid") != os.getpid() and not _alive(old["pid"]):
+        print(f"note: {root}: taking over the lock of pid {old['pid']} ({old.get('command', '?')}), which is no "
+              "longer running", file=sys.stderr)
+    me = {"pid": os.getpid(), "command": command or " ".join(["vgact"] + sys.argv[1:]),
+          "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    os.ftruncate(fd, 0)
+    os.pwrite(fd, json.dumps(me).encode("utf-8"), 0)
+    _locks[key] = [fd, 1]
+    try:
+        recover(root)
+        yield
+    finally:
+        del _locks[key]
+        try:
+            os.ftruncate(fd, 0)  # an empty lock file: nobody holds it (a killed holder leaves its pid)
+        except OSError:
+            pass
+        os.close(fd)
+        if made and _only_lock_left(root):  # a first command that failed leaves no empty work dir
+            shutil.rmtree(root, ignore_errors=True)
+
+
+def _only_lock_left(root: Path) -> bool:
+    try:
+        return [p.name for p in root.iterdir()] == [LOCK_FILE]
+    except OSError:
+        return False
+
+
+def holds_lock(root: Path) -> bool:
+    """Whether this process holds ``root``'s lock."""
+    return str(Path(root).resolve()) in _locks
+
+
+# --- recovery ------------------------------------------------------------------------------
+
+def recover(root: Path) -> list[str]:
+    """Finish a commit a killed run left half done, drop staging folders and temp files; what was done."""
+    root = Path(root)
+    done = []
+    journal = root / JOURNAL
+    if journal.is_file():
+        try:
+            entry = json.loads(journal.read_text(encoding="utf-8"))
+        except ValueError:
+            entry = None  # cannot happen (the journal is renamed into place whole); drop it
+        if isinstance(entry, dict):
+            _apply(root, entry)
+            done.append(f"completed the interrupted commit of {entry.get('stage')}")
+        journal.unlink(missing_ok=True)
+    for folder in [root] + [p for p in root.iterdir() if p.is_dir() and not p.name.startswith(".")]:
+        done += _clean_temp(folder, deep=folder == root)
+    for line in done:
+        print(f"note: {root}: {line}", file=sys.stderr)
+    return done
+
+
+def _clean_temp(folder: Path, deep: bool) -> list[str]:
+    out = []
+    for p in folder.iterdir():
+        name = p.name
+        if not name.startswith(".") or name in (LOCK_FILE, JOURNAL):
+            continue
+        old_dir = ".old-" in name and p.is_dir()
+        if old_dir:  # replace_dir moved the folder aside and was stopped before the new one went in
+            orig = folder / name[1:name.index(".old-")]
+            if not orig.exists():
+                os.replace(p, orig)
+                out.append(f"restored {orig.name}/ from an interrupted swap")
+                continue
+        if name.startswith(_TEMP_PREFIXES) or name.endswith(".tmp") or old_dir or ".import-" in name:
+            shutil.rmtree(p, ignore_errors=True) if p.is_dir() else p.unlink(missing_ok=True)
+            if deep and p.is_dir():
+                out.append(f"removed {name}/ left by an interrupted run")
+    return out
+
+
+# --- the transaction -----------------------------------------------------------------------
+
+def _in_staged_area(root: Path, path: Path) -> str | None:
+    """``path`` relative to ``root`` when it is an output a transaction stages, else None."""
+    try:
+        rel = Path(os.path.abspath(path)).relative_to(Path(os.path.abspath(root)))
+    except ValueError:
+        return None
+    parts = rel.parts
+    if not parts or parts[0] in LOGS or any(p.startswith(".") for p in parts):
+        return None
+    return rel.as_posix()
+
+
+class Transaction:
+    """The outputs one stage has staged so far (see the module docstring)."""
+
+    def __init__(self, root: Path, stage: str):
+        self.root = Path(root)
+        self.stage = stage
+        self.folder = self.root / f"{STAGING_PREFIX}{stage}.{uuid.uuid4().hex[:10]}"
+        self.new = self.folder / "new"
+        self.scratch = self.folder / "tmp"
+        self.changes: dict[str, str] = {}  # rel -> "file" | "dir" | "delete", in order
+        for d in (self.new, self.scratch):
+            d.mkdir(parents=True)
+
+    def staged(self, path: Path) -> Path | None:
+        """Where an output of this stage goes while the stage runs; None when not staged."""
+        rel = _in_staged_area(self.root, path)
+        return None if rel is None else self.new / rel
+
+    def note(self, path: Path, kind: str) -> None:
+        """Record that ``path`` changes (``file``, ``dir`` or ``delete``) at commit."""
+        rel = _in_staged_area(self.root, path)
+        self.changes.pop(rel, None)
+        self.changes[rel] = kind
+
+    def current(self, path: Path) -> Path | None:
+        """Where ``path``'s content is now, as this stage sees it (None: removed by the stage)."""
+        rel = _in_staged_area(self.root, path)
+        if rel is None:
+            return Path(path)
+        for r, kind in self.changes.items():
+            if rel == r or rel.startswith(r + "/"):
+                if kind == "delete":
+                    return None
+                return self.new / rel
+        return Path(path)
+
+    def commit(self) -> None:
+        """Journal the staged outputs, move them into place, drop the journal."""
+        entry = {"stage": self.stage, "folder": self.folder.name,
+                 "changes": [{"path": r, "kind": k} for r, k in self.changes.items()]}
+        tmp = self.folder / "journal.json"
+        tmp.write_text(json.dumps(entry), encoding="utf-8")
+        _fsync(tmp)
+        write_point(f"{self.stage}: journal")
+        os.replace(tmp, self.root / JOURNAL)
+        _fsync_dir(self.root)
+        _apply(self.root, entry)
+        write_point(f"{self.stage}: journal done")
+        (self.root / JOURNAL).unlink()
+
+    def abort(self) -> None:
+        """Drop everything staged: the work dir stays as it was."""
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+
+def _apply(root: Path, entry: dict) -> None:
+    """Move each staged output into place; safe to run again after a kill at any point."""
+    folder = root / entry["folder"]
+    new, old = folder / "new", folder / "old"
+    for change in entry["changes"]:
+        rel, kind = change["path"], change["kind"]
+        src, dst = new / rel, root / rel
+        if kind == "delete":
+            if dst.is_dir():
+                _move(dst, old / rel)
+            elif dst.exists() or dst.is_symlink():
+                dst.unlink()
+            continue
+        if not src.exists():
+            continue  # moved in before the kill
+        write_point(f"{entry['stage']}: commit {rel}")
+        if dst.is_dir() and not dst.is_symlink():
+            _move(dst, old / rel)  # a folder is swapped whole: set the old one aside first
+        _mkdirs(dst.parent)
+        os.replace(src, dst)
+    shutil.rmtree(folder, ignore_errors=True)
+
+
+def _move(src: Path, dst: Path) -> None:
+    _mkdirs(dst.parent)
+    os.replace(src, dst)
+
+
+def _mkdirs(path: Path) -> None:
+    path.mkdir(parents=True, exist_ok=True)
+
+
+def _fsync(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _fsync_dir(path: Path) -> None:
+    try:
+        _fsync(path)
+    except OSError:
+        pass  # some file systems cannot sync a folder; the rename is still atomic
+
+
+def active() -> Transaction | None:
+    """The transaction of the stage running in this process, if any."""
+    return _active
+
+
+@contextmanager
+def stage_transaction(root: Path, stage: str, command: str | None = None) -> Iterator[Transaction]:
+    """Run a stage's writes as one commit, holding the work dir's lock (see the module docstring)."""
+    global _active
+    if _active is not None:  # a stage inside a stage (vgact run): one commit for both
+        yield _active
+        return
+    with locked(root, command):
+        tx = Transaction(root, stage)
+        _active = tx
+        try:
+            yield tx
+        except BaseException:
+            _active = None
+            tx.abort()
+            raise
+        _active = None
+        try:
+            tx.commit()
+        except BaseException:
+            if not (Path(root) / JOURNAL).exists():  # stopped before the journal: as before
+                tx.abort()
+            raise  # after it: the next command completes the commit
