@@ -348,11 +348,39 @@ def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
     return out
 
 
+def bench_large(tmp: Path, counts: tuple[int, ...] = (1000, 5000)) -> dict:
+    """`vgact areas` on large box scenes (vgact.synth.large: walled rooms of 50 objects), in a
+    fresh process each: wall time, peak memory, the visible pairs it ray-cast, the areas found."""
+    import subprocess
+
+    from .synth.large import large_scene
+
+    code = ("import resource, sys, time; from pathlib import Path; from vgact.config import load; "
+            "from vgact.stages import areas; t = time.perf_counter(); "
+            "areas.run(Path(sys.argv[1]), Path(sys.argv[2]), load(areas.AreasConfig)); "
+            "print(time.perf_counter() - t, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+    out = {}
+    for n in counts:
+        scene = tmp / f"large-{n}"
+        io.write_json(scene / "scene.json", large_scene(n), "scene")
+        work = tmp / f"large-{n}-work"
+        res = subprocess.run([sys.executable, "-c", code, str(scene), str(work)], capture_output=True, text=True)
+        if res.returncode != 0:
+            out[str(n)] = {"error": res.stderr.strip().splitlines()[-1:]}
+            continue
+        wall, rss_kb = res.stdout.split()[-2:]
+        got = io.read_json(work / "areas.json")
+        out[str(n)] = {"objects": n, "areas_wall_s": round(float(wall), 2), "peak_rss_mb": round(int(rss_kb) / 1024, 1),
+                       "areas": len(got["areas"]), "visible_pairs": len(got["visible_pairs"])}
+        _log(f"large {n}: {out[str(n)]}")
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path)
     ap.add_argument("--fixtures", default=",".join(FIXTURES))
-    ap.add_argument("--only", default="", help="comma-separated sections to run (views, place, activity, animate, run); default: all")
+    ap.add_argument("--only", default="", help="comma-separated sections to run (views, place, activity, animate, run, large); default: all")
     args = ap.parse_args(argv)
     root = Path(__file__).resolve().parents[1]
     fixtures = [f for f in args.fixtures.split(",") if f]
@@ -370,6 +398,8 @@ def main(argv=None) -> int:
             results["animate"] = bench_animate(root, fixtures, Path(tmp))
         if not only or "run" in only:
             results["run"] = bench_run(root, fixtures, Path(tmp))
+        if not only or "large" in only:
+            results["large"] = bench_large(Path(tmp))
     io.write_json(args.out, results)
     print(args.out)
     return 0

@@ -7,6 +7,7 @@ Exit status: 0 done, 2 bad input or a missing prerequisite (one line on stderr n
 from __future__ import annotations
 
 import functools
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Optional
 
@@ -50,11 +51,27 @@ def user_errors(fn):
     return wrapper
 
 
-def in_stage(work: Path, stage: str):
-    """The stage's writes as one commit under the work dir's lock (see vgact/txn.py)."""
+@contextmanager
+def in_stage(work: Path, stage: str, config: Optional[Path] = None):
+    """The stage's writes as one commit under the work dir's lock (vgact/txn.py), with the
+    config's [limits] in force (vgact/limits.py)."""
+    from .limits import use
     from .txn import stage_transaction
 
-    return stage_transaction(Path(work), stage)
+    with use(config), stage_transaction(Path(work), stage):
+        yield
+
+
+MAX_SEED = 2**63 - 1
+
+
+def check_seed(value: Optional[int]) -> Optional[int]:
+    """--seed callback: a negative or huge seed is refused at once, in one line (exit 2)."""
+    if value is not None and not 0 <= value <= MAX_SEED:
+        typer.echo(f"error: --seed {value}: a seed is a whole number from 0 to {MAX_SEED} — pass a non-negative seed",
+                   err=True)
+        raise typer.Exit(2)
+    return value
 
 
 def emit(*paths: Path) -> None:
@@ -81,11 +98,14 @@ OutOpt = typer.Option(..., "-o", "--out", help="Output folder.", show_default=Fa
 
 @app.command()
 @user_errors
-def validate(path: Path = typer.Argument(..., help="A scene (folder or scene.json) or any vgact artifact (JSON).")):
-    """Check a scene or any artifact against its schema (and a scene's meaning); print it if valid."""
+def validate(path: Path = typer.Argument(..., help="A scene (folder or scene.json) or any vgact artifact (JSON)."),
+             config: Optional[Path] = typer.Option(None, "--config", help="A TOML file whose [limits] apply.")):
+    """Check a scene or any artifact against its schema and the checks of the stage that reads it; print it if valid."""
+    from .limits import use
     from .validate import run
 
-    emit(run(path))
+    with use(config):
+        emit(run(path))
 
 
 ConfigOpt = typer.Option(None, "--config", help="A TOML file overriding the defaults (see configs/default.toml).")
@@ -101,7 +121,7 @@ def areas(scene: Path = SceneArg, out: Path = OutOpt, config: Optional[Path] = C
     from .stages import areas as stage
 
     cfg = load(stage.AreasConfig, config)
-    with in_stage(out, "areas"):
+    with in_stage(out, "areas", config):
         written = stage.run(scene, out, cfg, force=force)
     emit(*written)
 
@@ -111,7 +131,7 @@ def areas(scene: Path = SceneArg, out: Path = OutOpt, config: Optional[Path] = C
 def render_views(
     work: Path = WorkArg,
     config: Optional[Path] = ConfigOpt,
-    seed: int = typer.Option(0, help="Seed for camera positions and headings."),
+    seed: int = typer.Option(0, help="Seed for camera positions and headings.", callback=check_seed),
     candidates: Optional[int] = typer.Option(None, help="Number of candidate views to render."),
     force: bool = ForceOpt,
 ):
@@ -120,7 +140,7 @@ def render_views(
     from .stages import render_views as stage
 
     cfg = load(stage.RenderConfig, config, {"candidates": candidates})
-    with in_stage(work, "render-views"):
+    with in_stage(work, "render-views", config):
         written = stage.run(work, cfg, seed=seed, force=force)
     emit(*written)
 
@@ -177,7 +197,7 @@ CacheOpt = typer.Option(None, "--cache", help="Model answer cache: use (default)
 @app.command("scene-graph")
 @user_errors
 def scene_graph(work: Path = WorkArg, model: Optional[str] = ModelOpt, config: Optional[Path] = ConfigOpt,
-                seed: Optional[int] = typer.Option(None, help="Seed sent to the model (the built-in reasoner needs none)."),
+                seed: Optional[int] = typer.Option(None, help="Seed sent to the model (the built-in reasoner needs none).", callback=check_seed),
                 no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt, force: bool = ForceOpt):
     """Task I: connect the areas into a scene graph (Layout Chain-of-Thought over the views)."""
     from .config import load
@@ -185,7 +205,7 @@ def scene_graph(work: Path = WorkArg, model: Optional[str] = ModelOpt, config: O
     from .stages import scene_graph as stage
 
     cfg = model_config(config, model=model, images=False if no_images else None, cache=cache)
-    with in_stage(work, "scene-graph"):
+    with in_stage(work, "scene-graph", config):
         written = stage.run(work, cfg, seed=seed, force=force, graph=load(stage.SceneGraphConfig, config))
     emit(written)
 
@@ -193,7 +213,7 @@ def scene_graph(work: Path = WorkArg, model: Optional[str] = ModelOpt, config: O
 @app.command("run")
 @user_errors
 def run_all(scene: Path = SceneArg, out: Path = OutOpt, config: Optional[Path] = ConfigOpt,
-            seed: int = typer.Option(0, help="Seed for every stage that samples."),
+            seed: int = typer.Option(0, help="Seed for every stage that samples.", callback=check_seed),
             model: Optional[str] = ModelOpt, no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt,
             from_stage: Optional[str] = typer.Option(None, "--from", help="Redo this stage and every stage after it.")):
     """Run every stage in order; skip those whose artifacts are up to date with their inputs."""
@@ -221,7 +241,7 @@ def view(work: Path = WorkArg,
 @app.command()
 @user_errors
 def place(work: Path = WorkArg, config: Optional[Path] = ConfigOpt,
-          seed: int = typer.Option(0, help="Seed of the annealer (same seed, same placement)."),
+          seed: int = typer.Option(0, help="Seed of the annealer (same seed, same placement).", callback=check_seed),
           iterations: Optional[int] = typer.Option(None, help="Annealing steps per keyframe (default 1500; 'iterations' in the config's place section)."),
           avatar: Optional[str] = typer.Option(None, help="A fixed user avatar at 'X,Y' or 'X,Y,YAW' (metres, radians): "
                                                "everyone keeps clear; the activity's \"user\" character is pinned there."),
@@ -240,7 +260,7 @@ def place(work: Path = WorkArg, config: Optional[Path] = ConfigOpt,
         except ValueError:
             raise BadInput(f"--avatar {avatar!r}: give 'X,Y' or 'X,Y,YAW' in metres and radians") from None
     cfg = load(stage.PlaceConfig, config, {"iterations": iterations, "avatar": at, "plans": plans})
-    with in_stage(work, "place"):
+    with in_stage(work, "place", config):
         written = stage.run(work, cfg, seed=seed, force=force, model=model_config(config, model=model, cache=cache))
     emit(*written)
 
@@ -252,7 +272,7 @@ def evaluate(work: Path = WorkArg, config: Optional[Path] = ConfigOpt, force: bo
     from .config import load
     from .stages import evaluate as stage
 
-    with in_stage(work, "evaluate"):
+    with in_stage(work, "evaluate", config):
         written = stage.run(work, load(stage.EvaluateConfig, config), force=force)
     emit(written)
 
@@ -269,7 +289,7 @@ def animate(work: Path = WorkArg, config: Optional[Path] = ConfigOpt,
     from .stages import animate as stage
 
     cfg = load(stage.AnimateConfig, config, {"speed": speed, "video": video, "glb": glb})
-    with in_stage(work, "animate"):
+    with in_stage(work, "animate", config):
         written = stage.run(work, cfg, force=force)
     emit(*written)
 
@@ -292,7 +312,7 @@ def activity(
     scene_type: Optional[str] = typer.Option(None, "--scene-type", help="home, restaurant, office, barbershop, bar or "
                                              "generic (default: inferred from the objects)."),
     model: Optional[str] = ModelOpt, config: Optional[Path] = ConfigOpt,
-    seed: int = typer.Option(0, help="Seed of the built-in reasoner (and sent to the model)."),
+    seed: int = typer.Option(0, help="Seed of the built-in reasoner (and sent to the model).", callback=check_seed),
     no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt, force: bool = ForceOpt,
 ):
     """Task II: the characters and what each does, keyframe by keyframe (activity.json)."""
@@ -304,7 +324,7 @@ def activity(
                                               "keyframes": keyframes, "keyframes_per_query": keyframes_per_query,
                                               "scene_type": scene_type})
     cfg = model_config(config, model=model, images=False if no_images else None, cache=cache)
-    with in_stage(work, "activity"):
+    with in_stage(work, "activity", config):
         written = stage.run(work, cfg, act, seed=seed, user=user, extend=extend, force=force)
     emit(written)
 

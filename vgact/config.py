@@ -44,6 +44,7 @@ def _register_all() -> None:
     for m in pkgutil.iter_modules(stages.__path__, "vgact.stages."):
         importlib.import_module(m.name)
     importlib.import_module("vgact.llm.config")
+    importlib.import_module("vgact.limits")
 
 
 def read_toml(path: Path | None) -> dict:

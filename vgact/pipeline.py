@@ -176,7 +176,10 @@ def run(scene: Path, work_dir: Path, options: Options, from_stage: str | None = 
     work = Workdir(work_dir)
     redo = from_stage is not None
     start = names.index(from_stage) if from_stage else 0
-    with txn.locked(work.root):  # the whole run holds the lock; each stage commits on its own
+    from .limits import use
+
+    # the whole run holds the lock; each stage commits on its own
+    with use(options.config), txn.locked(work.root):
         state = _load_state(work)
         written: list[Path] = []
         timings = {}

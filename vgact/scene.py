@@ -13,12 +13,13 @@ from pathlib import Path, PurePosixPath
 
 import numpy as np
 
-from . import io
+from . import io, limits
 from .errors import BadInput
 
 SCENE_FILE = "scene.json"
 STRUCTURE_KINDS = ("wall", "floor", "ceiling", "door", "window")
 _NAME_RE = re.compile(r"^object_(\d+)-([a-z][a-z0-9_]*)$")
+MAX_OBJECT_ID = 65533  # instance images are 16-bit: id + 1, with 0 for none and 0xFFFF for walls
 
 
 def object_name(obj_id: int, category: str) -> str:
@@ -209,6 +210,8 @@ def load_mesh(path: Path):
         raise BadInput(f"{path}: mesh does not load ({' '.join(str(e).split())[:120]}) — re-export it as GLB, OBJ or PLY") from None
     if not isinstance(m, trimesh.Trimesh) or len(m.faces) == 0:
         raise BadInput(f"{path}: mesh has no faces — re-export it with its geometry")
+    if not np.isfinite(m.vertices).all():
+        raise BadInput(f"{path}: mesh has vertices that are not finite numbers (NaN or infinity) — re-export it")
     return m
 
 
@@ -251,6 +254,9 @@ def check_scene_data(data: dict, path: Path, check_meshes: bool = True) -> Scene
         raise BadInput(f"{path}: $.rooms: room id {dup!r} appears twice — give each room its own id")
     for i, o in enumerate(data["objects"]):
         where = f"$.objects[{i}]"
+        if o["id"] > MAX_OBJECT_ID:
+            raise BadInput(f"{path}: {where}.id: id {o['id']} is above {MAX_OBJECT_ID} (instance images are 16-bit) — "
+                           "renumber the objects from 0")
         if o["id"] in seen:
             raise BadInput(f"{path}: {where}.id: id {o['id']} is already used by $.objects[{seen[o['id']]}] — give every object its own id")
         seen[o["id"]] = i
@@ -263,6 +269,9 @@ def check_scene_data(data: dict, path: Path, check_meshes: bool = True) -> Scene
     for i, s in enumerate(data["structure"]):
         where = f"$.structure[{i}]"
         mesh = _check_mesh_path(s["mesh"], folder, f"{where}.mesh", path) if "mesh" in s else None
+        for r in s.get("rooms", ()):
+            if room_ids and r not in room_ids:
+                raise BadInput(f"{path}: {where}.rooms: unknown room {r!r} — use one of the ids in $.rooms")
         box = Box.from_json(s["box"]) if "box" in s else None
         if box is None:
             box = _box_of_mesh(mesh) if check_meshes else None
@@ -273,11 +282,16 @@ def check_scene_data(data: dict, path: Path, check_meshes: bool = True) -> Scene
         if abs(_polygon_area(poly)) < 1e-6:
             raise BadInput(f"{path}: $.rooms[{i}].polygon: the polygon has no area — list its corners in order")
         rooms.append(Room(r["id"], r["type"], poly))
+    scene = Scene(path, data, objects, structure, rooms)
+    lo, hi = scene.bounds()
+    for r in rooms:
+        lo, hi = np.minimum(lo[:2], r.polygon.min(0)), np.maximum(hi[:2], r.polygon.max(0))
+    limits.check_extent(lo, hi, path)
     if check_meshes:
         for i, o in enumerate(objects):
             if o.mesh is not None:
                 load_mesh(o.mesh)
-    return Scene(path, data, objects, structure, rooms)
+    return scene
 
 
 def _box_of_mesh(mesh_path: Path) -> Box:
@@ -300,6 +314,8 @@ def load_scene(path: Path, check_meshes: bool = True) -> Scene:
     if data.get("schema") != "vgact.scene/1":
         raise BadInput(f"{path}: $.schema: expected 'vgact.scene/1', got {data.get('schema')!r} — "
                        "convert other formats with 'vgact import'")
+    if isinstance(data.get("objects"), list):  # before the schema check, which takes long on a huge scene
+        limits.check_object_count(len(data["objects"]), path)
     return check_scene_data(data, path, check_meshes)
 
 

@@ -1,4 +1,12 @@
-"""`vgact validate`: check a scene or any artifact a user edited by hand."""
+"""`vgact validate`: check a scene or any artifact a user edited by hand.
+
+Beyond the schema, an artifact goes through the checks of the stage that reads it, against the
+artifacts beside it in its folder (a work dir), so that what validate passes the stages accept:
+a scene as ``vgact areas`` loads it (ids, rooms, meshes, limits); areas.json against scene.json
+(render-views); views.json against areas.json (scene-graph); scene_graph.json against the areas
+and scene (activity); activity.json against the scene graph (activity --extend); constraints.json
+against the scene (place). An artifact whose neighbours are missing gets the schema check only.
+"""
 
 from __future__ import annotations
 
@@ -10,7 +18,7 @@ from .scene import load_scene, resolve_scene_path
 
 
 def run(path: Path) -> Path:
-    """Validate ``path`` by the schema its ``"schema"`` tag names; return the file checked."""
+    """Validate ``path`` by the schema its ``"schema"`` tag names and its stage's checks; return it."""
     path = Path(path)
     if path.is_dir():
         path = resolve_scene_path(path)
@@ -27,4 +35,96 @@ def run(path: Path) -> Path:
     except FileNotFoundError:
         raise BadInput(f"{path}: $.schema: unknown artifact {tag!r} — see the README's artifact list") from None
     io.check(data, name, path)
+    check = _MEANING.get(name)
+    if check is not None:
+        check(data, path)
     return path
+
+
+def _beside(path: Path, name: str, schema: str):
+    p = path.parent / name
+    return io.read_json(p, schema) if p.is_file() else None
+
+
+def _areas(data: dict, path: Path) -> None:
+    scene = _beside(path, "scene.json", "scene")
+    seen: dict[str, str] = {}
+    for area, body in data["areas"].items():
+        for name in body["objects"]:
+            if name in seen:
+                raise BadInput(f"{path}: $.areas.{area}: {name} is also in {seen[name]} — an object belongs to one area")
+            seen[name] = area
+    if scene is not None:
+        known = {f"object_{o['id']}-{o['category']}" for o in scene["objects"]}
+        for area, body in data["areas"].items():
+            for name in body["objects"]:
+                if name not in known:
+                    raise BadInput(f"{path}: $.areas.{area}: {name} is not in scene.json — rerun 'vgact areas'")
+
+
+def _views(data: dict, path: Path) -> None:
+    from .scenegraph.layout import Layout
+
+    areas = _beside(path, "areas.json", "areas")
+    layout = Layout.from_artifacts(areas or {"areas": {}}, data)
+    if areas is not None:
+        stray = sorted({o for objs in layout.marks.values() for o in objs if o not in layout.area_of})
+        if stray:
+            raise BadInput(f"{path}: view marks name {stray[0]}, which no area of areas.json holds — "
+                           "rerun 'vgact render-views' after 'vgact areas'")
+
+
+def scene_graph_errors(graph: dict) -> list[str]:
+    """Areas the scene graph's adjacency and edges name but does not define (as 'JSONPATH: ...')."""
+    areas = set(graph["areas"])
+    out = []
+    for a, body in graph["areas"].items():
+        for b in body.get("adjacent", []):
+            if b not in areas:
+                out.append(f"$.areas.{a}.adjacent: {b} is not an area of the scene graph")
+    for i, e in enumerate(graph.get("edges", [])):
+        for end in ("a", "b"):
+            if e[end] not in areas:
+                out.append(f"$.edges[{i}].{end}: {e[end]} is not an area of the scene graph")
+    return out
+
+
+def _world(path: Path, graph: dict | None = None):
+    from .activity import knowledge
+    from .activity.world import World
+
+    scene = _beside(path, "scene.json", "scene")
+    areas = _beside(path, "areas.json", "areas")
+    graph = graph if graph is not None else _beside(path, "scene_graph.json", "scene_graph")
+    if scene is None or areas is None or graph is None:
+        return None
+    return World.from_artifacts(knowledge.load(None), scene, areas, graph)
+
+
+def _scene_graph(data: dict, path: Path) -> None:
+    errors = scene_graph_errors(data)
+    if errors:
+        raise BadInput(f"{path}: {errors[0]} — name only areas listed in $.areas, or rerun 'vgact scene-graph'")
+    _world(path, data)
+
+
+def _activity(data: dict, path: Path) -> None:
+    from .activity.check import check_activity
+
+    world = _world(path)
+    if world is not None:
+        errors = check_activity(world, data)
+        if errors:
+            more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+            raise BadInput(f"{path}: {errors[0]}{more} — fix it, or make a new one with 'vgact activity WORK --force'")
+
+
+def _constraints(data: dict, path: Path) -> None:
+    from .placement.constraints import check_constraints
+
+    if (path.parent / "scene.json").is_file():
+        check_constraints(data, load_scene(path.parent / "scene.json", check_meshes=False), str(path))
+
+
+_MEANING = {"areas": _areas, "views": _views, "scene_graph": _scene_graph, "activity": _activity,
+            "constraints": _constraints}

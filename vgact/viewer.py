@@ -342,6 +342,8 @@ class _Server(http.server.ThreadingHTTPServer):
 
 def make_server(work: Path, port: int = 8000, host: str = "127.0.0.1") -> http.server.ThreadingHTTPServer:
     """A server for ``work`` (not yet serving); the run is checked first, so errors come early."""
+    if not 0 <= port <= 65535:
+        raise BadInput(f"--port {port}: a port is a number from 0 to 65535 — pass --port N, or --port 0 for any free port")
     wd = Workdir(Path(work))
     manifest(wd)  # fail now, with the fix, rather than on the page
     handler = type("BoundViewerHandler", (ViewerHandler,), {"work": wd, "static": static_dir()})

@@ -116,6 +116,11 @@ class World:
     @classmethod
     def from_artifacts(cls, kb: Knowledge, scene: dict, areas_json: dict, graph: dict) -> "World":
         """From scene.json, areas.json and scene_graph.json (as read by the stage)."""
+        from ..validate import scene_graph_errors
+
+        errors = scene_graph_errors(graph)
+        if errors:
+            raise BadInput(f"scene_graph.json: {errors[0]} — name only areas listed in $.areas, or rerun 'vgact scene-graph'")
         rooms = {r["id"]: r["type"] for r in scene.get("rooms", [])}
         by_name = {f"object_{o['id']}-{o['category']}": o for o in scene["objects"]}
         supports = areas_json.get("supports") or {}

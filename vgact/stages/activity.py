@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .. import config as cfgmod
-from .. import io, llm
+from .. import io, limits, llm
 from ..activity import cast as castmod
 from ..activity import knowledge, task
 from ..activity.check import check_activity, state_key
@@ -27,6 +27,7 @@ from ..activity.reasoner import Reasoner, summary
 from ..activity.user import UserPlan, load_user
 from ..activity.world import World
 from ..errors import BadInput
+from ..scene import load_scene
 from ..llm.config import ModelConfig
 from ..workdir import Workdir
 
@@ -114,6 +115,8 @@ def run(work_dir: Path, cfg: ModelConfig, act: ActivityConfig | None = None, see
     want_views = cfg.backend == "openai" and act.views != "none"
     views = work.read(work.views_json, "views") if want_views else None
     world = World.from_artifacts(kb, scene, areas, graph)
+    if act.characters:  # before any work: a cast the floor cannot hold would only stall place
+        limits.check_characters(act.characters, load_scene(work.scene_json, check_meshes=False), "--characters")
     if extend < 0:
         raise BadInput(f"--extend {extend}: give the number of keyframes to add (1 or more)")
 

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import config as cfgmod
-from .. import io
+from .. import io, limits
 from ..errors import BadInput, RenderError
 from ..scene import Scene, load_scene
 from ..workdir import Workdir
@@ -314,6 +314,9 @@ def run(work_dir: Path, cfg: AnimateConfig, force: bool = False, timings: dict |
     from ..animation import clips as clipmod
     from ..animation import mannequin as mq
 
+    limits.check_image(cfg.frame_width, cfg.frame_height, "[animate] frame_width x frame_height")
+    if cfg.video:
+        limits.check_image(cfg.video_width, cfg.video_height, "[animate] video_width x video_height")
     work = Workdir(work_dir)
     work.require(work.scene_json)
     activity = work.read(work.activity_json, "activity")

@@ -16,6 +16,9 @@ from pathlib import Path
 
 import numpy as np
 from scipy.cluster.hierarchy import fcluster, linkage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
 from scipy.spatial.distance import squareform
 
 from .. import config as cfgmod
@@ -49,61 +52,96 @@ class AreasConfig:
 
 
 def find_supports(scene: Scene, tol: float) -> dict[int, int]:
-    """Object index -> index of the object it rests on or in (its support), for supported objects."""
+    """Object index -> index of the object it rests on or in (its support), for supported objects.
+
+    Candidate supports come from a k-d tree (objects whose centre lies within a support's
+    footprint radius), so the cost grows with the pairs that touch, not with all pairs.
+    """
     objs = scene.objects
-    areas = np.array([o.box.size[0] * o.box.size[1] for o in objs])
+    if len(objs) < 2:
+        return {}
+    centre = np.array([o.box.center for o in objs], float)
+    size = np.array([o.box.size for o in objs], float)
+    yaw = np.array([o.box.yaw for o in objs], float)
+    areas = size[:, 0] * size[:, 1]
+    bottom, top = centre[:, 2] - size[:, 2] / 2, centre[:, 2] + size[:, 2] / 2
+    reach = 0.5 * np.hypot(size[:, 0], size[:, 1]) + 0.05
+    near = cKDTree(centre[:, :2]).query_ball_point(centre[:, :2], r=reach)
+    j = np.repeat(np.arange(len(objs)), [len(x) for x in near])
+    i = np.concatenate([np.asarray(x, int) for x in near]) if len(j) else np.zeros(0, int)
+    keep = (i != j) & (areas[j] > areas[i])
+    i, j = i[keep], j[keep]
+    d = centre[i, :2] - centre[j, :2]
+    c, s = np.cos(yaw[j]), np.sin(yaw[j])
+    loc_x, loc_y = d[:, 0] * c + d[:, 1] * s, -d[:, 0] * s + d[:, 1] * c  # i's centre in j's frame
+    inside_xy = (np.abs(loc_x) <= size[j, 0] / 2 + 0.02) & (np.abs(loc_y) <= size[j, 1] / 2 + 0.02)
+    on_top = np.abs(bottom[i] - top[j]) <= tol
+    within = (bottom[i] >= bottom[j] - tol) & (top[i] <= top[j] + tol) & (bottom[i] > bottom[j] + tol)
+    ok = inside_xy & (on_top | within)
+    i, j = i[ok], j[ok]
+    # per object the highest support (ties: the first in scene order)
+    order = np.lexsort((j, -top[j], i))
     support: dict[int, int] = {}
-    for i, o in enumerate(objs):
-        best, best_top = None, -math.inf
-        for j, s in enumerate(objs):
-            if i == j or areas[j] <= areas[i]:
-                continue
-            if not s.box.contains_xy(np.array(o.box.center[:2]), margin=0.02)[0]:
-                continue
-            on_top = abs(o.box.bottom - s.box.top) <= tol
-            inside = o.box.bottom >= s.box.bottom - tol and o.box.top <= s.box.top + tol and o.box.bottom > s.box.bottom + tol
-            if (on_top or inside) and s.box.top > best_top:
-                best, best_top = j, s.box.top
-        if best is not None:
-            support[i] = best
+    for a, b in zip(i[order].tolist(), j[order].tolist()):
+        support.setdefault(a, b)
     # resolve chains (a cup on a book on a shelf) to the root support
-    for i in list(support):
-        j, seen = support[i], {i}
-        while j in support and j not in seen:
-            seen.add(j)
-            j = support[j]
-        support[i] = j
-    return support
+    for a in list(support):
+        b, seen = support[a], {a}
+        while b in support and b not in seen:
+            seen.add(b)
+            b = support[b]
+        support[a] = b
+    return dict(sorted(support.items()))
+
+
+def _candidate_pairs(scene: Scene, cfg: AreasConfig, members: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (local indices into ``members``) within the distance threshold that see each other
+    (and share a room, when rooms count), with their centre distances. A k-d tree gives the
+    near pairs, so only those get sight lines."""
+    xy = np.array([scene.objects[k].box.center[:2] for k in members])
+    near = cKDTree(xy).query_pairs(cfg.distance_threshold, output_type="ndarray")
+    near = near[np.lexsort((near[:, 1], near[:, 0]))] if len(near) else np.zeros((0, 2), int)
+    if cfg.respect_rooms and len(near):
+        rooms = [scene.objects[k].room for k in members]
+        same = np.array([rooms[a] is None or rooms[b] is None or rooms[a] == rooms[b] for a, b in near], bool)
+        near = near[same]
+    if len(near):
+        frac = pair_visibility(scene, np.asarray(members)[near])
+        near = near[frac >= cfg.min_visible_fraction]
+    dist = np.linalg.norm(xy[near[:, 0]] - xy[near[:, 1]], axis=1) if len(near) else np.zeros(0)
+    return near, dist
 
 
 def cluster(scene: Scene, cfg: AreasConfig, members: list[int]) -> tuple[list[list[int]], list[tuple[int, int]]]:
-    """Cluster object indices ``members``; return the clusters and the mutually visible pairs."""
+    """Cluster object indices ``members``; return the clusters and the mutually visible pairs.
+
+    Complete linkage at ``distance_threshold`` never joins objects that are not linked by a chain
+    of near, mutually visible pairs, so each connected part of that graph is clustered alone:
+    the same clusters as one linkage over all objects, without an all-pairs distance matrix.
+    """
     n = len(members)
     if n == 1:
         return [members], []
-    xy = np.array([scene.objects[i].box.center[:2] for i in members])
-    dist = np.linalg.norm(xy[:, None] - xy[None], axis=2)
-    iu, ju = np.triu_indices(n, 1)
-    near = dist[iu, ju] <= cfg.distance_threshold
-    cand = np.c_[iu[near], ju[near]]
-    vis = np.zeros(len(iu), bool)
-    if len(cand):
-        frac = pair_visibility(scene, np.asarray(members)[cand])
-        vis[np.flatnonzero(near)] = frac >= cfg.min_visible_fraction
-    if cfg.respect_rooms:
-        rooms = [scene.objects[i].room for i in members]
-        same = np.array([rooms[a] is None or rooms[b] is None or rooms[a] == rooms[b] for a, b in zip(iu, ju)])
-        vis &= same
-    d = dist.copy()
-    d[iu, ju] = np.where(vis, dist[iu, ju], _FAR)
-    d[ju, iu] = d[iu, ju]
-    z = linkage(squareform(d, checks=False), method="complete")
-    labels = fcluster(z, t=cfg.distance_threshold, criterion="distance")
-    clusters = [[members[k] for k in np.flatnonzero(labels == lab)] for lab in np.unique(labels)]
+    pairs, dist = _candidate_pairs(scene, cfg, members)
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n)) if len(pairs) else coo_matrix((n, n))
+    n_parts, part = connected_components(graph, directed=False)
     out = []
-    for c in clusters:
-        out.extend(_split(scene, c, cfg.max_area_size))
-    visible = [(members[a], members[b]) for a, b in zip(iu[vis], ju[vis])]
+    for p in range(n_parts):
+        local = np.flatnonzero(part == p)
+        if len(local) == 1:
+            out.extend(_split(scene, [members[local[0]]], cfg.max_area_size))
+            continue
+        pos = {int(k): t for t, k in enumerate(local)}
+        sel = part[pairs[:, 0]] == p
+        d = np.full((len(local), len(local)), _FAR)
+        np.fill_diagonal(d, 0.0)
+        for (a, b), v in zip(pairs[sel].tolist(), dist[sel].tolist()):
+            d[pos[a], pos[b]] = d[pos[b], pos[a]] = v
+        z = linkage(squareform(d, checks=False), method="complete")
+        labels = fcluster(z, t=cfg.distance_threshold, criterion="distance")
+        for lab in np.unique(labels):
+            out.extend(_split(scene, [members[local[k]] for k in np.flatnonzero(labels == lab)], cfg.max_area_size))
+    visible = [(members[a], members[b]) for a, b in pairs.tolist()]
     return out, visible
 
 

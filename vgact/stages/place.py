@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 from .. import config as cfgmod
-from .. import io
+from .. import io, limits
 from ..errors import BadInput
 from ..llm.config import ModelConfig
 from ..placement import agent, constraints, output, plan
@@ -88,6 +88,7 @@ def run(work_dir: Path, cfg: PlaceConfig, seed: int = 0, force: bool = False,
     work = Workdir(work_dir)
     activity = work.read(work.activity_json, "activity")
     scene = load_scene(work.require(work.scene_json), check_meshes=False)
+    limits.check_characters(len(activity["characters"]), scene, str(work.activity_json))
     edited = work.edited_outputs(STAGE)
     cons_rel = work.rel(work.constraints_json)
     reuse = not force and (cons_rel in edited or _kept_before(work, cons_rel))

@@ -24,7 +24,7 @@ import trimesh
 from scipy import ndimage
 
 from .. import config as cfgmod
-from .. import floorplan, io
+from .. import floorplan, io, limits
 from ..errors import BadInput
 from ..views.marks import MarkFilters, draw_som, view_marks
 from ..views.render import Intrinsics, SceneRenderer, look_pose
@@ -218,6 +218,7 @@ def _progress():
 
 def run(work_dir: Path, cfg: RenderConfig, seed: int = 0, force: bool = False) -> list[Path]:
     """Render candidates, select views, write views.json and views/*.png; return the paths."""
+    limits.check_image(cfg.width, cfg.height, "[render] width x height")
     work = Workdir(work_dir)
     work.require(work.scene_json)
     areas = work.read(work.areas_json, "areas")
