@@ -17,8 +17,10 @@ A second process on the same work dir fails at once with one line naming the hol
 drops an ``fcntl`` lock when its holder dies, so the lock of a killed run is simply taken over.
 
 ``VGACT_FAULT_KILL_AT=N`` / ``VGACT_FAULT_ENOSPC_AT=N`` (tests only) stop the process with
-SIGKILL, or fail with ENOSPC, at the N-th write point (each file written, each commit step);
-``VGACT_FAULT_LOG=FILE`` appends every write point's label to FILE.
+SIGKILL, or fail with ENOSPC, at the N-th write point (each file written, each commit step), or
+with ``WORD#K`` at the K-th write point whose label holds WORD (``commit#2``);
+``VGACT_FAULT_LOG=FILE`` appends every write point's label to FILE; ``VGACT_FAULT_WAIT_AT=SPEC``
+pauses there until the file ``VGACT_FAULT_WAIT_FOR`` exists (a run held mid-stage).
 """
 
 from __future__ import annotations
@@ -58,16 +60,36 @@ def write_point(label: str) -> None:
     log = os.environ.get("VGACT_FAULT_LOG")
     kill_at = os.environ.get("VGACT_FAULT_KILL_AT")
     full_at = os.environ.get("VGACT_FAULT_ENOSPC_AT")
-    if not (log or kill_at or full_at):
+    wait_at = os.environ.get("VGACT_FAULT_WAIT_AT")
+    if not (log or kill_at or full_at or wait_at):
         return
     _points += 1
     if log:
         with open(log, "a", encoding="utf-8") as f:
             f.write(f"{_points} {label}\n")
-    if kill_at and int(kill_at) == _points:
+    if kill_at and _matches(kill_at, label):
         os.kill(os.getpid(), signal.SIGKILL)
-    if full_at and int(full_at) == _points:
+    if full_at and _matches(full_at, label):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), label)
+    if wait_at and _matches(wait_at, label):
+        go = Path(os.environ["VGACT_FAULT_WAIT_FOR"])
+        end = time.monotonic() + 300
+        while not go.exists() and time.monotonic() < end:
+            time.sleep(0.05)
+
+
+_hits: dict[str, int] = {}
+
+
+def _matches(spec: str, label: str) -> bool:
+    """``N``: the N-th write point; ``WORD#K``: the K-th write point whose label holds WORD."""
+    if spec.isdigit():
+        return int(spec) == _points
+    word, _, k = spec.rpartition("#")
+    if word not in label:
+        return False
+    _hits[spec] = _hits.get(spec, 0) + 1
+    return _hits[spec] == int(k or 1)
 
 
 # --- the lock ------------------------------------------------------------------------------

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..secrets import redact
 from .base import Answer, Task, Usage
 from .cache import Cache, request_key
 from .client import ChatClient, log
@@ -96,6 +97,7 @@ class OpenAIBackend:
                     entry["sent"] = completion.sent
                 pending.append((key, request, response))
             text, problem = content_of(response)
+            text = redact(text) if text else text  # a model that parrots the key puts it in no artifact
             if problem and text is None:
                 errors = [problem]
             else:
