@@ -43,9 +43,20 @@ def vgact(*args, timeout: float = 300, **env) -> subprocess.CompletedProcess:
                           timeout=timeout)
 
 
-# report.json holds evaluate's own wall time, so its bytes (and its record's hash of them) differ
+# report.json holds evaluate's own wall time, so its bytes (and the ledger's hash of them) differ
 # between two runs; the hand-edit check below still ties the two together.
-VOLATILE = {"report.json", "evaluate.config.json"}
+VOLATILE = {"report.json"}
+
+
+def _ledger_digest(path: Path, volatile: set[str]) -> str:
+    """The ledger without what differs between two runs of the same command (wall times)."""
+    data = json.loads(path.read_text())
+    for entry in data["stages"].values():
+        entry.pop("wall_s", None)
+        for rel in volatile:
+            if rel in entry.get("outputs", {}):
+                entry["outputs"][rel] = "present"
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
 
 def snapshot(work: Path, volatile: set[str] = frozenset()) -> dict[str, str]:
@@ -55,18 +66,20 @@ def snapshot(work: Path, volatile: set[str] = frozenset()) -> dict[str, str]:
         rel = p.relative_to(work)
         if p.is_file() and not any(x.startswith(".") for x in rel.parts) and rel.parts[0] != "llm":
             key = rel.as_posix()
-            out[key] = "present" if key in volatile else hashlib.sha256(p.read_bytes()).hexdigest()
+            if key == "ledger.json":
+                out[key] = _ledger_digest(p, volatile)
+            else:
+                out[key] = "present" if key in volatile else hashlib.sha256(p.read_bytes()).hexdigest()
     return out
 
 
 def consistent(work: Path) -> None:
-    """Every stage's outputs are the ones its record names: the hand-edit guard would not fire."""
+    """Every stage's outputs are the ones its ledger entry names: the hand-edit guard would not fire."""
     from vgact.workdir import Workdir
 
-    wd = Workdir(work)
-    for rec in work.glob("*.config.json"):
-        stage = rec.name[: -len(".config.json")]
-        assert wd.edited_outputs(stage) == [], (stage, wd.edited_outputs(stage))
+    ledger = Workdir(work).ledger
+    for stage in ledger.entries():
+        assert ledger.edited_outputs(stage) == [], (stage, ledger.edited_outputs(stage))
 
 
 def bookkeeping(work: Path) -> list[str]:
@@ -120,8 +133,10 @@ def kill_and_check(base: Path, tmp: Path, stage: str, cmd: list, at: str) -> str
     work = copy_of(base, tmp / f"{stage}-{at.replace('#', '_')}")
     vol = VOLATILE if stage == "evaluate" else frozenset()
     if stage == "evaluate":  # a work dir not yet scored: "after" is told apart by the report itself
-        for name in VOLATILE:
-            (work / name).unlink()
+        (work / "report.json").unlink()
+        ledger = json.loads((work / "ledger.json").read_text())
+        del ledger["stages"]["evaluate"]
+        (work / "ledger.json").write_text(json.dumps(ledger))
     before = snapshot(work, vol)
     r = vgact(*_args(cmd, work), VGACT_FAULT_KILL_AT=at)
     if r.returncode == 0:
@@ -244,7 +259,7 @@ def test_a_second_process_on_the_work_dir_is_refused_at_once(tiny_run, tmp_path)
     assert first.returncode == 0, err[-2000:]
     solo = copy_of(tiny_run, tmp_path / "solo")
     assert vgact("render-views", solo, "--seed", 1, "--candidates", 16).returncode == 0
-    assert snapshot(work) == snapshot(solo)  # the refused run changed nothing of the winner's
+    assert snapshot(work) == snapshot(solo)  # the refused run changed nothing of the winner's (wall times aside)
     assert vgact("render-views", work, "--seed", 1, "--candidates", 16).returncode == 0  # and it is free again
 
 

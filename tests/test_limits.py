@@ -70,9 +70,9 @@ def test_a_huge_render_size_is_refused_at_once(tmp_path, cli):
     assert cli("areas", FIXTURES / "tiny", "-o", work).exit_code == 0
     before = sorted(p.name for p in work.iterdir())
     cfg = tmp_path / "big.toml"
-    cfg.write_text("[render]\nwidth = 100000\nheight = 100000\n")
+    cfg.write_text("[render_views]\nwidth = 100000\nheight = 100000\n")
     t0 = time.monotonic()
-    one_line_2(cli("render-views", work, "--config", cfg), "[render] width x height = 100000x100000",
+    one_line_2(cli("render-views", work, "--config", cfg), "[render_views] width x height = 100000x100000",
                "max_image_pixels")
     assert time.monotonic() - t0 < 5 and sorted(p.name for p in work.iterdir()) == before
 

@@ -7,13 +7,12 @@ Exit status: 0 done, 2 bad input or a missing prerequisite (one line on stderr n
 from __future__ import annotations
 
 import functools
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Optional
 
 import typer
 
-from . import __version__
+from . import __version__, stages
 from .errors import VgactError, environment_fault
 
 app = typer.Typer(
@@ -51,17 +50,6 @@ def user_errors(fn):
     return wrapper
 
 
-@contextmanager
-def in_stage(work: Path, stage: str, config: Optional[Path] = None):
-    """The stage's writes as one commit under the work dir's lock (vgact/txn.py), with the
-    config's [limits] in force (vgact/limits.py)."""
-    from .limits import use
-    from .txn import stage_transaction
-
-    with use(config), stage_transaction(Path(work), stage):
-        yield
-
-
 MAX_SEED = 2**63 - 1
 
 
@@ -78,6 +66,26 @@ def emit(*paths: Path) -> None:
     """Print written paths on stdout, one a line (progress goes to stderr)."""
     for p in paths:
         typer.echo(str(p))
+
+
+def run_stage(name: str, work: Path, config: Path | None, overrides: dict | None = None, *,
+              seed: int = stages.DEFAULT_SEED, force: bool = False, model: str | None = None,
+              no_images: bool = False, cache: str | None = None, options: dict | None = None) -> None:
+    """One stage from its command: config from the file and flags, the context `vgact run` would
+    give it (same seed default, same model config), the paths written on stdout."""
+    stage = stages.get(name)
+    cfg = stage.load_config(config, overrides)
+    model_cfg = None
+    if stage.uses_model:
+        model_cfg = stages.load_model(config, model=model, images=False if no_images else None, cache=cache)
+    ctx = stages.context(stage, seed=seed, model=model_cfg, force=force, options=options,
+                         limits=stages.load_limits(config))
+    emit(*stage.run(work, cfg, ctx))
+
+
+def stage_command(name: str, **kwargs):
+    """Register a typer command for stage ``name``, its help line from the stage table."""
+    return app.command(name, help=stages.get(name).summary, **kwargs)
 
 
 def _version(value: bool):
@@ -104,7 +112,7 @@ def validate(path: Path = typer.Argument(..., help="A scene (folder or scene.jso
     from .limits import use
     from .validate import run
 
-    with use(config):
+    with use(stages.load_limits(config)):
         emit(run(path))
 
 
@@ -113,36 +121,22 @@ ForceOpt = typer.Option(False, "--force", help="Overwrite outputs that were edit
 WorkArg = typer.Argument(..., help="The work dir (made by 'vgact areas SCENE -o WORK').", show_default=False)
 
 
-@app.command()
+@stage_command("areas")
 @user_errors
 def areas(scene: Path = SceneArg, out: Path = OutOpt, config: Optional[Path] = ConfigOpt, force: bool = ForceOpt):
-    """Group the scene's objects into areas by distance and visibility; start a work dir."""
-    from .config import load
-    from .stages import areas as stage
-
-    cfg = load(stage.AreasConfig, config)
-    with in_stage(out, "areas", config):
-        written = stage.run(scene, out, cfg, force=force)
-    emit(*written)
+    run_stage("areas", out, config, force=force, options={"scene": Path(scene).resolve()})
 
 
-@app.command("render-views")
+@stage_command("render-views")
 @user_errors
 def render_views(
     work: Path = WorkArg,
     config: Optional[Path] = ConfigOpt,
-    seed: int = typer.Option(0, help="Seed for camera positions and headings.", callback=check_seed),
+    seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed for camera positions and headings.", callback=check_seed),
     candidates: Optional[int] = typer.Option(None, help="Number of candidate views to render."),
     force: bool = ForceOpt,
 ):
-    """Render candidate views, filter Set-of-Mark labels, select a covering connected set."""
-    from .config import load
-    from .stages import render_views as stage
-
-    cfg = load(stage.RenderConfig, config, {"candidates": candidates})
-    with in_stage(work, "render-views", config):
-        written = stage.run(work, cfg, seed=seed, force=force)
-    emit(*written)
+    run_stage("render-views", work, config, {"candidates": candidates}, seed=seed, force=force)
 
 
 @import_app.command("glb")
@@ -194,28 +188,22 @@ NoImagesOpt = typer.Option(False, "--no-images", help="Send each view's marks as
 CacheOpt = typer.Option(None, "--cache", help="Model answer cache: use (default), refresh, off, or replay (offline).")
 
 
-@app.command("scene-graph")
+@stage_command("scene-graph")
 @user_errors
 def scene_graph(work: Path = WorkArg, model: Optional[str] = ModelOpt, config: Optional[Path] = ConfigOpt,
-                seed: Optional[int] = typer.Option(None, help="Seed sent to the model (the built-in reasoner needs none).", callback=check_seed),
+                seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed sent to the model (the built-in reasoner "
+                                         "needs none).", callback=check_seed),
                 no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt, force: bool = ForceOpt):
-    """Task I: connect the areas into a scene graph (Layout Chain-of-Thought over the views)."""
-    from .config import load
-    from .llm.config import model_config
-    from .stages import scene_graph as stage
-
-    cfg = model_config(config, model=model, images=False if no_images else None, cache=cache)
-    with in_stage(work, "scene-graph", config):
-        written = stage.run(work, cfg, seed=seed, force=force, graph=load(stage.SceneGraphConfig, config))
-    emit(written)
+    run_stage("scene-graph", work, config, seed=seed, force=force, model=model, no_images=no_images, cache=cache)
 
 
 @app.command("run")
 @user_errors
 def run_all(scene: Path = SceneArg, out: Path = OutOpt, config: Optional[Path] = ConfigOpt,
-            seed: int = typer.Option(0, help="Seed for every stage that samples.", callback=check_seed),
+            seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed for every stage that samples.", callback=check_seed),
             model: Optional[str] = ModelOpt, no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt,
-            from_stage: Optional[str] = typer.Option(None, "--from", help="Redo this stage and every stage after it.")):
+            from_stage: Optional[str] = typer.Option(None, "--from", help="Redo this stage and every stage after it: "
+                                                     + ", ".join(stages.names()) + ".")):
     """Run every stage in order; skip those whose artifacts are up to date with their inputs."""
     from . import pipeline
 
@@ -238,20 +226,16 @@ def view(work: Path = WorkArg,
         viewer.serve(work, port=port)
 
 
-@app.command()
+@stage_command("place")
 @user_errors
 def place(work: Path = WorkArg, config: Optional[Path] = ConfigOpt,
-          seed: int = typer.Option(0, help="Seed of the annealer (same seed, same placement).", callback=check_seed),
+          seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed of the annealer (same seed, same placement).", callback=check_seed),
           iterations: Optional[int] = typer.Option(None, help="Annealing steps per keyframe (default 1500; 'iterations' in the config's place section)."),
           avatar: Optional[str] = typer.Option(None, help="A fixed user avatar at 'X,Y' or 'X,Y,YAW' (metres, radians): "
                                                "everyone keeps clear; the activity's \"user\" character is pinned there."),
           plans: Optional[bool] = typer.Option(None, "--plans/--no-plans", help="Draw plans/keyframe_NN.png (default: on)."),
           model: Optional[str] = ModelOpt, cache: Optional[str] = CacheOpt, force: bool = ForceOpt):
-    """Place every character: interactions to constraints, simulated annealing, plans/*.png."""
-    from .config import load
     from .errors import BadInput
-    from .llm.config import model_config
-    from .stages import place as stage
 
     at = None
     if avatar is not None:
@@ -259,42 +243,37 @@ def place(work: Path = WorkArg, config: Optional[Path] = ConfigOpt,
             at = [float(v) for v in avatar.split(",")]
         except ValueError:
             raise BadInput(f"--avatar {avatar!r}: give 'X,Y' or 'X,Y,YAW' in metres and radians") from None
-    cfg = load(stage.PlaceConfig, config, {"iterations": iterations, "avatar": at, "plans": plans})
-    with in_stage(work, "place", config):
-        written = stage.run(work, cfg, seed=seed, force=force, model=model_config(config, model=model, cache=cache))
-    emit(*written)
+    run_stage("place", work, config, {"iterations": iterations, "avatar": at, "plans": plans}, seed=seed,
+              force=force, model=model, cache=cache)
+
+
+@stage_command("evaluate")
+@user_errors
+def evaluate(work: Path = WorkArg, config: Optional[Path] = ConfigOpt, force: bool = ForceOpt):
+    run_stage("evaluate", work, config, force=force)
 
 
 @app.command()
 @user_errors
-def evaluate(work: Path = WorkArg, config: Optional[Path] = ConfigOpt, force: bool = ForceOpt):
-    """Score every artifact of a run (views, scene graph, activity, placement, animation, cost): report.json."""
-    from .config import load
-    from .stages import evaluate as stage
+def status(work: Path = WorkArg):
+    """Say for every stage whether it is up to date, stale (which input changed), not run, or edited by hand."""
+    from . import pipeline
 
-    with in_stage(work, "evaluate", config):
-        written = stage.run(work, load(stage.EvaluateConfig, config), force=force)
-    emit(written)
+    for line in pipeline.status(work):
+        typer.echo(line)
 
 
-@app.command()
+@stage_command("animate")
 @user_errors
 def animate(work: Path = WorkArg, config: Optional[Path] = ConfigOpt,
             speed: Optional[float] = typer.Option(None, help="Walking speed in m/s ([animate] speed, default 1.2)."),
             video: Optional[bool] = typer.Option(None, "--video/--no-video", help="Write preview.mp4 (default: on)."),
             glb: Optional[bool] = typer.Option(None, "--glb/--no-glb", help="Write animation.glb (default: on)."),
             force: bool = ForceOpt):
-    """Walk the characters between keyframes: animation.json, frames/*.png, preview.mp4, animation.glb."""
-    from .config import load
-    from .stages import animate as stage
-
-    cfg = load(stage.AnimateConfig, config, {"speed": speed, "video": video, "glb": glb})
-    with in_stage(work, "animate", config):
-        written = stage.run(work, cfg, force=force)
-    emit(*written)
+    run_stage("animate", work, config, {"speed": speed, "video": video, "glb": glb}, force=force)
 
 
-@app.command()
+@stage_command("activity")
 @user_errors
 def activity(
     work: Path = WorkArg,
@@ -312,21 +291,13 @@ def activity(
     scene_type: Optional[str] = typer.Option(None, "--scene-type", help="home, restaurant, office, barbershop, bar or "
                                              "generic (default: inferred from the objects)."),
     model: Optional[str] = ModelOpt, config: Optional[Path] = ConfigOpt,
-    seed: int = typer.Option(0, help="Seed of the built-in reasoner (and sent to the model).", callback=check_seed),
+    seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed of the built-in reasoner (and sent to the model).", callback=check_seed),
     no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt, force: bool = ForceOpt,
 ):
-    """Task II: the characters and what each does, keyframe by keyframe (activity.json)."""
-    from .config import load
-    from .llm.config import model_config
-    from .stages import activity as stage
-
-    act = load(stage.ActivityConfig, config, {"characters": characters, "roles": roles, "brief": brief,
-                                              "keyframes": keyframes, "keyframes_per_query": keyframes_per_query,
-                                              "scene_type": scene_type})
-    cfg = model_config(config, model=model, images=False if no_images else None, cache=cache)
-    with in_stage(work, "activity", config):
-        written = stage.run(work, cfg, act, seed=seed, user=user, extend=extend, force=force)
-    emit(written)
+    overrides = {"characters": characters, "roles": roles, "brief": brief, "keyframes": keyframes,
+                 "keyframes_per_query": keyframes_per_query, "scene_type": scene_type}
+    run_stage("activity", work, config, overrides, seed=seed, force=force, model=model, no_images=no_images,
+              cache=cache, options={"user": user, "extend": extend})
 
 
 def run_cli():  # console-script entry point

@@ -1,8 +1,9 @@
 """Size limits, checked before any work starts: a scene, an image or a cast too large for this
 machine is refused in one line that names the limit and how to raise it.
 
-The limits are the ``[limits]`` section of the config (defaults below). The stage layer makes the
-config's limits the ones in force (:func:`use`); code that checks asks :func:`active`.
+The limits are the ``[limits]`` section of the config (defaults below), loaded by
+``vgact.stages.load_limits`` into the stage's context; the stage layer makes them the ones in force while the stage runs
+(:func:`use`), and code that checks asks :func:`active`.
 """
 
 from __future__ import annotations
@@ -10,14 +11,13 @@ from __future__ import annotations
 import math
 from contextlib import contextmanager
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Iterator
 
-from . import config as cfgmod
 from .errors import BadInput
 
+SECTION = "limits"
 
-@cfgmod.register("limits")
+
 @dataclass(frozen=True)
 class Limits:
     """What vgact takes on before refusing (each refusal names the setting to raise)."""
@@ -49,11 +49,11 @@ def active() -> Limits:
 
 
 @contextmanager
-def use(config_file: Path | None) -> Iterator[Limits]:
-    """Make ``[limits]`` of ``config_file`` (defaults when None) the limits in force."""
+def use(limits: "Limits | None") -> Iterator[Limits]:
+    """Make ``limits`` (None: the defaults) the limits in force."""
     global _active
     before = _active
-    _active = cfgmod.load(Limits, config_file)
+    _active = limits or Limits()
     try:
         yield _active
     finally:

@@ -15,6 +15,7 @@ from pathlib import Path
 from . import io
 from .errors import BadInput
 from .scene import load_scene, resolve_scene_path
+from .scenegraph.checks import scene_graph_errors
 
 
 def run(path: Path) -> Path:
@@ -72,21 +73,6 @@ def _views(data: dict, path: Path) -> None:
         if stray:
             raise BadInput(f"{path}: view marks name {stray[0]}, which no area of areas.json holds — "
                            "rerun 'vgact render-views' after 'vgact areas'")
-
-
-def scene_graph_errors(graph: dict) -> list[str]:
-    """Areas the scene graph's adjacency and edges name but does not define (as 'JSONPATH: ...')."""
-    areas = set(graph["areas"])
-    out = []
-    for a, body in graph["areas"].items():
-        for b in body.get("adjacent", []):
-            if b not in areas:
-                out.append(f"$.areas.{a}.adjacent: {b} is not an area of the scene graph")
-    for i, e in enumerate(graph.get("edges", [])):
-        for end in ("a", "b"):
-            if e[end] not in areas:
-                out.append(f"$.edges[{i}].{end}: {e[end]} is not an area of the scene graph")
-    return out
 
 
 def _world(path: Path, graph: dict | None = None):

@@ -116,7 +116,7 @@ class World:
     @classmethod
     def from_artifacts(cls, kb: Knowledge, scene: dict, areas_json: dict, graph: dict) -> "World":
         """From scene.json, areas.json and scene_graph.json (as read by the stage)."""
-        from ..validate import scene_graph_errors
+        from ..scenegraph.checks import scene_graph_errors
 
         errors = scene_graph_errors(graph)
         if errors:
