@@ -335,4 +335,4 @@ def _legacy_entries(work: Workdir) -> dict[str, dict]:
 def _drop_legacy(work: Workdir) -> None:
     for pattern in LEGACY:
         for p in work.root.glob(pattern):
-            p.unlink(missing_ok=True)
+            io.remove(p)  # inside the stage's commit, like the ledger entry that replaces them

@@ -17,7 +17,7 @@ import random
 from dataclasses import dataclass
 from pathlib import Path
 
-from .. import io, llm
+from .. import io, limits, llm
 from ..activity import cast as castmod
 from ..activity import knowledge, task
 from ..activity.check import check_activity, state_key
@@ -26,6 +26,7 @@ from ..activity.user import UserPlan, load_user
 from ..activity.world import World
 from ..errors import BadInput
 from ..llm.config import with_model
+from ..scene import load_scene
 from ..workdir import Workdir
 from . import Context
 
@@ -116,6 +117,8 @@ def run(work_dir: Path, cfg: ActivityConfig, ctx: Context) -> list[Path]:
     want_views = model_cfg.backend == "openai" and cfg.views != "none"
     views = work.read(work.views_json, "views") if want_views else None
     world = World.from_artifacts(kb, scene, areas, graph)
+    if cfg.characters:  # before any work: a cast the floor cannot hold would only stall place
+        limits.check_characters(cfg.characters, load_scene(work.scene_json, check_meshes=False), "--characters")
     if extend < 0:
         raise BadInput(f"--extend {extend}: give the number of keyframes to add (1 or more)")
 

@@ -15,7 +15,6 @@ import dataclasses
 import math
 import shutil
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,7 +23,7 @@ import numpy as np
 import trimesh
 from scipy import ndimage
 
-from .. import floorplan, io
+from .. import floorplan, io, limits
 from ..errors import BadInput
 from ..views.marks import MarkFilters, draw_som, view_marks
 from ..views.render import Intrinsics, SceneRenderer, look_pose
@@ -218,6 +217,7 @@ def _progress():
 
 def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
     """Render candidates, select views, write views.json and views/*.png; return the paths."""
+    limits.check_image(cfg.width, cfg.height, "[render_views] width x height")
     work = Workdir(work_dir)
     work.require(work.scene_json)
     areas = work.read(work.areas_json, "areas")
@@ -279,7 +279,7 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
         chosen += connect(chosen, cover, cfg.min_shared)
         g = view_graph(chosen, cover, cfg.min_shared)
 
-        tmp = Path(tempfile.mkdtemp(prefix=".views.", dir=work.root))
+        tmp = io.make_temp_dir(work.root, ".views.")
         try:
             keep = range(len(candidates)) if cfg.save_candidates else chosen
             for i in keep:
@@ -325,6 +325,6 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
             if tmp.exists():
                 shutil.rmtree(tmp, ignore_errors=True)
     io.write_json(work.views_json, views, "views")
-    outputs = [work.views_json] + sorted(work.views_dir.glob("*.png"))
+    outputs = [work.views_json] + io.glob(work.views_dir, "*.png")
     work.ledger.record("render-views", cfg, ctx, [work.scene_json, work.areas_json], outputs)
-    return [work.views_json] + sorted(work.views_dir.glob("som_*.png"))
+    return [work.views_json] + io.glob(work.views_dir, "som_*.png")
