@@ -16,6 +16,8 @@ import time
 from pathlib import Path
 
 from . import __version__, io
+from .stages import Context
+from .workdir import Workdir
 
 FIXTURES = ["tiny", "apartment", "restaurant", "office", "barbershop", "bar"]
 
@@ -33,7 +35,6 @@ def _scene_dir(root: Path, name: str) -> Path:
 def bench_views(root: Path, fixtures: list[str], tmp: Path) -> dict:
     """areas + render-views per scene: wall times, per-view time, cover size vs the exact optimum,
     view-graph components against rooms, the share of the scene's objects covered."""
-    from .config import load
     from .views.selection import greedy_cover, optimal_cover
     from .stages import areas, render_views
 
@@ -45,9 +46,9 @@ def bench_views(root: Path, fixtures: list[str], tmp: Path) -> dict:
         name = scene.name if scene.parent != root / "fixtures" else name
         work = tmp / name
         t0 = time.perf_counter()
-        areas.run(scene, work, load(areas.AreasConfig))
+        areas.run(work, areas.AreasConfig(), Context(options={"scene": scene}))
         t1 = time.perf_counter()
-        render_views.run(work, load(render_views.RenderConfig), seed=0)
+        render_views.run(work, render_views.RenderConfig(), Context(seed=0))
         t2 = time.perf_counter()
         views = io.read_json(work / "views.json", "views")
         cover = [{m["object"] for m in c["marks"]} for c in views["candidates"]]
@@ -83,22 +84,21 @@ def bench_place(root: Path, fixtures: list[str], tmp: Path, da_keyframes: int = 
     objective (the first ``da_keyframes`` keyframes) as the reference optimiser."""
     import numpy as np
 
-    from .config import load
     from .placement import anneal, scripted, solve
     from .placement.problem import compile_keyframe, group_costs
     from .stages import areas, place
 
-    cfg = load(place.PlaceConfig)
+    cfg = place.PlaceConfig()
     out = {}
     for name in fixtures:
         scene = root / "fixtures" / name
         if not (scene / "scene.json").exists() or name not in scripted.ACTIVITIES:
             continue
         work = tmp / f"place-{name}"
-        areas.run(scene, work, load(areas.AreasConfig))
+        areas.run(work, areas.AreasConfig(), Context(options={"scene": scene}))
         io.write_json(work / "activity.json", scripted.activity(name), "activity")
         t0 = time.perf_counter()
-        place.run(work, cfg, seed=0, force=True)
+        place.run(work, cfg, Context(seed=0, force=True))
         stage_s = time.perf_counter() - t0
         # the placement alone, keyframe by keyframe, without file writing and plans
         from .placement import knowledge as kb
@@ -204,7 +204,6 @@ def bench_activity(root: Path, fixtures: list[str], tmp: Path) -> dict:
     from .activity import knowledge
     from .activity.check import check_activity
     from .activity.world import World
-    from .config import load
     from .llm import ModelConfig
     from .stages import activity, areas, scene_graph
 
@@ -224,14 +223,14 @@ def bench_activity(root: Path, fixtures: list[str], tmp: Path) -> dict:
                 how = "views"
             else:
                 work = tmp / f"activity-{name}"
-                areas.run(scene, work, load(areas.AreasConfig), force=True)
+                areas.run(work, areas.AreasConfig(), Context(force=True, options={"scene": scene}))
                 io.write_json(work / "views.json", empty, "views")
                 how = "walks"
-            scene_graph.run(work, ModelConfig(), force=True)
+            scene_graph.run(work, scene_graph.SceneGraphConfig(), Context(model=ModelConfig(), force=True))
             (work / ".graph_from").write_text(how)
         cfg = activity.ActivityConfig(keyframes=n_kf, characters=n_chars)
         t0 = time.perf_counter()
-        activity.run(work, ModelConfig(), cfg, seed=0, force=True)
+        activity.run(work, cfg, Context(seed=0, model=ModelConfig(), force=True))
         dt = time.perf_counter() - t0
         data = io.read_json(work / "activity.json", "activity")
         world = World.from_artifacts(knowledge.load(), io.read_json(work / "scene.json"),
@@ -261,12 +260,11 @@ def bench_animate(root: Path, fixtures: list[str], tmp: Path, pairs: int = 40) -
     import numpy as np
 
     from .animation.paths import WalkGrid
-    from .config import load
     from .placement import scripted
     from .scene import load_scene
     from .stages import animate, areas, place
 
-    cfg = load(animate.AnimateConfig)
+    cfg = animate.AnimateConfig()
     out = {}
     for name in fixtures:
         scene_dir = root / "fixtures" / name
@@ -305,13 +303,13 @@ def bench_animate(root: Path, fixtures: list[str], tmp: Path, pairs: int = 40) -
         work = tmp / f"place-{name}"
         if name in scripted.ACTIVITIES:
             if not (work / "placement.json").exists():
-                areas.run(scene_dir, work, load(areas.AreasConfig), force=True)
+                areas.run(work, areas.AreasConfig(), Context(force=True, options={"scene": scene_dir}))
                 io.write_json(work / "activity.json", scripted.activity(name), "activity")
-                place.run(work, load(place.PlaceConfig), seed=0, force=True)
+                place.run(work, place.PlaceConfig(), Context(seed=0, force=True))
             t = time.perf_counter()
-            phases: dict = {}
-            animate.run(work, cfg, force=True, timings=phases)
+            animate.run(work, cfg, Context(force=True))
             stage_s = time.perf_counter() - t
+            phases = Workdir(work).ledger.entry("animate")["details"]["phases"]
             doc = io.read_json(work / "animation.json", "animation")
             row.update({"characters": len(doc["characters"]), "keyframes": len(doc["keyframes"]),
                         "stage_s": round(stage_s, 3), "phases_s": phases, "duration_s": doc["duration"],
@@ -343,7 +341,7 @@ def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
             out[name] = {"error": res.stderr.strip().splitlines()[-1:]}
             continue
         wall, rss_kb = res.stdout.split()[-2:]
-        timings = io.read_json(work / "run.json")["last_timings"]
+        timings = {s: e["wall_s"] for s, e in Workdir(work).ledger.entries().items()}
         total = sum(timings.values())
         act = io.read_json(work / "activity.json")
         out[name] = {
@@ -358,12 +356,40 @@ def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
     return out
 
 
+def bench_large(tmp: Path, counts: tuple[int, ...] = (1000, 5000)) -> dict:
+    """`vgact areas` on large box scenes (vgact.synth.large: walled rooms of 50 objects), in a
+    fresh process each: wall time, peak memory, the visible pairs it ray-cast, the areas found."""
+    import subprocess
+
+    from .synth.large import large_scene
+
+    code = ("import resource, sys, time; from pathlib import Path; from vgact import stages; "
+            "st = stages.get('areas'); t = time.perf_counter(); "
+            "st.run(Path(sys.argv[2]), st.load_config(), stages.context(st, options={'scene': Path(sys.argv[1])})); "
+            "print(time.perf_counter() - t, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+    out = {}
+    for n in counts:
+        scene = tmp / f"large-{n}"
+        io.write_json(scene / "scene.json", large_scene(n), "scene")
+        work = tmp / f"large-{n}-work"
+        res = subprocess.run([sys.executable, "-c", code, str(scene), str(work)], capture_output=True, text=True)
+        if res.returncode != 0:
+            out[str(n)] = {"error": res.stderr.strip().splitlines()[-1:]}
+            continue
+        wall, rss_kb = res.stdout.split()[-2:]
+        got = io.read_json(work / "areas.json")
+        out[str(n)] = {"objects": n, "areas_wall_s": round(float(wall), 2), "peak_rss_mb": round(int(rss_kb) / 1024, 1),
+                       "areas": len(got["areas"]), "visible_pairs": len(got["visible_pairs"])}
+        _log(f"large {n}: {out[str(n)]}")
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path)
     ap.add_argument("--fixtures", default=",".join(FIXTURES),
                     help="comma-separated fixture names or scene folders (the views section takes both)")
-    ap.add_argument("--only", default="", help="comma-separated sections to run (views, place, activity, animate, run); default: all")
+    ap.add_argument("--only", default="", help="comma-separated sections to run (views, place, activity, animate, run, large); default: all")
     args = ap.parse_args(argv)
     root = Path(__file__).resolve().parents[1]
     fixtures = [f for f in args.fixtures.split(",") if f]
@@ -381,6 +407,8 @@ def main(argv=None) -> int:
             results["animate"] = bench_animate(root, fixtures, Path(tmp))
         if not only or "run" in only:
             results["run"] = bench_run(root, fixtures, Path(tmp))
+        if not only or "large" in only:
+            results["large"] = bench_large(Path(tmp))
     io.write_json(args.out, results)
     print(args.out)
     return 0

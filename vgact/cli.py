@@ -12,8 +12,8 @@ from typing import Optional
 
 import typer
 
-from . import __version__
-from .errors import VgactError
+from . import __version__, stages
+from .errors import VgactError, environment_fault
 
 app = typer.Typer(
     help="vgact: populate 3D indoor scenes with believable multi-character activities.\n\n"
@@ -28,23 +28,64 @@ app.add_typer(import_app, name="import")
 
 
 def user_errors(fn):
-    """Turn VgactError into one line on stderr and exit status 2."""
+    """Turn VgactError (and environment faults: a full disk, a read-only folder) into one line on
+    stderr and exit status 2; secrets are redacted from the line."""
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
+        from .secrets import redact
+
         try:
             return fn(*args, **kwargs)
         except VgactError as e:
-            typer.echo(f"error: {e}", err=True)
+            typer.echo(f"error: {redact(str(e))}", err=True)
             raise typer.Exit(e.exit_code) from None
+        except OSError as e:
+            fault = environment_fault(e)
+            if fault is None:
+                raise
+            typer.echo(f"error: {redact(str(fault))}", err=True)
+            raise typer.Exit(fault.exit_code) from None
 
     return wrapper
+
+
+MAX_SEED = 2**63 - 1
+
+
+def check_seed(value: Optional[int]) -> Optional[int]:
+    """--seed callback: a negative or huge seed is refused at once, in one line (exit 2)."""
+    if value is not None and not 0 <= value <= MAX_SEED:
+        typer.echo(f"error: --seed {value}: a seed is a whole number from 0 to {MAX_SEED} — pass a non-negative seed",
+                   err=True)
+        raise typer.Exit(2)
+    return value
 
 
 def emit(*paths: Path) -> None:
     """Print written paths on stdout, one a line (progress goes to stderr)."""
     for p in paths:
         typer.echo(str(p))
+
+
+def run_stage(name: str, work: Path, config: Path | None, overrides: dict | None = None, *,
+              seed: int = stages.DEFAULT_SEED, force: bool = False, model: str | None = None,
+              no_images: bool = False, cache: str | None = None, options: dict | None = None) -> None:
+    """One stage from its command: config from the file and flags, the context `vgact run` would
+    give it (same seed default, same model config), the paths written on stdout."""
+    stage = stages.get(name)
+    cfg = stage.load_config(config, overrides)
+    model_cfg = None
+    if stage.uses_model:
+        model_cfg = stages.load_model(config, model=model, images=False if no_images else None, cache=cache)
+    ctx = stages.context(stage, seed=seed, model=model_cfg, force=force, options=options,
+                         limits=stages.load_limits(config))
+    emit(*stage.run(work, cfg, ctx))
+
+
+def stage_command(name: str, **kwargs):
+    """Register a typer command for stage ``name``, its help line from the stage table."""
+    return app.command(name, help=stages.get(name).summary, **kwargs)
 
 
 def _version(value: bool):
@@ -65,11 +106,14 @@ OutOpt = typer.Option(..., "-o", "--out", help="Output folder.", show_default=Fa
 
 @app.command()
 @user_errors
-def validate(path: Path = typer.Argument(..., help="A scene (folder or scene.json) or any vgact artifact (JSON).")):
-    """Check a scene or any artifact against its schema (and a scene's meaning); print it if valid."""
+def validate(path: Path = typer.Argument(..., help="A scene (folder or scene.json) or any vgact artifact (JSON)."),
+             config: Optional[Path] = typer.Option(None, "--config", help="A TOML file whose [limits] apply.")):
+    """Check a scene or any artifact against its schema and the checks of the stage that reads it; print it if valid."""
+    from .limits import use
     from .validate import run
 
-    emit(run(path))
+    with use(stages.load_limits(config)):
+        emit(run(path))
 
 
 ConfigOpt = typer.Option(None, "--config", help="A TOML file overriding the defaults (see configs/default.toml).")
@@ -77,32 +121,22 @@ ForceOpt = typer.Option(False, "--force", help="Overwrite outputs that were edit
 WorkArg = typer.Argument(..., help="The work dir (made by 'vgact areas SCENE -o WORK').", show_default=False)
 
 
-@app.command()
+@stage_command("areas")
 @user_errors
 def areas(scene: Path = SceneArg, out: Path = OutOpt, config: Optional[Path] = ConfigOpt, force: bool = ForceOpt):
-    """Group the scene's objects into areas by distance and visibility; start a work dir."""
-    from .config import load
-    from .stages import areas as stage
-
-    cfg = load(stage.AreasConfig, config)
-    emit(*stage.run(scene, out, cfg, force=force))
+    run_stage("areas", out, config, force=force, options={"scene": Path(scene).resolve()})
 
 
-@app.command("render-views")
+@stage_command("render-views")
 @user_errors
 def render_views(
     work: Path = WorkArg,
     config: Optional[Path] = ConfigOpt,
-    seed: int = typer.Option(0, help="Seed for camera positions and headings."),
+    seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed for camera positions and headings.", callback=check_seed),
     candidates: Optional[int] = typer.Option(None, help="Number of candidate views to render."),
     force: bool = ForceOpt,
 ):
-    """Render candidate views, filter Set-of-Mark labels, select a covering connected set."""
-    from .config import load
-    from .stages import render_views as stage
-
-    cfg = load(stage.RenderConfig, config, {"candidates": candidates})
-    emit(*stage.run(work, cfg, seed=seed, force=force))
+    run_stage("render-views", work, config, {"candidates": candidates}, seed=seed, force=force)
 
 
 @import_app.command("glb")
@@ -154,26 +188,22 @@ NoImagesOpt = typer.Option(False, "--no-images", help="Send each view's marks as
 CacheOpt = typer.Option(None, "--cache", help="Model answer cache: use (default), refresh, off, or replay (offline).")
 
 
-@app.command("scene-graph")
+@stage_command("scene-graph")
 @user_errors
 def scene_graph(work: Path = WorkArg, model: Optional[str] = ModelOpt, config: Optional[Path] = ConfigOpt,
-                seed: Optional[int] = typer.Option(None, help="Seed sent to the model (the built-in reasoner needs none)."),
+                seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed sent to the model (the built-in reasoner "
+                                         "needs none).", callback=check_seed),
                 no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt, force: bool = ForceOpt):
-    """Task I: connect the areas into a scene graph (Layout Chain-of-Thought over the views)."""
-    from .config import load
-    from .llm.config import model_config
-    from .stages import scene_graph as stage
-
-    cfg = model_config(config, model=model, images=False if no_images else None, cache=cache)
-    emit(stage.run(work, cfg, seed=seed, force=force, graph=load(stage.SceneGraphConfig, config)))
+    run_stage("scene-graph", work, config, seed=seed, force=force, model=model, no_images=no_images, cache=cache)
 
 
 @app.command("run")
 @user_errors
 def run_all(scene: Path = SceneArg, out: Path = OutOpt, config: Optional[Path] = ConfigOpt,
-            seed: int = typer.Option(0, help="Seed for every stage that samples."),
+            seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed for every stage that samples.", callback=check_seed),
             model: Optional[str] = ModelOpt, no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt,
-            from_stage: Optional[str] = typer.Option(None, "--from", help="Redo this stage and every stage after it.")):
+            from_stage: Optional[str] = typer.Option(None, "--from", help="Redo this stage and every stage after it: "
+                                                     + ", ".join(stages.names()) + ".")):
     """Run every stage in order; skip those whose artifacts are up to date with their inputs."""
     from . import pipeline
 
@@ -196,20 +226,16 @@ def view(work: Path = WorkArg,
         viewer.serve(work, port=port)
 
 
-@app.command()
+@stage_command("place")
 @user_errors
 def place(work: Path = WorkArg, config: Optional[Path] = ConfigOpt,
-          seed: int = typer.Option(0, help="Seed of the annealer (same seed, same placement)."),
+          seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed of the annealer (same seed, same placement).", callback=check_seed),
           iterations: Optional[int] = typer.Option(None, help="Annealing steps per keyframe (default 1500; 'iterations' in the config's place section)."),
           avatar: Optional[str] = typer.Option(None, help="A fixed user avatar at 'X,Y' or 'X,Y,YAW' (metres, radians): "
                                                "everyone keeps clear; the activity's \"user\" character is pinned there."),
           plans: Optional[bool] = typer.Option(None, "--plans/--no-plans", help="Draw plans/keyframe_NN.png (default: on)."),
           model: Optional[str] = ModelOpt, cache: Optional[str] = CacheOpt, force: bool = ForceOpt):
-    """Place every character: interactions to constraints, simulated annealing, plans/*.png."""
-    from .config import load
     from .errors import BadInput
-    from .llm.config import model_config
-    from .stages import place as stage
 
     at = None
     if avatar is not None:
@@ -217,36 +243,37 @@ def place(work: Path = WorkArg, config: Optional[Path] = ConfigOpt,
             at = [float(v) for v in avatar.split(",")]
         except ValueError:
             raise BadInput(f"--avatar {avatar!r}: give 'X,Y' or 'X,Y,YAW' in metres and radians") from None
-    cfg = load(stage.PlaceConfig, config, {"iterations": iterations, "avatar": at, "plans": plans})
-    emit(*stage.run(work, cfg, seed=seed, force=force, model=model_config(config, model=model, cache=cache)))
+    run_stage("place", work, config, {"iterations": iterations, "avatar": at, "plans": plans}, seed=seed,
+              force=force, model=model, cache=cache)
+
+
+@stage_command("evaluate")
+@user_errors
+def evaluate(work: Path = WorkArg, config: Optional[Path] = ConfigOpt, force: bool = ForceOpt):
+    run_stage("evaluate", work, config, force=force)
 
 
 @app.command()
 @user_errors
-def evaluate(work: Path = WorkArg, config: Optional[Path] = ConfigOpt, force: bool = ForceOpt):
-    """Score every artifact of a run (views, scene graph, activity, placement, animation, cost): report.json."""
-    from .config import load
-    from .stages import evaluate as stage
+def status(work: Path = WorkArg):
+    """Say for every stage whether it is up to date, stale (which input changed), not run, or edited by hand."""
+    from . import pipeline
 
-    emit(stage.run(work, load(stage.EvaluateConfig, config), force=force))
+    for line in pipeline.status(work):
+        typer.echo(line)
 
 
-@app.command()
+@stage_command("animate")
 @user_errors
 def animate(work: Path = WorkArg, config: Optional[Path] = ConfigOpt,
             speed: Optional[float] = typer.Option(None, help="Walking speed in m/s ([animate] speed, default 1.2)."),
             video: Optional[bool] = typer.Option(None, "--video/--no-video", help="Write preview.mp4 (default: on)."),
             glb: Optional[bool] = typer.Option(None, "--glb/--no-glb", help="Write animation.glb (default: on)."),
             force: bool = ForceOpt):
-    """Walk the characters between keyframes: animation.json, frames/*.png, preview.mp4, animation.glb."""
-    from .config import load
-    from .stages import animate as stage
-
-    cfg = load(stage.AnimateConfig, config, {"speed": speed, "video": video, "glb": glb})
-    emit(*stage.run(work, cfg, force=force))
+    run_stage("animate", work, config, {"speed": speed, "video": video, "glb": glb}, force=force)
 
 
-@app.command()
+@stage_command("activity")
 @user_errors
 def activity(
     work: Path = WorkArg,
@@ -264,19 +291,13 @@ def activity(
     scene_type: Optional[str] = typer.Option(None, "--scene-type", help="home, restaurant, office, barbershop, bar or "
                                              "generic (default: inferred from the objects)."),
     model: Optional[str] = ModelOpt, config: Optional[Path] = ConfigOpt,
-    seed: int = typer.Option(0, help="Seed of the built-in reasoner (and sent to the model)."),
+    seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed of the built-in reasoner (and sent to the model).", callback=check_seed),
     no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt, force: bool = ForceOpt,
 ):
-    """Task II: the characters and what each does, keyframe by keyframe (activity.json)."""
-    from .config import load
-    from .llm.config import model_config
-    from .stages import activity as stage
-
-    act = load(stage.ActivityConfig, config, {"characters": characters, "roles": roles, "brief": brief,
-                                              "keyframes": keyframes, "keyframes_per_query": keyframes_per_query,
-                                              "scene_type": scene_type})
-    cfg = model_config(config, model=model, images=False if no_images else None, cache=cache)
-    emit(stage.run(work, cfg, act, seed=seed, user=user, extend=extend, force=force))
+    overrides = {"characters": characters, "roles": roles, "brief": brief, "keyframes": keyframes,
+                 "keyframes_per_query": keyframes_per_query, "scene_type": scene_type}
+    run_stage("activity", work, config, overrides, seed=seed, force=force, model=model, no_images=no_images,
+              cache=cache, options={"user": user, "extend": extend})
 
 
 def run_cli():  # console-script entry point
