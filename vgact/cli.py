@@ -95,13 +95,14 @@ def render_views(
     config: Optional[Path] = ConfigOpt,
     seed: int = typer.Option(0, help="Seed for camera positions and headings."),
     candidates: Optional[int] = typer.Option(None, help="Number of candidate views to render."),
+    jobs: Optional[int] = typer.Option(None, help="Worker processes, a GL context each (0: one per core); the views do not depend on it."),
     force: bool = ForceOpt,
 ):
     """Render candidate views, filter Set-of-Mark labels, select a covering connected set."""
     from .config import load
     from .stages import render_views as stage
 
-    cfg = load(stage.RenderConfig, config, {"candidates": candidates})
+    cfg = load(stage.RenderConfig, config, {"candidates": candidates, "jobs": jobs})
     emit(*stage.run(work, cfg, seed=seed, force=force))
 
 

@@ -169,3 +169,29 @@ def test_empty_scene_in_workdir(cli, tmp_path):
     io.write_json(w / "areas.json", {"schema": "vgact.areas/1", "areas": {}}, "areas")
     r = cli("render-views", w)
     assert r.exit_code == 2 and "no objects" in r.stderr
+
+
+def test_workers_give_the_same_views_as_one_process(tmp_path):
+    """--jobs 2 (two worker processes, a GL context each) writes the bytes --jobs 1 writes."""
+    from typer.testing import CliRunner
+
+    from vgact.cli import app
+    from vgact.views.candidates import workers_for
+
+    assert workers_for(2, 70) == 2 and workers_for(8, 70) == 2 and workers_for(0, 10) == 1
+    src = write_scene(tmp_path / "scene", two_room_scene())
+    (tmp_path / "c.toml").write_text("[render]\ncandidates = 70\nwidth = 160\nheight = 120\n")
+    runner = CliRunner()
+    outs = []
+    for jobs in (1, 2):
+        work = tmp_path / f"work{jobs}"
+        r = runner.invoke(app, ["areas", str(src), "-o", str(work)])
+        assert r.exit_code == 0, r.output
+        (tmp_path / f"j{jobs}.toml").write_text((tmp_path / "c.toml").read_text() + f"jobs = {jobs}\n")
+        r = runner.invoke(app, ["render-views", str(work), "--config", str(tmp_path / f"j{jobs}.toml"), "--seed", "4"])
+        assert r.exit_code == 0, r.output
+        assert not [p.name for p in work.iterdir() if p.name.startswith(".")]  # scratch and temp folders gone
+        outs.append({p.relative_to(work).as_posix(): p.read_bytes()
+                     for p in [work / "views.json", *sorted((work / "views").glob("*.png"))]})
+    assert outs[0].keys() == outs[1].keys() and len(outs[0]) > 4
+    assert outs[0] == outs[1]

@@ -21,19 +21,18 @@ from pathlib import Path
 
 import networkx as nx
 import numpy as np
-import trimesh
 from scipy import ndimage
 
 from .. import config as cfgmod
 from .. import floorplan, io
 from ..errors import BadInput
-from ..views.marks import MarkFilters, draw_som, view_marks
-from ..views.render import Intrinsics, SceneRenderer, look_pose
+from ..views.candidates import Job, Pool, workers_for
+from ..views.marks import MarkFilters
+from ..views.render import Intrinsics, look_pose
 from ..scene import Scene, load_scene
 from ..views.selection import connect, greedy_cover, view_graph
 from ..workdir import Workdir
 
-N_SAMPLES = 256  # surface samples per object for the out-of-view and occlusion shares
 
 
 @cfgmod.register("render")
@@ -64,12 +63,15 @@ class RenderConfig:
     min_shared: int = 1  # objects two views must share to be adjacent in the view graph
     som_outline: bool = True
     save_candidates: bool = False
+    jobs: int = 0  # worker processes, one GL context each (0: one per core); results do not depend on it
 
     def check(self):
         if self.width < 16 or self.height < 16:
             raise BadInput("[render] width and height must be at least 16 pixels")
         if not 0.1 < self.yfov < 3.0:
             raise BadInput("[render] yfov must be between 0.1 and 3.0 radians")
+        if self.jobs < 0:
+            raise BadInput("--jobs must be >= 0 (0 = one per core)")
         if self.candidates < 0:
             raise BadInput("--candidates must be >= 0 (0 = automatic)")
 
@@ -200,15 +202,6 @@ def _rooms_of(scene: Scene, xy: np.ndarray) -> np.ndarray | None:
     return out
 
 
-def _surface_samples(scene: Scene) -> dict[int, np.ndarray]:
-    out = {}
-    for o in scene.objects:
-        mesh = scene.object_mesh(o)
-        pts, _ = trimesh.sample.sample_surface(mesh, N_SAMPLES, seed=o.id)
-        out[o.id] = np.asarray(pts)
-    return out
-
-
 def _progress():
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
@@ -246,86 +239,88 @@ def run(work_dir: Path, cfg: RenderConfig, seed: int = 0, force: bool = False) -
     positions = np.vstack([positions, door_pos])
     headings = np.concatenate([headings, door_head])
     pitches = np.concatenate([pitches, cfg.pitch + rng.normal(0.0, cfg.pitch_jitter, len(door_pos))])
-    names = {o.id: o.name for o in scene.objects}
-    samples = _surface_samples(scene)
-    ray_scale = intr.ray_scale()
-
-    candidates, cover, seen, filtered = [], [], set(), {}
-    with SceneRenderer(scene, intr) as r, _progress() as prog:
-        task = prog.add_task("render-views", total=len(positions))
-        poses = []
-        for i, (xy, yaw, pitch) in enumerate(zip(positions, headings, pitches)):
-            pos = np.array([xy[0], xy[1], cfg.eye_height])
-            pose = look_pose(pos, float(yaw), float(pitch))
-            ids, depth = r.render_ids(pose)
-            marks, dropped = view_marks(ids, depth, ray_scale, pose, intr, samples, names, cfg.filters)
-            for d in dropped:
-                filtered.setdefault(d["object"], set()).update(d["reasons"])
-            seen.update(m["object"] for m in marks)
-            seen.update(d["object"] for d in dropped)
-            cover.append({m["object"] for m in marks})
-            poses.append(pose)
-            candidates.append({
-                "index": i, "selected": False,
-                "camera": {"position": [round(float(v), 4) for v in pos], "yaw": round(float(yaw), 5),
-                           "pitch": round(float(pitch), 5), "yfov": cfg.yfov, "intrinsics": intr.to_json(),
-                           "pose": [[round(float(v), 6) for v in row] for row in pose]},
-                "marks": marks, "dropped": dropped})
-            prog.advance(task)
-
-        if not any(cover):
-            raise BadInput(f"{work.root}: no candidate view shows any object past the mark filters — "
-                           "check [render] eye_height, pitch and yfov, or lower min_mark_share")
-        chosen = greedy_cover(cover)
-        chosen += connect(chosen, cover, cfg.min_shared)
-        g = view_graph(chosen, cover, cfg.min_shared)
-
-        tmp = Path(tempfile.mkdtemp(prefix=".views.", dir=work.root))
-        try:
-            keep = range(len(candidates)) if cfg.save_candidates else chosen
-            for i in keep:
-                ids, depth = r.render_ids(poses[i])
-                rgb = r.render_rgb(poses[i])
-                images = {"rgb": f"views/rgb_{i:03d}.png", "seg": f"views/seg_{i:03d}.png",
-                          "depth": f"views/depth_{i:03d}.png"}
-                io.write_png(tmp / f"rgb_{i:03d}.png", rgb)
-                io.write_png(tmp / f"seg_{i:03d}.png", ids)
-                io.write_png(tmp / f"depth_{i:03d}.png", np.clip(np.round(depth * 1000), 0, 65535).astype(np.uint16))
-                if i in chosen:
-                    io.write_png(tmp / f"som_{i:03d}.png", draw_som(rgb, ids, candidates[i]["marks"], cfg.som_outline))
-                    images["som"] = f"views/som_{i:03d}.png"
-                candidates[i]["images"] = images
-            for i in chosen:
-                candidates[i]["selected"] = True
-            uncovered = []
-            covered = set().union(*(cover[i] for i in chosen))
-            for o in scene.objects:
-                if o.name in covered:
-                    continue
-                if o.name not in seen:
-                    uncovered.append({"object": o.name, "reason": "never visible"})
-                else:
-                    uncovered.append({"object": o.name, "reason": "always filtered",
-                                      "filters": sorted(filtered.get(o.name, ()))})
-            views = {
-                "schema": "vgact.views/1",
-                "image_size": [cfg.width, cfg.height],
-                "seg_encoding": "object id + 1; 0 = none",
-                "depth_encoding": "uint16 millimetres along the view axis; 0 = empty",
-                "candidates": candidates,
-                "selected": chosen,
-                "view_graph": {
-                    "edges": [{"a": a, "b": b, "shared": g.edges[a, b]["shared"]} for a, b in sorted(g.edges)],
-                    "components": sorted([sorted(c) for c in nx.connected_components(g)]),
-                },
-                "uncovered": uncovered,
-            }
-            io.check(io.json_roundtrip(views), "views", work.views_json)
-            io.replace_dir(tmp, work.views_dir)
-        finally:
-            if tmp.exists():
-                shutil.rmtree(tmp, ignore_errors=True)
+    poses = [look_pose(np.array([xy[0], xy[1], cfg.eye_height]), float(yaw), float(pitch))
+             for xy, yaw, pitch in zip(positions, headings, pitches)]
+    tmp = Path(tempfile.mkdtemp(prefix=".views.", dir=work.root))
+    scratch = Path(tempfile.mkdtemp(prefix=".render-scratch.", dir=work.root))
+    job = Job(work.scene_json, intr, cfg.filters, scratch, cfg.som_outline)
+    pool = None
+    try:
+        pool = Pool(job, workers_for(cfg.jobs, len(poses)))  # before the progress bar's thread starts
+        rendered = []
+        with _progress() as prog:
+            task = prog.add_task("render-views", total=len(poses))
+            for r in pool.candidates(poses):
+                rendered.append(r)
+                prog.advance(task)
+        views, chosen = _select(work, scene, cfg, intr, list(zip(poses, headings, pitches)), rendered)
+        keep = range(len(poses)) if cfg.save_candidates else chosen
+        tasks = [(i, poses[i], views["candidates"][i]["marks"], rendered[i][2], i in chosen, tmp) for i in keep]
+        for i, images in zip(keep, pool.images(tasks)):
+            views["candidates"][i]["images"] = images
+        pool.close()
+        pool = None
+        io.check(io.json_roundtrip(views), "views", work.views_json)
+        io.replace_dir(tmp, work.views_dir)
+    finally:
+        if pool is not None:
+            pool.terminate()
+        for d in (tmp, scratch):
+            if d.exists():
+                shutil.rmtree(d, ignore_errors=True)
     io.write_json(work.views_json, views, "views")
     outputs = [work.views_json] + sorted(work.views_dir.glob("*.png"))
     work.record("render-views", cfgmod.as_dict(cfg), seed, [work.scene_json, work.areas_json], outputs)
     return [work.views_json] + sorted(work.views_dir.glob("som_*.png"))
+
+
+def _select(work: Workdir, scene: Scene, cfg: RenderConfig, intr: Intrinsics, cams: list, rendered: list):
+    """views.json's content (images still to add) from the candidates' marks, and the selected indices.
+
+    ``cams`` holds (pose, yaw, pitch) per candidate, ``rendered`` (marks, dropped, _) per candidate.
+    """
+    candidates, cover, seen, filtered = [], [], set(), {}
+    for i, ((pose, yaw, pitch), (marks, dropped, _)) in enumerate(zip(cams, rendered)):
+        for d in dropped:
+            filtered.setdefault(d["object"], set()).update(d["reasons"])
+        seen.update(m["object"] for m in marks)
+        seen.update(d["object"] for d in dropped)
+        cover.append({m["object"] for m in marks})
+        candidates.append({
+            "index": i, "selected": False,
+            "camera": {"position": [round(float(v), 4) for v in pose[:3, 3]], "yaw": round(float(yaw), 5),
+                       "pitch": round(float(pitch), 5), "yfov": cfg.yfov, "intrinsics": intr.to_json(),
+                       "pose": [[round(float(v), 6) for v in row] for row in pose]},
+            "marks": marks, "dropped": dropped})
+    if not any(cover):
+        raise BadInput(f"{work.root}: no candidate view shows any object past the mark filters — "
+                       "check [render] eye_height, pitch and yfov, or lower min_mark_share")
+    chosen = greedy_cover(cover)
+    chosen += connect(chosen, cover, cfg.min_shared)
+    g = view_graph(chosen, cover, cfg.min_shared)
+    for i in chosen:
+        candidates[i]["selected"] = True
+    uncovered = []
+    covered = set().union(*(cover[i] for i in chosen))
+    for o in scene.objects:
+        if o.name in covered:
+            continue
+        if o.name not in seen:
+            uncovered.append({"object": o.name, "reason": "never visible"})
+        else:
+            uncovered.append({"object": o.name, "reason": "always filtered",
+                              "filters": sorted(filtered.get(o.name, ()))})
+    views = {
+        "schema": "vgact.views/1",
+        "image_size": [cfg.width, cfg.height],
+        "seg_encoding": "object id + 1; 0 = none",
+        "depth_encoding": "uint16 millimetres along the view axis; 0 = empty",
+        "candidates": candidates,
+        "selected": chosen,
+        "view_graph": {
+            "edges": [{"a": a, "b": b, "shared": g.edges[a, b]["shared"]} for a, b in sorted(g.edges)],
+            "components": sorted([sorted(c) for c in nx.connected_components(g)]),
+        },
+        "uncovered": uncovered,
+    }
+    return views, chosen

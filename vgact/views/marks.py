@@ -20,6 +20,20 @@ class MarkFilters:
     max_occluded: float = 0.5  # share of its in-frame surface hidden by other geometry
 
 
+N_SAMPLES = 256  # surface samples per object for the out-of-view and occlusion shares
+
+
+def surface_samples(scene) -> dict[int, np.ndarray]:
+    """Seeded surface samples (N_SAMPLES, 3) of every object's geometry, keyed by object id."""
+    import trimesh
+
+    out = {}
+    for o in scene.objects:
+        pts, _ = trimesh.sample.sample_surface(scene.object_mesh(o), N_SAMPLES, seed=o.id)
+        out[o.id] = np.asarray(pts)
+    return out
+
+
 def label_anchor(mask: np.ndarray) -> tuple[int, int]:
     """The deepest pixel (u, v) of a mask: farthest from its edge, so a label sits inside it."""
     m = np.pad(mask.astype(np.uint8), 1)  # the image border counts as an edge
@@ -50,24 +64,69 @@ def occlusion_stats(samples: np.ndarray, pose: np.ndarray, intr: Intrinsics, ids
     return float(out_of_view), float(hidden.mean())
 
 
+def _anchor_in(ids: np.ndarray, code: int, box: tuple[slice, slice]) -> tuple[int, int]:
+    """:func:`label_anchor` of ``ids == code``, computed on the mask's bounding box only.
+
+    The box grows by two pixels (the reach of the 5x5 distance mask) so that every distance
+    inside the mask is the one the whole image gives; where the box meets the image border,
+    the border's ring of zeros is added as :func:`label_anchor` adds it.
+    """
+    h, w = ids.shape
+    y0, y1 = max(box[0].start - 2, 0), min(box[0].stop + 2, h)
+    x0, x1 = max(box[1].start - 2, 0), min(box[1].stop + 2, w)
+    m = (ids[y0:y1, x0:x1] == code).astype(np.uint8)
+    top, left = int(y0 == 0), int(x0 == 0)
+    m = np.pad(m, ((top, int(y1 == h)), (left, int(x1 == w))))
+    dist = cv2.distanceTransform(m, cv2.DIST_L2, 5)
+    v, u = np.unravel_index(int(np.argmax(dist)), dist.shape)
+    return int(u) - left + x0, int(v) - top + y0
+
+
+def _occlusion_all(samples: dict[int, np.ndarray], oids: list[int], codes: list[int], pose: np.ndarray,
+                   intr: Intrinsics, ids: np.ndarray, depth: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`occlusion_stats` for several objects in one vectorised pass: (out_of_view, occluded) arrays."""
+    pts = [samples[o] for o in oids]
+    n = np.array([len(p) for p in pts])
+    owner = np.repeat(np.arange(len(oids)), n)
+    uv, z = intr.project(pose, np.concatenate(pts))
+    u, v = np.floor(uv[:, 0]), np.floor(uv[:, 1])
+    inside = (z > 0.05) & (u >= 0) & (u < intr.width) & (v >= 0) & (v < intr.height)
+    n_in = np.bincount(owner, inside, minlength=len(oids))
+    out_of_view = 1.0 - n_in / n
+    ui, vi = u[inside].astype(int), v[inside].astype(int)
+    d = depth[vi, ui]
+    other = ids[vi, ui] != np.asarray(codes)[owner[inside]]
+    hidden = other & (d > 0) & (d < z[inside] - 0.03)
+    n_hid = np.bincount(owner[inside], hidden, minlength=len(oids))
+    occluded = np.where(n_in > 0, n_hid / np.maximum(n_in, 1), 1.0)
+    return out_of_view, occluded
+
+
 def view_marks(ids: np.ndarray, depth: np.ndarray, ray_scale: np.ndarray, pose: np.ndarray, intr: Intrinsics,
                samples: dict[int, np.ndarray], names: dict[int, str], f: MarkFilters) -> tuple[list[dict], list[dict]]:
     """Marks that pass the filters, and the objects seen but dropped with their reasons.
 
-    ``ids`` hold object id + 1 (0 none); ``samples`` and ``names`` are keyed by object id.
+    ``ids`` hold object id + 1 (0 none); ``samples`` and ``names`` are keyed by object id. Each
+    object's pixels are visited inside its bounding box only, and the surface samples of all
+    objects in view are projected at once: a candidate costs about as much as its render.
     """
+    from scipy import ndimage
+
     total = ids.size
-    codes, counts = np.unique(ids, return_counts=True)
+    counts = np.bincount(ids.ravel())
+    codes = [c for c in np.flatnonzero(counts).tolist() if c != 0]
+    if not codes:
+        return [], []
+    boxes = ndimage.find_objects(ids)
+    oids = [c - 1 for c in codes]
+    oov_all, occ_all = _occlusion_all(samples, oids, codes, pose, intr, ids, depth)
     marks, dropped = [], []
-    rng = depth * ray_scale
-    for code, count in zip(codes.tolist(), counts.tolist()):
-        if code == 0:
-            continue
-        oid = code - 1
-        mask = ids == code
-        share = count / total
-        distance = float(rng[mask].min())
-        out_of_view, occluded = occlusion_stats(samples[oid], pose, intr, ids, depth, code)
+    for k, code in enumerate(codes):
+        oid, box = oids[k], boxes[code - 1]
+        share = int(counts[code]) / total
+        crop = ids[box] == code
+        distance = float((depth[box] * ray_scale[box])[crop].min())
+        out_of_view, occluded = float(oov_all[k]), float(occ_all[k])
         reasons = []
         if share < f.min_share:
             reasons.append("small")
@@ -80,7 +139,7 @@ def view_marks(ids: np.ndarray, depth: np.ndarray, ray_scale: np.ndarray, pose: 
         if reasons:
             dropped.append({"object": names[oid], "reasons": reasons})
             continue
-        u, v = label_anchor(mask)
+        u, v = _anchor_in(ids, code, box)
         marks.append({"object": names[oid], "id": oid, "share": round(share, 5), "distance": round(distance, 3),
                       "out_of_view": round(out_of_view, 4), "occluded": round(occluded, 4), "anchor": [u, v]})
     return marks, dropped

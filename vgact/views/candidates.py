@@ -1,0 +1,179 @@
+"""Candidate views rendered and marked in worker processes, one GL context each.
+
+Each candidate is rendered once (instance ids + depth) and its marks are filtered where it was
+rendered. Its ids and depth go to a scratch file beside the images being written (raw uint16
+ids and millimetre depth, about 1.2 MB per 640x480 candidate, removed with the scratch folder),
+so that the selected views' seg and depth images are the candidate's own pixels rather than a
+second render; only their lit RGB is rendered after selection, by the same workers.
+
+Results do not depend on the number of workers: every candidate's marks and images come from
+its pose alone, results are gathered in candidate order, and every worker renders the same
+scene with the same GL driver.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable
+
+import numpy as np
+
+from .. import io
+from .marks import MarkFilters, draw_som, surface_samples, view_marks
+from .render import Intrinsics, SceneRenderer
+
+MIN_PER_WORKER = 64  # candidates per worker below which a process costs more to start than it saves
+
+
+@dataclass(frozen=True)
+class Job:
+    """What a worker needs to rebuild the renderer on its own: the scene file, the camera, the filters."""
+
+    scene_json: Path
+    intr: Intrinsics
+    filters: MarkFilters
+    scratch: Path
+    som_outline: bool = True
+
+
+def workers_for(jobs: int, candidates: int) -> int:
+    """How many worker processes to use: ``jobs`` (0: one per core), at most one per MIN_PER_WORKER candidates."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    want = jobs if jobs > 0 else cores
+    return max(1, min(want, math.ceil(candidates / MIN_PER_WORKER)))
+
+
+class Worker:
+    """One renderer over the scene; renders candidates and writes the selected views' images."""
+
+    def __init__(self, job: Job):
+        from ..scene import load_scene
+
+        self.job = job
+        scene = load_scene(job.scene_json)
+        self.renderer = SceneRenderer(scene, job.intr)
+        self.samples = surface_samples(scene)
+        self.names = {o.id: o.name for o in scene.objects}
+        self.ray_scale = job.intr.ray_scale()
+        self.spill_path = job.scratch / f"spill-{os.getpid()}.bin"
+        self._spill = open(self.spill_path, "ab")
+
+    def candidate(self, pose: np.ndarray) -> tuple[list[dict], list[dict], tuple[str, int]]:
+        """Marks, dropped objects and where the candidate's ids and depth were kept."""
+        ids, depth = self.renderer.render_ids(pose)
+        marks, dropped = view_marks(ids, depth, self.ray_scale, pose, self.job.intr, self.samples, self.names,
+                                    self.job.filters)
+        offset = self._spill.tell()
+        self._spill.write(ids.tobytes())
+        self._spill.write(depth_mm(depth).tobytes())
+        self._spill.flush()
+        return marks, dropped, (self.spill_path.name, offset)
+
+    def images(self, index: int, pose: np.ndarray, marks: list[dict], spill: tuple[str, int], som: bool,
+               dest: Path) -> dict:
+        """Write rgb/seg/depth (and som) PNGs of candidate ``index`` into ``dest``; return their names."""
+        h, w = self.job.intr.height, self.job.intr.width
+        raw = np.fromfile(self.job.scratch / spill[0], np.uint16, count=2 * h * w, offset=spill[1])
+        ids, dmm = raw[: h * w].reshape(h, w), raw[h * w:].reshape(h, w)
+        rgb = self.renderer.render_rgb(pose)
+        io.write_png(dest / f"rgb_{index:03d}.png", rgb)
+        io.write_png(dest / f"seg_{index:03d}.png", ids)
+        io.write_png(dest / f"depth_{index:03d}.png", dmm)
+        images = {"rgb": f"views/rgb_{index:03d}.png", "seg": f"views/seg_{index:03d}.png",
+                  "depth": f"views/depth_{index:03d}.png"}
+        if som:
+            io.write_png(dest / f"som_{index:03d}.png", draw_som(rgb, ids, marks, self.job.som_outline))
+            images["som"] = f"views/som_{index:03d}.png"
+        return images
+
+    def close(self) -> None:
+        self._spill.close()
+        self.renderer.close()
+
+
+def depth_mm(depth: np.ndarray) -> np.ndarray:
+    """z-depth in metres as the uint16 millimetres of views/depth_NNN.png (0 = empty)."""
+    return np.clip(np.round(depth * 1000), 0, 65535).astype(np.uint16)
+
+
+_worker: Worker | None = None
+_failed: BaseException | None = None
+
+
+def _init(job: Job) -> None:
+    # an initializer that raises makes multiprocessing restart the worker forever: keep the
+    # error and raise it from the first task instead
+    global _worker, _failed
+    try:
+        _worker = Worker(job)
+    except Exception as e:
+        _failed = e
+
+
+def _candidate(pose):
+    if _failed is not None:
+        raise _failed
+    return _worker.candidate(pose)
+
+
+def _images(args):
+    if _failed is not None:
+        raise _failed
+    return _worker.images(*args)
+
+
+class Pool:
+    """``jobs`` workers (1: in this process, no pool) behind two ordered maps."""
+
+    def __init__(self, job: Job, jobs: int):
+        self.jobs = jobs
+        if jobs == 1:
+            self.local, self.pool = Worker(job), None
+        else:
+            self.local = None
+            self.pool = _context().Pool(jobs, initializer=_init, initargs=(job,))
+
+    def candidates(self, poses: list[np.ndarray]) -> Iterable:
+        """(marks, dropped, spill) per pose, in order."""
+        if self.local is not None:
+            return map(self.local.candidate, poses)
+        return self.pool.imap(_candidate, poses, chunksize=4)
+
+    def images(self, tasks: list[tuple]) -> Iterable[dict]:
+        """Images per (index, pose, marks, spill, som, dest) task, in order."""
+        if self.local is not None:
+            return (self.local.images(*t) for t in tasks)
+        return self.pool.imap(_images, tasks)
+
+    def close(self) -> None:
+        if self.local is not None:
+            self.local.close()
+        if self.pool is not None:
+            self.pool.close()
+            self.pool.join()
+
+    def terminate(self) -> None:
+        if self.pool is not None:
+            self.pool.terminate()
+            self.pool.join()
+        elif self.local is not None:
+            self.local.close()
+
+
+def _context():
+    """fork where it is safe (a single-threaded process: no GL driver threads, no progress bar), as
+    it costs no imports; else a fork server that imports vgact once for all workers."""
+    import multiprocessing
+
+    try:
+        single = len(os.listdir("/proc/self/task")) == 1
+    except OSError:
+        single = False
+    if single and "fork" in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("fork")
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(["vgact.views.candidates"])
+    return ctx
