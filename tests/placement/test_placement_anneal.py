@@ -167,3 +167,58 @@ def test_unchanged_groups_keep_their_place_between_keyframes(site):
     assert second.carried == {"g0"}
     assert np.array_equal(first.state.xy, second.state.xy) and np.array_equal(first.state.opt, second.state.opt)
     assert (second.problem.pose == STAND).sum() == 1
+
+
+FULL = dataclasses.replace(CFG, early_stop=False)
+
+
+def test_a_settled_group_stops_early_no_worse_than_the_full_schedule(site):
+    spec, spots = talk_on_sofa(site)
+    P = compile_keyframe(site, spec, spots, CFG)
+    for seed in range(4):
+        rng = np.random.default_rng(seed)
+        s0 = A.initial_state(P, rng)
+        _, early, st = A.anneal(P, s0, np.random.default_rng(seed), CFG)
+        _, full, sf = A.anneal(P, s0, np.random.default_rng(seed), FULL)
+        assert sf.steps == CFG.iterations and st.steps < CFG.iterations // 2
+        assert early[0] < CFG.satisfied and early[0] <= full[0] + 1e-3
+
+
+def test_an_infeasible_group_gets_a_budget_not_the_whole_schedule(site):
+    # within 0.5 m of the partner and at least 2 m apart: never both
+    chars = [{"character": "character_0", "pose": "standing", "reference": "object_1-tea_table", "group": "g0",
+              "constraints": [
+                  {"id": "a", "kind": "positional", "to": "character_1", "mode": "within", "D": 0.5, "weight": 1.0},
+                  {"id": "b", "kind": "positional", "to": "character_1", "mode": "apart", "D": 2.0, "weight": 1.0}]},
+             {"character": "character_1", "pose": "standing", "reference": "object_2-tv", "group": "g0",
+              "constraints": []}]
+    spec = {"index": 1, "groups": [{"id": "g0", "characters": ["character_0", "character_1"]}], "characters": chars}
+    P = compile_keyframe(site, spec, {}, CFG)
+    s0 = A.initial_state(P, np.random.default_rng(0))
+    _, early, st = A.anneal(P, s0, np.random.default_rng(0), CFG)
+    _, full, _ = A.anneal(P, s0, np.random.default_rng(0), FULL)
+    assert full[0] > CFG.satisfied  # it is infeasible
+    assert st.steps < CFG.iterations and early[0] <= full[0] + 0.05
+
+
+def test_facing_turns_body_and_head_to_their_targets(site):
+    spec, spots = talk_on_sofa(site)
+    P = compile_keyframe(site, spec, spots, CFG)
+    s = A.initial_state(P, np.random.default_rng(2))
+    s.body[0], s.head[0] = 2.0, -0.7
+    f = A.facing(P, s)
+    d = s.xy[1] - s.xy[0]
+    want = math.atan2(d[1], d[0])
+    assert A.wrap(np.array(f.body[0] - want)) == pytest.approx(0.0, abs=1e-9)
+    assert f.head[0] == pytest.approx(0.0, abs=1e-9)  # the head's rows aim at the same partner
+    assert np.array_equal(f.xy, s.xy) and np.array_equal(f.body[1:], s.body[1:])  # sitters keep the seat's yaw
+    assert group_costs(P, f)[0] < group_costs(P, s)[0]
+
+
+def test_keyframe_placement_early_stop_keeps_every_constraint(site):
+    spec, spots = talk_on_sofa(site)
+    early = place_keyframe(site, spec, spots, CFG, seed=1)
+    full = place_keyframe(site, spec, spots, FULL, seed=1)
+    assert sum(s.steps for s in early.stats) < sum(s.steps for s in full.stats) / 3
+    assert all(v < CFG.satisfied for v in early.scores["rows"].values())
+    assert float(early.scores["cost"].sum()) <= float(full.scores["cost"].sum()) + 1e-3

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .problem import STAND, Problem, State, group_costs, wrap
+from .problem import STAND, Problem, State, _nearest, group_costs, wrap
 
 TRANSLATE, BODY, HEAD, HOP = 0, 1, 2, 3
 POLISH = 0.15  # the last share of the steps only accepts improvements, with ever smaller steps
@@ -105,10 +105,11 @@ def flat_anchors(P: Problem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return flat, offs, lens
 
 
-def metropolis(delta: np.ndarray, t: float, u: np.ndarray) -> np.ndarray:
+def metropolis(delta: np.ndarray, t, u: np.ndarray) -> np.ndarray:
     """The acceptance rule: G' is taken with probability min(1, exp((C(G) - C(G')) / t)).
 
-    ``delta`` is C(G') - C(G) per group, ``u`` uniform numbers in [0, 1).
+    ``delta`` is C(G') - C(G) per group, ``t`` the temperature (per group or one for all), ``u``
+    uniform numbers in [0, 1).
     """
     return (delta <= 0) | (u < np.exp(-np.maximum(delta, 0.0) / t))
 
@@ -123,15 +124,17 @@ def propose(P: Problem, s: State, ci: np.ndarray, typ: np.ndarray, u: np.ndarray
     """
     flat, offs, lens = anchors
     new = s.copy()
+    sxy = np.broadcast_to(np.asarray(sxy, float), typ.shape)
+    syaw = np.broadcast_to(np.asarray(syaw, float), typ.shape)
     m = typ == TRANSLATE
     if m.any():
-        new.xy[ci[m]] += sxy * normal[m, :2]
+        new.xy[ci[m]] += sxy[m, None] * normal[m, :2]
     m = typ == BODY
     if m.any():
-        new.body[ci[m]] = wrap(s.body[ci[m]] + syaw * normal[m, 2])
+        new.body[ci[m]] = wrap(s.body[ci[m]] + syaw[m] * normal[m, 2])
     m = typ == HEAD
     if m.any():
-        h = s.head[ci[m]] + syaw * normal[m, 2]
+        h = s.head[ci[m]] + syaw[m] * normal[m, 2]
         hm = P.head_max
         h = np.where(h > hm, 2 * hm - h, h)  # reflect at the bounds (keeps the proposal symmetric)
         h = np.where(h < -hm, -2 * hm - h, h)
@@ -160,14 +163,156 @@ def propose(P: Problem, s: State, ci: np.ndarray, typ: np.ndarray, u: np.ndarray
     return new
 
 
+class Schedule:
+    """Temperature and step sizes per group (batch row), and when each group stops.
+
+    Every group follows the geometric schedule of ``cfg`` (then its polish) unless it stops
+    early (``cfg.early_stop``):
+
+    * settled: its best cost has been under ``cfg.satisfied`` (every term of the group under the
+      threshold) for ``cfg.settle_window`` steps, during which the chain keeps exploring;
+    * stalled: its best cost has not fallen by more than 1e-3 for ``cfg.stall_steps`` steps: the
+      budget of a constraint that cannot be met, rather than the whole schedule;
+    * a replica of a settled group (same ``sibling``): the group has its answer.
+
+    A settled or stalled group restarts from its best state and descends (only improvements) for
+    ``cfg.settle_steps`` steps with step sizes shrinking from a tenth of the starting ones to a
+    tenth of the smallest, which removes what is left of its cost (mostly a few degrees of
+    facing); then it stops. Groups that keep improving above the threshold run the whole schedule.
+    """
+
+    EXPLORE, DESCEND, DONE = 0, 1, 2
+
+    def __init__(self, cfg, rows: int, K: int, sibling: np.ndarray | None = None):
+        self.cfg, self.K = cfg, K
+        self.K_anneal = max(1, int(round(K * (1.0 - POLISH))))
+        self.early = bool(getattr(cfg, "early_stop", False))
+        self.phase = np.zeros(rows, np.int64)
+        self.since = np.full(rows, -1, np.int64)  # step at which the best went under the threshold
+        self.improved = np.zeros(rows, np.int64)  # step of the last improvement by more than 1e-3
+        self.mark = np.full(rows, np.inf)  # best cost at that step
+        self.q = np.zeros(rows, np.int64)  # descent steps taken
+        self.sibling = np.arange(rows) if sibling is None else np.asarray(sibling)
+
+    def at(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per row: temperature, translation and rotation step sizes at global step ``k``."""
+        c = self.cfg
+        if k < self.K_anneal:
+            frac = k / max(self.K_anneal - 1, 1)
+            t = c.t_start * (c.t_end / c.t_start) ** frac
+            scale = math.sqrt(t / c.t_start)
+            sxy, syaw = max(c.step_xy * scale, c.step_xy_min), max(c.step_yaw * scale, c.step_yaw_min)
+        else:  # polish: t -> 0 (only improvements), the smallest steps shrinking tenfold
+            t = 1e-12
+            shrink = 0.1 ** ((k - self.K_anneal) / max(self.K - self.K_anneal - 1, 1))
+            sxy, syaw = c.step_xy_min * shrink, c.step_yaw_min * shrink
+        n = len(self.phase)
+        T, SX, SY = np.full(n, t), np.full(n, sxy), np.full(n, syaw)
+        d = self.phase == self.DESCEND
+        if d.any():
+            f = self.q[d] / max(int(c.settle_steps) - 1, 1)
+            T[d] = 1e-12
+            SX[d] = max(c.step_xy * 0.1, c.step_xy_min) * (c.step_xy_min * 0.1 / max(c.step_xy * 0.1, c.step_xy_min)) ** f
+            SY[d] = max(c.step_yaw * 0.1, c.step_yaw_min) * (c.step_yaw_min * 0.1 / max(c.step_yaw * 0.1, c.step_yaw_min)) ** f
+        return T, SX, SY
+
+    def update(self, k: int, best: np.ndarray) -> np.ndarray:
+        """After step ``k`` with best costs ``best`` per row: the rows that start descending now."""
+        if not self.early:
+            return np.zeros(len(self.phase), bool)
+        c = self.cfg
+        self.q[self.phase == self.DESCEND] += 1
+        self.phase[(self.phase == self.DESCEND) & (self.q >= c.settle_steps)] = self.DONE
+        ex = self.phase == self.EXPLORE
+        under = ex & (best < c.satisfied)
+        self.since[under & (self.since < 0)] = k
+        better = best < self.mark - 1e-3
+        self.mark[better], self.improved[better] = best[better], k
+        settle = under & (k - self.since >= c.settle_window)
+        stall = ex & ~under & (k - self.improved >= c.stall_steps)
+        start = settle | stall
+        if settle.any():  # replicas of a settled group stop where they are
+            twins = ex & ~start & np.isin(self.sibling, self.sibling[settle])
+            self.phase[twins] = self.DONE
+        self.phase[start] = self.DESCEND
+        return start
+
+    @property
+    def finished(self) -> bool:
+        return bool(self.early and (self.phase == self.DONE).all())
+
+
+def _chooser(P: Problem, ga: np.ndarray, movable: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per active group, its movable characters (padded) and the cumulative chance of picking each.
+
+    A character is chosen in proportion to its degrees of freedom: a standing one moves, turns
+    and jumps, a sitter only turns its head (and hops).
+    """
+    members = [np.flatnonzero((P.group == g) & movable) for g in ga]
+    smax = max(len(m) for m in members)
+    mem = np.zeros((len(ga), smax), np.int64)
+    share = np.zeros((len(ga), smax))
+    for r, m in enumerate(members):
+        mem[r, :len(m)] = m
+        wts = 3.0 * P.move_xy[m] + 1.0 * P.move_head[m] + 1.0 * P.move_hop[m] + 1e-9
+        share[r, :len(m)] = np.cumsum(wts) / wts.sum()
+        share[r, len(m) - 1:] = 1.0
+    return mem, share
+
+
+def facing(P: Problem, s: State) -> State:
+    """``s`` with every turnable body and head set to the yaw that minimises its rotational rows.
+
+    For rows of weights w_i towards directions a_i, the sum of w_i (1 - cos(x - a_i)) / 2 is
+    least at x = atan2(sum w_i sin a_i, sum w_i cos a_i): the body takes that of its body rows,
+    the head that of its head rows less the body yaw, within +-head_yaw_max. The annealer's
+    random rotations get within a few degrees; this closes the rest in one step.
+    """
+    R = P.rot_rows
+    out = s.copy()
+    if len(R.c) == 0:
+        return out
+    src = s.xy[R.c]
+    tp = np.empty_like(src)
+    if len(R.i_char):
+        tp[R.i_char] = s.xy[R.t[R.i_char]]
+    if len(R.i_centre):
+        tp[R.i_centre] = R.geo[R.i_centre, :2]
+    if len(R.i_near):
+        tp[R.i_near] = _nearest(src[R.i_near], R.geo[R.i_near])
+    v = tp - src
+    ok = np.hypot(v[:, 0], v[:, 1]) > 1e-6
+    a = np.arctan2(v[:, 1], v[:, 0])
+    for head, movable in ((False, P.move_body), (True, P.move_head)):
+        m = ok & (R.head == head)
+        sx = np.bincount(R.c[m], R.w[m] * np.sin(a[m]), minlength=P.n)
+        cx = np.bincount(R.c[m], R.w[m] * np.cos(a[m]), minlength=P.n)
+        i = np.flatnonzero(movable & (np.hypot(sx, cx) > 1e-9))
+        x = np.arctan2(sx[i], cx[i])
+        if head:
+            out.head[i] = np.clip(wrap(x - out.body[i]), -P.head_max, P.head_max)
+        else:
+            out.body[i] = x
+    return out
+
+
+def _take(dst: State, src: State, chars: np.ndarray) -> None:
+    dst.xy[chars] = src.xy[chars]
+    dst.body[chars] = src.body[chars]
+    dst.head[chars] = src.head[chars]
+    dst.opt[chars] = src.opt[chars]
+
+
 def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndarray | None = None,
-           iterations: int | None = None, replicas: int | None = None) -> tuple[State, np.ndarray, AnnealStats]:
+           iterations: int | None = None, replicas: int | None = None,
+           sibling: np.ndarray | None = None) -> tuple[State, np.ndarray, AnnealStats]:
     """Anneal the groups marked ``active`` (default: all with a movable character) from ``s0``.
 
     With ``replicas`` R > 1 (default ``cfg.replicas``), every group runs R chains in the same batch,
     one from ``s0`` and the others from fresh random starts, and keeps the best: a chain caught
-    on the wrong side of a table does not decide the result. Returns the best state each group
-    reached, its cost per group, and the run's statistics.
+    on the wrong side of a table does not decide the result. Each group stops on its own
+    :class:`Schedule` (``sibling`` names, per group, the group it is a replica of). Returns the
+    best state each group reached, its cost per group, and the run's statistics.
     """
     R = int(replicas if replicas is not None else getattr(cfg, "replicas", 1))
     if R > 1:
@@ -186,17 +331,7 @@ def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndar
     if len(ga) == 0:
         stats.seconds = time.perf_counter() - t_start
         return best, best_cost, stats
-    members = [np.flatnonzero((P.group == g) & movable) for g in ga]
-    smax = max(len(m) for m in members)
-    mem = np.zeros((len(ga), smax), np.int64)
-    # a character is chosen in proportion to its degrees of freedom: a standing one moves, turns
-    # and jumps, a sitter only turns its head (and hops)
-    share = np.zeros((len(ga), smax))
-    for r, m in enumerate(members):
-        mem[r, :len(m)] = m
-        wts = 3.0 * P.move_xy[m] + 1.0 * P.move_head[m] + 1.0 * P.move_hop[m] + 1e-9
-        share[r, :len(m)] = np.cumsum(wts) / wts.sum()
-        share[r, len(m) - 1:] = 1.0
+    mem, share = _chooser(P, ga, movable)
     cum = np.cumsum(weights, axis=1)
     cum[:, -1] = 1.0
     anchors = flat_anchors(P)
@@ -204,20 +339,11 @@ def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndar
     holder = np.full(len(P.opt_xy), -1, np.int64)
     holder[s.opt[seated]] = seated
     K = int(iterations or cfg.iterations)
-    ratio = cfg.t_end / cfg.t_start
+    sched = Schedule(cfg, len(ga), K, None if sibling is None else np.asarray(sibling)[ga])
     rows = np.arange(len(ga))
-    K_anneal = max(1, int(round(K * (1.0 - POLISH))))
-    for k in range(K):
-        if k < K_anneal:
-            frac = k / max(K_anneal - 1, 1)
-            t = cfg.t_start * ratio ** frac
-            scale = math.sqrt(t / cfg.t_start)
-            sxy = max(cfg.step_xy * scale, cfg.step_xy_min)
-            syaw = max(cfg.step_yaw * scale, cfg.step_yaw_min)
-        else:  # polish: t -> 0 (only improvements), the smallest steps shrinking tenfold
-            t = 1e-12
-            shrink = 0.1 ** ((k - K_anneal) / max(K - K_anneal - 1, 1))
-            sxy, syaw = cfg.step_xy_min * shrink, cfg.step_yaw_min * shrink
+    k = 0
+    while k < K and not sched.finished:
+        t, sxy, syaw = sched.at(k)
         u = rng.random((len(ga), 4))
         ci = mem[rows, (u[:, 0:1] > share).sum(1)]
         typ = (u[:, 1:2] > cum[ci]).sum(1)
@@ -225,30 +351,37 @@ def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndar
         new = propose(P, s, ci, typ, u[:, 2:], normal, sxy, syaw, holder, anchors)
         new_cost = group_costs(P, new)
         delta = new_cost[ga] - cost[ga]
-        accept = metropolis(delta, t, rng.random(len(ga)))
-        stats.proposals += len(ga)
+        accept = metropolis(delta, t, rng.random(len(ga))) & (sched.phase != Schedule.DONE)
+        stats.proposals += int((sched.phase != Schedule.DONE).sum())
         if accept.any():
             acc_g = np.zeros(G, bool)
             acc_g[ga[accept]] = True
             stats.accepted += int(accept.sum())
-            cm = acc_g[P.group]
-            s.xy[cm] = new.xy[cm]
-            s.body[cm] = new.body[cm]
-            s.head[cm] = new.head[cm]
-            s.opt[cm] = new.opt[cm]
+            _take(s, new, acc_g[P.group])
             cost[acc_g] = new_cost[acc_g]
-            if len(seated):
-                holder[:] = -1
-                holder[s.opt[seated]] = seated
             better = acc_g & (cost < best_cost - 1e-12)
             if better.any():
-                bm = better[P.group]
-                best.xy[bm] = s.xy[bm]
-                best.body[bm] = s.body[bm]
-                best.head[bm] = s.head[bm]
-                best.opt[bm] = s.opt[bm]
+                _take(best, s, better[P.group])
                 best_cost[better] = cost[better]
-    stats.steps = K
+        start = sched.update(k, best_cost[ga])
+        if start.any():  # descend from the best state found
+            sg = np.zeros(G, bool)
+            sg[ga[start]] = True
+            _take(s, best, sg[P.group])
+            cost[sg] = best_cost[sg]
+        if (accept.any() or start.any()) and len(seated):
+            holder[:] = -1
+            holder[s.opt[seated]] = seated
+        k += 1
+    if sched.early:  # close the last degrees of facing, where that lowers a group's cost
+        faced = facing(P, best)
+        c = group_costs(P, faced)
+        take = np.zeros(G, bool)
+        take[ga] = c[ga] < best_cost[ga] - 1e-12
+        if take.any():
+            _take(best, faced, take[P.group])
+            best_cost[take] = c[take]
+    stats.steps = k
     stats.seconds = time.perf_counter() - t_start
     return best, best_cost, stats
 
@@ -280,7 +413,11 @@ def _anneal_replicas(P: Problem, s0: State, rng, cfg, active, iterations, R: int
     for gm in gmaps:
         ok = gm >= 0
         act_big[gm[ok]] = act[ok]
-    best, cost, stats = anneal(big, sR, rng, cfg, act_big, iterations, replicas=1)
+    sibling = np.full(big.G, -1, np.int64)
+    for gm in gmaps:
+        ok = np.flatnonzero(gm >= 0)
+        sibling[gm[ok]] = ok
+    best, cost, stats = anneal(big, sR, rng, cfg, act_big, iterations, replicas=1, sibling=sibling)
     out = s0.copy()
     best_cost = np.full(G, np.inf)
     for r, (m, gm) in enumerate(zip(maps, gmaps)):

@@ -30,6 +30,14 @@ class PlaceConfig:
     step_yaw_min: float = 0.01
     jump_share: float = 0.15
     """Share of a standing character's moves that jump to another free cell near its reference (leaves a local minimum)."""
+    early_stop: bool = True
+    """Stop a group's annealing once it has settled under ``satisfied`` (or stalled), instead of running every iteration; false keeps the full schedule for every group."""
+    settle_window: int = 20
+    """Steps a group keeps exploring after its best cost went under ``satisfied``, before it settles."""
+    settle_steps: int = 30
+    """Steps of descent (only improvements, shrinking steps) from the best state of a settled or stalled group."""
+    stall_steps: int = 300
+    """Steps without an improvement of 1e-3 after which a group above ``satisfied`` stops exploring (the budget of an infeasible constraint)."""
     passes: int = 4
     """Rounds of re-placing the groups that overlap another group (the others held fixed)."""
     body_radius: float = 0.22
@@ -76,6 +84,9 @@ class PlaceConfig:
             raise BadInput("[place] head_yaw_max must be in (0, pi]")
         if not 0.01 <= self.grid_resolution <= 0.5:
             raise BadInput("[place] grid_resolution must be between 0.01 and 0.5 m")
+        for name in ("settle_window", "settle_steps", "stall_steps"):
+            if getattr(self, name) < 1:
+                raise BadInput(f"[place] {name} must be >= 1, got {getattr(self, name)}")
         if self.passes < 0:
             raise BadInput("[place] passes must be >= 0")
         numbers = all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in self.avatar)
