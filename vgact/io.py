@@ -38,8 +38,22 @@ def json_path(error_path) -> str:
     return out
 
 
+@lru_cache(maxsize=None)
+def _fast_check(name: str):
+    from .jsoncheck import compile_schema
+
+    return compile_schema(schema(name))
+
+
 def validation_errors(data: Any, name: str) -> list[str]:
-    """All schema violations of ``data`` against schema ``name``, as 'JSONPATH: message' lines."""
+    """All schema violations of ``data`` against schema ``name``, as 'JSONPATH: message' lines.
+
+    The schema's compiled check (vgact.jsoncheck) answers first; jsonschema runs only to word
+    the errors of an invalid document (or for a schema the compiler does not cover).
+    """
+    fast = _fast_check(name)
+    if fast is not None and fast(data):
+        return []
     errors = sorted(_validator(name).iter_errors(data), key=lambda e: list(map(str, e.absolute_path)))
     return [f"{json_path(e.absolute_path)}: {_short(e)}" for e in errors]
 
@@ -65,21 +79,30 @@ def _reject_constant(token: str):
     raise ValueError(f"non-finite number {token}")
 
 
-def load_json(path: Path) -> Any:
-    """Parse a JSON file strictly (NaN and Infinity are refused); errors are one line."""
-    path = Path(path)
+def _read_bytes(path: Path) -> bytes:
     try:
-        text = path.read_text(encoding="utf-8")
+        return path.read_bytes()
     except FileNotFoundError:
         raise BadInput(f"{path}: file not found — check the path") from None
     except IsADirectoryError:
         raise BadInput(f"{path}: is a folder, not a JSON file — pass the file or its folder") from None
+
+
+def _parse(path: Path, raw: bytes) -> Any:
+    try:
+        text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise BadInput(f"{path}: not UTF-8 text — save it as UTF-8 JSON") from None
     try:
         return json.loads(text, parse_constant=_reject_constant)
     except ValueError as e:
         raise BadInput(f"{path}: invalid JSON ({_one_line(e)}) — fix the syntax") from None
+
+
+def load_json(path: Path) -> Any:
+    """Parse a JSON file strictly (NaN and Infinity are refused); errors are one line."""
+    path = Path(path)
+    return _parse(path, _read_bytes(path))
 
 
 def load_toml(path: Path, what: str = "file", fix: str = "check the path") -> dict:
@@ -101,11 +124,28 @@ def _one_line(e: Exception) -> str:
     return " ".join(str(e).split())
 
 
-def read_json(path: Path, name: str | None = None) -> Any:
-    """Load a JSON artifact and, if ``name`` is given, validate it against that schema."""
-    data = load_json(path)
+# Validate once: the sha256 of every artifact this process wrote (after validating it), by path.
+# Reading back bytes with that digest skips validation; any other bytes (a file edited by hand
+# since, or one written by another process) are validated as ever. A stage that records the
+# digests of its outputs (Workdir.record) lets later processes trust them the same way.
+_written: dict[str, str] = {}
+
+
+def trust(path: Path, digest: str) -> None:
+    """Treat the bytes of ``path`` with this sha256 as valid (what vgact wrote after validating)."""
+    _written[os.path.abspath(path)] = digest
+
+
+def read_json(path: Path, name: str | None = None, trusted: str | None = None) -> Any:
+    """Load a JSON artifact and, if ``name`` is given, validate it against that schema, unless
+    its bytes are what this process wrote (or have the sha256 ``trusted``)."""
+    path = Path(path)
+    raw = _read_bytes(path)
+    data = _parse(path, raw)
     if name is not None:
-        check(data, name, path)
+        digest = hashlib.sha256(raw).hexdigest()
+        if digest not in (_written.get(os.path.abspath(path)), trusted):
+            check(data, name, path)
     return data
 
 
@@ -189,14 +229,20 @@ def replace_dir(tmp: Path, dest: Path) -> Path:
     return dest
 
 
-def write_json(path: Path, data: Any, name: str | None = None) -> Path:
-    """Validate ``data`` against schema ``name`` (if given) and write it atomically."""
-    if name is not None:
-        errors = validation_errors(json.loads(dumps(data)), name)
+def write_json(path: Path, data: Any, name: str | None = None, checked: bool = False) -> Path:
+    """Validate ``data`` against schema ``name`` (if given; ``checked``: the caller just did) and
+    write it atomically."""
+    text = dumps(data)
+    if name is not None and not checked:
+        errors = validation_errors(json.loads(text), name)
         if errors:
             # An invalid artifact from our own code is a bug, not bad user input.
             raise RuntimeError(f"refusing to write invalid {path}: {errors[0]}")
-    return atomic_write_bytes(path, dumps(data).encode("utf-8"))
+    payload = text.encode("utf-8")
+    atomic_write_bytes(path, payload)
+    if name is not None:
+        trust(path, hashlib.sha256(payload).hexdigest())
+    return Path(path)
 
 
 def write_png(path: Path, image: np.ndarray) -> Path:

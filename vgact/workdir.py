@@ -120,8 +120,9 @@ class Workdir:
         return path
 
     def read(self, path: Path, schema: str):
-        """Read and validate an artifact that must exist; warn if its inputs changed since."""
-        data = io.read_json(self.require(path), schema)
+        """Read and validate an artifact that must exist (unless its bytes are what its stage wrote
+        and recorded: they were validated then); warn if its inputs changed since."""
+        data = io.read_json(self.require(path), schema, trusted=self.recorded_digest(path))
         for line in self.stale_inputs(path):
             print(f"warning: {line}", file=sys.stderr)
         return data
@@ -135,6 +136,17 @@ class Workdir:
             if isinstance(rec, dict) and artifact.name in rec.get("outputs", {}):
                 return cfg
         return None
+
+    def recorded_digest(self, artifact: Path) -> str | None:
+        """The sha256 that the stage which wrote ``artifact`` recorded for it (this vgact version only)."""
+        cfg = self._provenance_for(artifact)
+        if cfg is None:
+            return None
+        rec = io.load_json(cfg)
+        if rec.get("vgact_version") != __version__:
+            return None
+        digest = rec.get("outputs", {}).get(self.rel(artifact))
+        return digest if isinstance(digest, str) else None
 
     def stale_inputs(self, artifact: Path) -> list[str]:
         """Lines naming each input of ``artifact`` that changed since the artifact was made."""

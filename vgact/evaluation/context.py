@@ -58,7 +58,7 @@ class Run:
             schema, cmd = ARTIFACTS[name]
             if not path.exists():
                 raise Missing(f"{name} not found — run '{cmd.format(work=self.work.root)}'")
-            self._cache[name] = io.read_json(path, schema)
+            self._cache[name] = io.read_json(path, schema, trusted=self.work.recorded_digest(path))
             self.read_paths.append(path)
             self.warnings += self.work.stale_inputs(path)
         return self._cache[name]

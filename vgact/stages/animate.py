@@ -371,7 +371,7 @@ def run(work_dir: Path, cfg: AnimateConfig, force: bool = False, timings: dict |
             io.atomic_write_bytes(work.animation_glb, glb)
         elif work.animation_glb.exists():
             work.animation_glb.unlink()
-        io.write_json(work.animation_json, doc, "animation")
+        io.write_json(work.animation_json, doc, "animation", checked=True)
     finally:
         if tmp_dir.exists():
             shutil.rmtree(tmp_dir, ignore_errors=True)

@@ -268,7 +268,7 @@ def run(work_dir: Path, cfg: RenderConfig, seed: int = 0, force: bool = False) -
         for d in (tmp, scratch):
             if d.exists():
                 shutil.rmtree(d, ignore_errors=True)
-    io.write_json(work.views_json, views, "views")
+    io.write_json(work.views_json, views, "views", checked=True)  # checked before the images went in place
     outputs = [work.views_json] + sorted(work.views_dir.glob("*.png"))
     work.record("render-views", cfgmod.as_dict(cfg), seed, [work.scene_json, work.areas_json], outputs)
     return [work.views_json] + sorted(work.views_dir.glob("som_*.png"))
