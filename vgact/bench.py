@@ -2,13 +2,18 @@
 
     python -m vgact.bench bench/results.json [--fixtures tiny,apartment,...]
 
-Each section records its own wall times; compare figures only within one run (the machines are
-noisy). Later stages add their sections here.
+Each section is a function of (repo root, fixtures, temp dir) in SECTIONS and records its own
+times; compare figures only within one run (the machines are noisy): the render and schedule
+sections measure their baselines (a bare pyrender render, the full annealing schedule) side by
+side with vgact's own. Every run also appends one line of headline figures to history.jsonl
+beside OUT, so that regressions show.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import platform
 import sys
 import tempfile
@@ -64,6 +69,92 @@ def bench_views(root: Path, fixtures: list[str], tmp: Path) -> dict:
             "view_graph_components": len(views["view_graph"]["components"]),
         }
         _log(f"views {name}: {out[name]}")
+    return out
+
+
+def _bare_pyrender(scene, intr):
+    """The limit: the scene's geometry as ONE pyrender node, rendered by pyrender's SEG pass (colour
+    ids + depth), the cheapest pyrender render that returns what a candidate needs."""
+    import numpy as np
+    import trimesh
+
+    from .gl import pyrender
+
+    meshes = [scene.object_mesh(o) for o in scene.objects]
+    meshes += [scene.structure_mesh(st) for st in scene.structure if st.kind not in ("door", "ceiling")]
+    pr = pyrender.Scene()
+    node = pr.add(pyrender.Mesh.from_trimesh(trimesh.util.concatenate(meshes), smooth=False))
+    cam = pr.add(pyrender.PerspectiveCamera(yfov=intr.yfov, znear=0.05, zfar=60.0))
+    renderer = pyrender.OffscreenRenderer(intr.width, intr.height)
+
+    def render(pose):
+        pr.set_pose(cam, pose)
+        return renderer.render(pr, flags=pyrender.RenderFlags.SEG, seg_node_map={node: np.array([1, 0, 0])})
+
+    return render, renderer
+
+
+def _timed(fn, poses) -> tuple[float, float]:
+    """(CPU ms, wall ms) per call of ``fn(pose)``; CPU counts the GL driver's threads too."""
+    c, w = time.process_time(), time.perf_counter()
+    for pose in poses:
+        fn(pose)
+    n = max(len(poses), 1)
+    return 1000 * (time.process_time() - c) / n, 1000 * (time.perf_counter() - w) / n
+
+
+def bench_render(root: Path, fixtures: list[str], tmp: Path, views: int = 40) -> dict:
+    """Per fixture, one candidate's cost (ids + depth render, then marks) against the limit, a bare
+    pyrender render of the same scene in one node, measured side by side on the same poses; and the
+    lit render of a selected view. CPU and wall milliseconds; the ratios are what to compare."""
+    import numpy as np
+
+    from .config import load
+    from .floorplan import build
+    from .scene import load_scene
+    from .stages import render_views as rv
+    from .views.marks import surface_samples, view_marks
+    from .views.render import Intrinsics, SceneRenderer, look_pose
+
+    cfg = load(rv.RenderConfig)
+    intr = Intrinsics(cfg.width, cfg.height, cfg.yfov)
+    out = {}
+    for name in fixtures:
+        path = root / "fixtures" / name / "scene.json"
+        if not path.exists():
+            continue
+        scene = load_scene(path)
+        rng = np.random.default_rng(0)
+        pos = rv.camera_positions(scene, rv.RenderConfig(candidates=views), rng, build(scene))
+        head, pitch = rv.camera_headings(scene, cfg, pos, rng)
+        poses = [look_pose([x, y, cfg.eye_height], float(h), float(q)) for (x, y), h, q in zip(pos, head, pitch)]
+        samples, names, rays = surface_samples(scene), {o.id: o.name for o in scene.objects}, intr.ray_scale()
+        bare, bare_r = _bare_pyrender(scene, intr)
+        with SceneRenderer(scene, intr) as r:
+            for p in poses[:2]:  # warm both contexts up (shader compiles, buffers)
+                r.render_ids(p)
+                bare(p)
+            limit = _timed(bare, poses)
+            ids = _timed(r.render_ids, poses)
+            frames = [r.render_ids(p) for p in poses]
+            c, w = time.process_time(), time.perf_counter()
+            for p, (i, d) in zip(poses, frames):
+                view_marks(i, d, rays, p, intr, samples, names, cfg.filters)
+            marks = (1000 * (time.process_time() - c) / len(poses), 1000 * (time.perf_counter() - w) / len(poses))
+            rgb = _timed(r.render_rgb, poses[:10])
+            faces = r.faces
+        bare_r.delete()
+        cand = (ids[0] + marks[0], ids[1] + marks[1])
+        out[name] = {"faces": faces, "views": len(poses),
+                     "limit_bare_pyrender_ms": {"cpu": round(limit[0], 2), "wall": round(limit[1], 2)},
+                     "ids_ms": {"cpu": round(ids[0], 2), "wall": round(ids[1], 2)},
+                     "marks_ms": {"cpu": round(marks[0], 2), "wall": round(marks[1], 2)},
+                     "candidate_ms": {"cpu": round(cand[0], 2), "wall": round(cand[1], 2)},
+                     "candidate_over_limit": round(cand[0] / max(limit[0], 1e-9), 3),
+                     "ids_over_limit": round(ids[0] / max(limit[0], 1e-9), 3),
+                     "rgb_ms": {"cpu": round(rgb[0], 2), "wall": round(rgb[1], 2)},
+                     "rgb_over_ids": round(rgb[0] / max(ids[0], 1e-9), 2)}
+        _log(f"render {name}: {out[name]}")
     return out
 
 
@@ -181,6 +272,70 @@ def bench_place(root: Path, fixtures: list[str], tmp: Path, da_keyframes: int = 
                           "time_ratio": round(ours_s / da_s, 4) if da_s else None},
         }
         _log(f"place {name}: {out[name]}")
+    return out
+
+
+def _place_all(site, cons: dict, cfg) -> dict:
+    """Every keyframe of ``cons`` placed with ``cfg``: CPU ms per character-keyframe, cost, constraints met."""
+    from .placement import solve
+
+    prev, ms, n, cost, rows, met, steps = None, 0.0, 0, 0.0, 0, 0, 0
+    for kf in cons["keyframes"]:
+        c = time.process_time()
+        prev = solve.place_keyframe(site, kf, cons["spots"], cfg, 0, None, prev)
+        ms += 1000 * (time.process_time() - c)
+        n += len(kf["characters"])
+        cost += float(prev.scores["cost"].sum())
+        vals = list(prev.scores["rows"].values())
+        rows, met = rows + len(vals), met + sum(v < cfg.satisfied for v in vals)
+        steps += sum(st.steps for st in prev.stats)
+    return {"ms_per_character_keyframe": round(ms / max(n, 1), 2), "cost": round(cost, 4),
+            "constraints": rows, "satisfied": met, "steps": steps}
+
+
+def bench_schedule(root: Path, fixtures: list[str], tmp: Path) -> dict:
+    """Placement with the early-stopping schedule against the full schedule (``early_stop = false``,
+    the schedule every group ran before) on the same constraints in the same run: per fixture's
+    scripted activity and on the peer benchmark room (../shared/bench/synthroom)."""
+    import dataclasses
+    import shutil
+
+    from .config import load
+    from .placement import knowledge as kb
+    from .placement import scripted
+    from .placement.sitting import predictor
+    from .placement.site import Site
+    from .scene import load_scene
+    from .stages import areas, place
+
+    cfg = load(place.PlaceConfig)
+    full = dataclasses.replace(cfg, early_stop=False)
+    works = {}
+    for name in fixtures:
+        work = tmp / f"place-{name}"
+        if name in scripted.ACTIVITIES and (root / "fixtures" / name / "scene.json").exists():
+            if not (work / "constraints.json").exists():
+                areas.run(root / "fixtures" / name, work, load(areas.AreasConfig), force=True)
+                io.write_json(work / "activity.json", scripted.activity(name), "activity")
+                place.run(work, cfg, seed=0, force=True)
+            works[name] = work
+    peer = root.parent / "shared" / "bench" / "synthroom"
+    if (peer / "activity.json").exists():
+        work = tmp / "place-synthroom"
+        shutil.copytree(peer, work, dirs_exist_ok=True)
+        place.run(work, cfg, seed=0, force=True)
+        works["synthroom"] = work
+    out = {}
+    for name, work in works.items():
+        scene = load_scene(work / "scene.json", check_meshes=False)
+        site = Site(scene, predictor(cfg.seat_predictor, kb.load()), cfg.body_radius, cfg.grid_resolution)
+        cons = io.read_json(work / "constraints.json", "constraints")
+        new, old = _place_all(site, cons, cfg), _place_all(site, cons, full)
+        out[name] = {"early_stop": new, "full_schedule": old,
+                     "speedup": round(old["ms_per_character_keyframe"] / max(new["ms_per_character_keyframe"], 1e-9), 2),
+                     "cost_no_worse": new["cost"] <= old["cost"] + 1e-3,
+                     "satisfied_no_fewer": new["satisfied"] >= old["satisfied"]}
+        _log(f"schedule {name}: {out[name]}")
     return out
 
 
@@ -313,32 +468,99 @@ def bench_animate(root: Path, fixtures: list[str], tmp: Path, pairs: int = 40) -
     return out
 
 
-def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
-    """`vgact run` end to end per fixture (built-in reasoner), in a fresh process each: wall time,
-    each stage's share of it, and the process's peak resident memory."""
-    import subprocess
+_RUN_CHILD = """
+import json, resource, sys, time
+from pathlib import Path
+from vgact import io, pipeline
+spent = [0.0, 0]
+real = io.validation_errors
+def timed(data, name):
+    t = time.process_time()
+    try:
+        return real(data, name)
+    finally:
+        spent[0] += time.process_time() - t
+        spent[1] += 1
+io.validation_errors = timed
+t = time.perf_counter()
+c = time.process_time()
+pipeline.run(Path(sys.argv[1]), Path(sys.argv[2]), pipeline.Options(seed=0), log=lambda m: None)
+wall, cpu = time.perf_counter() - t, time.process_time() - c
+hwm = [int(l.split()[1]) for l in open("/proc/self/status") if l.startswith("VmHWM:")][0]
+kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+print(json.dumps({"wall": wall, "cpu": cpu, "hwm_kb": hwm, "children_maxrss_kb": kids.ru_maxrss,
+                  "children_cpu": kids.ru_utime + kids.ru_stime, "validation_s": spent[0], "validations": spent[1]}))
+"""
 
-    code = ("import resource, sys, time; from pathlib import Path; from vgact import pipeline; "
-            "t = time.perf_counter(); pipeline.run(Path(sys.argv[1]), Path(sys.argv[2]), pipeline.Options(seed=0), "
-            "log=lambda m: None); print(time.perf_counter() - t, "
-            "resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+
+def _tree_pss_kb(pid: int) -> int:
+    """Proportional set size of a process and all its descendants (shared pages counted once in all)."""
+    total, todo = 0, [pid]
+    while todo:
+        p = todo.pop()
+        try:
+            with open(f"/proc/{p}/smaps_rollup") as f:
+                total += sum(int(line.split()[1]) for line in f if line.startswith("Pss:"))
+            for task in Path(f"/proc/{p}/task").iterdir():
+                todo += [int(c) for c in (task / "children").read_text().split()]
+        except (OSError, ValueError):
+            continue
+    return total
+
+
+def run_in_child(scene: Path, work: Path) -> dict:
+    """`vgact run` in a fresh interpreter: its wall time, its own peak RSS (VmHWM, which an exec'd
+    child does not inherit, unlike ru_maxrss), its workers' peak, and the whole process tree's
+    peak PSS sampled every 50 ms."""
+    import subprocess
+    import threading
+
+    proc = subprocess.Popen([sys.executable, "-c", _RUN_CHILD, str(scene), str(work)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    peak = [0]
+
+    def sample():
+        while proc.poll() is None:
+            peak[0] = max(peak[0], _tree_pss_kb(proc.pid))
+            time.sleep(0.05)
+
+    th = threading.Thread(target=sample, daemon=True)
+    th.start()
+    out, err = proc.communicate()
+    th.join()
+    if proc.returncode != 0:
+        return {"error": err.strip().splitlines()[-1:]}
+    res = json.loads(out.strip().splitlines()[-1])
+    res["tree_pss_peak_kb"] = peak[0]
+    return res
+
+
+def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
+    """`vgact run` end to end per fixture (built-in reasoner), each in its own process: wall time,
+    each stage's share, peak memory (the run's process, its render workers, the whole tree), and
+    the share of schema validation."""
     out = {}
     for name in fixtures:
         scene = root / "fixtures" / name
         if not (scene / "scene.json").exists():
             continue
         work = tmp / f"run-{name}"
-        res = subprocess.run([sys.executable, "-c", code, str(scene), str(work)], capture_output=True, text=True)
-        if res.returncode != 0:
-            out[name] = {"error": res.stderr.strip().splitlines()[-1:]}
+        res = run_in_child(scene, work)
+        if "error" in res:
+            out[name] = res
             continue
-        wall, rss_kb = res.stdout.split()[-2:]
         timings = io.read_json(work / "run.json")["last_timings"]
         total = sum(timings.values())
         act = io.read_json(work / "activity.json")
         out[name] = {
-            "wall_s": round(float(wall), 2),
-            "peak_rss_mb": round(int(rss_kb) / 1024, 1),
+            "wall_s": round(res["wall"], 2),
+            "cpu_s": round(res["cpu"] + res["children_cpu"], 2),
+            "peak_rss_mb": round(res["hwm_kb"] / 1024, 1),
+            "workers_peak_rss_mb": round(res["children_maxrss_kb"] / 1024, 1),
+            "tree_peak_pss_mb": round(res["tree_pss_peak_kb"] / 1024, 1),
+            "validation_s": round(res["validation_s"], 3),
+            "validations": res["validations"],
+            "validation_share": round(res["validation_s"] / max(res["wall"], 1e-9), 4),
             "characters": len(act["characters"]),
             "keyframes": len(act["keyframes"]),
             "stage_s": timings,
@@ -348,29 +570,84 @@ def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
     return out
 
 
+# name -> section function(root, fixtures, tmp) -> dict; each section is independent (some reuse
+# the work dirs of earlier ones when they ran in the same invocation)
+SECTIONS = {"views": bench_views, "render": bench_render, "place": bench_place, "schedule": bench_schedule,
+            "activity": bench_activity, "animate": bench_animate, "run": bench_run}
+
+# the acceptance targets these figures are held against (seconds, MB, milliseconds)
+TARGETS = {"office_run_s": 30.0, "office_peak_mb": 600.0, "apartment_run_s": 8.0, "office_render_views_s": 10.0,
+           "candidate_ms_per_core": 12.0, "placement_ms_per_character_keyframe": 20.0, "validation_share": 0.02}
+
+
+def targets(results: dict) -> dict:
+    """Each target with the measured figure and whether it holds (figures of sections that ran)."""
+    run, rend, sched = results.get("run", {}), results.get("render", {}), results.get("schedule", {})
+    got = {}
+    if "wall_s" in run.get("office", {}):
+        got["office_run_s"] = run["office"]["wall_s"]
+        got["office_peak_mb"] = run["office"]["peak_rss_mb"]
+        got["office_render_views_s"] = round(run["office"]["stage_s"].get("render-views", 0.0), 2)
+    if "wall_s" in run.get("apartment", {}):
+        got["apartment_run_s"] = run["apartment"]["wall_s"]
+    if rend:
+        got["candidate_ms_per_core"] = max(r["candidate_ms"]["cpu"] for r in rend.values())
+    if sched:
+        got["placement_ms_per_character_keyframe"] = max(r["early_stop"]["ms_per_character_keyframe"] for r in sched.values())
+    shares = [r["validation_share"] for r in run.values() if "validation_share" in r]
+    if shares:
+        got["validation_share"] = max(shares)
+    return {k: {"target": TARGETS[k], "measured": v, "met": v <= TARGETS[k]} for k, v in got.items()}
+
+
+def _history_line(results: dict, root: Path) -> dict:
+    """One line of bench/history.jsonl: when, which commit, and the headline figures."""
+    import datetime
+    import subprocess
+
+    try:
+        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True, timeout=10).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        commit = None
+    line = {"time": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"), "commit": commit,
+            "vgact_version": results["vgact_version"], "targets": {k: v["measured"] for k, v in results["targets"].items()}}
+    for name, r in results.get("run", {}).items():
+        if "wall_s" in r:
+            line[f"run.{name}.wall_s"] = r["wall_s"]
+            line[f"run.{name}.peak_rss_mb"] = r["peak_rss_mb"]
+    for name, r in results.get("schedule", {}).items():
+        line[f"schedule.{name}.speedup"] = r["speedup"]
+    for name, r in results.get("render", {}).items():
+        line[f"render.{name}.candidate_over_limit"] = r["candidate_over_limit"]
+    return line
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path)
     ap.add_argument("--fixtures", default=",".join(FIXTURES))
-    ap.add_argument("--only", default="", help="comma-separated sections to run (views, place, activity, animate, run); default: all")
+    ap.add_argument("--only", default="", help=f"comma-separated sections to run ({', '.join(SECTIONS)}); default: all")
+    ap.add_argument("--history", type=Path, default=None, help="the JSON-lines file to append a line to "
+                    "(default: history.jsonl beside OUT)")
     args = ap.parse_args(argv)
     root = Path(__file__).resolve().parents[1]
     fixtures = [f for f in args.fixtures.split(",") if f]
+    only = [x for x in args.only.split(",") if x]
+    unknown = [x for x in only if x not in SECTIONS]
+    if unknown:
+        ap.error(f"unknown section {unknown[0]!r}; choose from {', '.join(SECTIONS)}")
     results = {"vgact_version": __version__, "machine": {"python": platform.python_version(),
-               "cpu": platform.processor() or platform.machine()}}
+               "cpu": platform.processor() or platform.machine(), "cores": os.cpu_count()}}
     with tempfile.TemporaryDirectory(prefix="vgact-bench-") as tmp:
-        only = {x for x in args.only.split(",") if x}
-        if not only or "views" in only:
-            results["views"] = bench_views(root, fixtures, Path(tmp))
-        if not only or "place" in only:
-            results["place"] = bench_place(root, fixtures, Path(tmp))
-        if not only or "activity" in only:
-            results["activity"] = bench_activity(root, fixtures, Path(tmp))
-        if not only or "animate" in only:
-            results["animate"] = bench_animate(root, fixtures, Path(tmp))
-        if not only or "run" in only:
-            results["run"] = bench_run(root, fixtures, Path(tmp))
+        for name, section in SECTIONS.items():
+            if not only or name in only:
+                results[name] = section(root, fixtures, Path(tmp))
+    results["targets"] = targets(results)
     io.write_json(args.out, results)
+    history = args.history or args.out.parent / "history.jsonl"
+    with open(history, "a", encoding="utf-8") as f:
+        f.write(json.dumps(_history_line(results, root)) + "\n")
     print(args.out)
     return 0
 

@@ -32,9 +32,9 @@ class PlaceConfig:
     """Share of a standing character's moves that jump to another free cell near its reference (leaves a local minimum)."""
     early_stop: bool = True
     """Stop a group's annealing once it has settled under ``satisfied`` (or stalled), instead of running every iteration; false keeps the full schedule for every group."""
-    settle_window: int = 20
+    settle_window: int = 10
     """Steps a group keeps exploring after its best cost went under ``satisfied``, before it settles."""
-    settle_steps: int = 30
+    settle_steps: int = 20
     """Steps of descent (only improvements, shrinking steps) from the best state of a settled or stalled group."""
     stall_steps: int = 300
     """Steps without an improvement of 1e-3 after which a group above ``satisfied`` stops exploring (the budget of an infeasible constraint)."""
