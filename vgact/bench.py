@@ -158,15 +158,92 @@ def bench_render(root: Path, fixtures: list[str], tmp: Path, views: int = 40) ->
     return out
 
 
+def _overlaps(placed, site) -> tuple[int, int, float]:
+    """(character overlaps, standing characters in furniture, smallest clearance) over placements."""
+    import numpy as np
+
+    overlaps = furniture = 0
+    clearance = float("inf")
+    for p in placed:
+        P, s = p.problem, p.state
+        c = P.discs(s.xy, s.body)
+        for i in range(P.n):
+            for j in range(i + 1, P.n):
+                ri, rj = P.disc_r[i], P.disc_r[j]
+                d = np.linalg.norm(c[i][:, None] - c[j][None], axis=2) - (ri[:, None] + rj[None])
+                gap = float(np.min(np.where((ri[:, None] > 0) & (rj[None] > 0), d, np.inf)))
+                clearance = min(clearance, gap)
+                overlaps += gap < -1e-3
+        stand = np.flatnonzero(P.pose == 0)
+        furniture += int(np.sum(site.floor_penalty(s.xy[stand]) > 0)) if len(stand) else 0
+    return overlaps, furniture, clearance
+
+
+def _reference(site, cons: dict, cfg, da_keyframes: int) -> dict:
+    """scipy's dual_annealing per group against vgact's annealer on the same groups and objective."""
+    import numpy as np
+
+    from .placement import anneal
+    from .placement.problem import compile_keyframe, group_costs
+
+    ours_cost = da_cost = ours_s = da_s = 0.0
+    groups = worse = 0
+    for kf in cons["keyframes"][:da_keyframes]:
+        rng = np.random.default_rng([0, kf["index"]])
+        P = compile_keyframe(site, kf, cons["spots"], cfg)
+        s0 = anneal.initial_state(P, rng)
+        t = time.perf_counter()
+        best, cost, _ = anneal.anneal(P, s0, rng, cfg)
+        ours_s += time.perf_counter() - t
+        for g, gid in enumerate(P.group_ids):
+            Pg = compile_keyframe(site, kf, cons["spots"], cfg, only={gid})
+            base = anneal.initial_state(Pg, np.random.default_rng(g))
+            bounds, _ = anneal.decode_vector(Pg, base)
+            if not bounds:
+                continue
+            ours = float(group_costs(P, best)[g])
+            theirs, secs, _ = anneal.dual_annealing(Pg, base, seed=g)
+            groups += 1
+            ours_cost += ours
+            da_cost += theirs
+            da_s += secs
+            worse += ours > theirs + 1e-3
+    return {"keyframes": min(da_keyframes, len(cons["keyframes"])), "groups": groups,
+            "ours_cost": round(ours_cost, 4), "dual_annealing_cost": round(da_cost, 4),
+            "groups_where_ours_worse": int(worse), "ours_s": round(ours_s, 3), "dual_annealing_s": round(da_s, 3),
+            "time_ratio": round(ours_s / da_s, 4) if da_s else None}
+
+
+def _scaling(site, cons: dict, cfg) -> dict:
+    """How one keyframe's annealing time grows with its number of groups (ms by groups)."""
+    import numpy as np
+
+    from .placement import anneal
+    from .placement.problem import compile_keyframe
+
+    kf = max(cons["keyframes"], key=lambda k: len(k["groups"]))
+    ids = [g["id"] for g in kf["groups"]]
+    out = {}
+    for m in sorted({max(1, len(ids) // 4), max(1, len(ids) // 2), len(ids)}):
+        P = compile_keyframe(site, kf, cons["spots"], cfg, only=set(ids[:m]))
+        rng = np.random.default_rng(0)
+        s0 = anneal.initial_state(P, rng)
+        t = time.perf_counter()
+        anneal.anneal(P, s0, rng, cfg)
+        out[str(m)] = round(1000 * (time.perf_counter() - t), 1)
+    return out
+
+
 def bench_place(root: Path, fixtures: list[str], tmp: Path, da_keyframes: int = 1) -> dict:
     """place per fixture on its scripted activity (vgact.placement.scripted): time per keyframe and
     in total, constraints satisfied, overlaps; and scipy's dual_annealing on the same groups and
     objective (the first ``da_keyframes`` keyframes) as the reference optimiser."""
-    import numpy as np
-
     from .config import load
-    from .placement import anneal, scripted, solve
-    from .placement.problem import compile_keyframe, group_costs
+    from .placement import knowledge as kb
+    from .placement import scripted, solve
+    from .placement.sitting import predictor
+    from .placement.site import Site
+    from .scene import load_scene
     from .stages import areas, place
 
     cfg = load(place.PlaceConfig)
@@ -182,15 +259,9 @@ def bench_place(root: Path, fixtures: list[str], tmp: Path, da_keyframes: int = 
         place.run(work, cfg, seed=0, force=True)
         stage_s = time.perf_counter() - t0
         # the placement alone, keyframe by keyframe, without file writing and plans
-        from .placement import knowledge as kb
-        from .placement.sitting import predictor
-        from .placement.site import Site
-        from .scene import load_scene
-
         sc = load_scene(work / "scene.json", check_meshes=False)
-        knowledge = kb.load()
         t1 = time.perf_counter()
-        site = Site(sc, predictor(cfg.seat_predictor, knowledge), cfg.body_radius, cfg.grid_resolution)
+        site = Site(sc, predictor(cfg.seat_predictor, kb.load()), cfg.body_radius, cfg.grid_resolution)
         site_s = time.perf_counter() - t1
         cons = io.read_json(work / "constraints.json", "constraints")
         placed, prev, per_kf = [], None, []
@@ -200,54 +271,7 @@ def bench_place(root: Path, fixtures: list[str], tmp: Path, da_keyframes: int = 
             per_kf.append(time.perf_counter() - t)
             placed.append(prev)
         rows = [v for p in placed for v in p.scores["rows"].values()]
-        overlaps = furniture = 0
-        clearance = float("inf")
-        for p in placed:
-            P, s = p.problem, p.state
-            c = P.discs(s.xy, s.body)
-            for i in range(P.n):
-                for j in range(i + 1, P.n):
-                    ri, rj = P.disc_r[i], P.disc_r[j]
-                    d = np.linalg.norm(c[i][:, None] - c[j][None], axis=2) - (ri[:, None] + rj[None])
-                    gap = float(np.min(np.where((ri[:, None] > 0) & (rj[None] > 0), d, np.inf)))
-                    clearance = min(clearance, gap)
-                    overlaps += gap < -1e-3
-            stand = np.flatnonzero(P.pose == 0)
-            furniture += int(np.sum(site.floor_penalty(s.xy[stand]) > 0)) if len(stand) else 0
-        # the reference: dual_annealing per group, against our batch on the same groups
-        ours_cost = da_cost = ours_s = da_s = 0.0
-        groups = worse = 0
-        for kf in cons["keyframes"][:da_keyframes]:
-            rng = np.random.default_rng([0, kf["index"]])
-            P = compile_keyframe(site, kf, cons["spots"], cfg)
-            s0 = anneal.initial_state(P, rng)
-            t = time.perf_counter()
-            best, cost, _ = anneal.anneal(P, s0, rng, cfg)
-            ours_s += time.perf_counter() - t
-            for g, gid in enumerate(P.group_ids):
-                Pg = compile_keyframe(site, kf, cons["spots"], cfg, only={gid})
-                base = anneal.initial_state(Pg, np.random.default_rng(g))
-                bounds, _ = anneal.decode_vector(Pg, base)
-                if not bounds:
-                    continue
-                ours = float(group_costs(P, best)[g])
-                theirs, secs, _ = anneal.dual_annealing(Pg, base, seed=g)
-                groups += 1
-                ours_cost += ours
-                da_cost += theirs
-                da_s += secs
-                worse += ours > theirs + 1e-3
-        # how one keyframe's annealing time grows with its number of groups
-        kf = max(cons["keyframes"], key=lambda k: len(k["groups"]))
-        scaling = {}
-        ids = [g["id"] for g in kf["groups"]]
-        for m in sorted({max(1, len(ids) // 4), max(1, len(ids) // 2), len(ids)}):
-            P = compile_keyframe(site, kf, cons["spots"], cfg, only=set(ids[:m]))
-            rng = np.random.default_rng(0)
-            s0 = anneal.initial_state(P, rng)
-            t = time.perf_counter()
-            anneal.anneal(P, s0, rng, cfg)
-            scaling[str(m)] = round(1000 * (time.perf_counter() - t), 1)
+        overlaps, furniture, clearance = _overlaps(placed, site)
         kfs = len(placed)
         out[name] = {
             "characters": len(cons["keyframes"][0]["characters"]),
@@ -264,12 +288,8 @@ def bench_place(root: Path, fixtures: list[str], tmp: Path, da_keyframes: int = 
             "standing_in_furniture": int(furniture),
             "min_clearance_m": round(clearance, 3) if clearance != float("inf") else None,
             "warnings": sum(len(p.warnings) for p in placed),
-            "anneal_ms_by_groups": scaling,
-            "reference": {"keyframes": min(da_keyframes, kfs), "groups": groups,
-                          "ours_cost": round(ours_cost, 4), "dual_annealing_cost": round(da_cost, 4),
-                          "groups_where_ours_worse": int(worse),
-                          "ours_s": round(ours_s, 3), "dual_annealing_s": round(da_s, 3),
-                          "time_ratio": round(ours_s / da_s, 4) if da_s else None},
+            "anneal_ms_by_groups": _scaling(site, cons, cfg),
+            "reference": _reference(site, cons, cfg, da_keyframes),
         }
         _log(f"place {name}: {out[name]}")
     return out

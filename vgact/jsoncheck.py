@@ -55,6 +55,7 @@ class _Compiler:
         self.refs: dict[str, Check] = {}
 
     def ref(self, ref: str) -> Check:
+        """The check of a local ``$ref`` (``#/$defs/...``), compiled once."""
         if ref not in self.refs:
             if not ref.startswith("#"):
                 raise Unsupported(ref)
@@ -78,6 +79,7 @@ class _Compiler:
         return lambda x: all(c(x) for c in checks)
 
     def keyword(self, k: str, v, s: dict) -> Check | None:
+        """The check of keyword ``k`` (value ``v``) of schema node ``s``; None for one that adds nothing."""
         if k == "type":
             types = [_TYPES[t] for t in ([v] if isinstance(v, str) else v)]
             return types[0] if len(types) == 1 else (lambda x: any(t(x) for t in types))
@@ -118,6 +120,7 @@ class _Compiler:
         return self.logic(k, v, s)
 
     def logic(self, k: str, v, s: dict) -> Check | None:
+        """The applicators: allOf, anyOf, oneOf, not, if/then/else."""
         if k in ("allOf", "anyOf", "oneOf"):
             subs = [self.compile(x) for x in v]
             if k == "allOf":

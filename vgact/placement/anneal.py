@@ -239,6 +239,7 @@ class Schedule:
 
     @property
     def finished(self) -> bool:
+        """Every row has stopped (early stopping only)."""
         return bool(self.early and (self.phase == self.DONE).all())
 
 
@@ -301,6 +302,17 @@ def _take(dst: State, src: State, chars: np.ndarray) -> None:
     dst.body[chars] = src.body[chars]
     dst.head[chars] = src.head[chars]
     dst.opt[chars] = src.opt[chars]
+
+
+def _face_best(P: Problem, best: State, best_cost: np.ndarray, ga: np.ndarray) -> None:
+    """Turn the groups ``ga`` of ``best`` to :func:`facing` where that lowers their cost (in place)."""
+    faced = facing(P, best)
+    c = group_costs(P, faced)
+    take = np.zeros(P.G, bool)
+    take[ga] = c[ga] < best_cost[ga] - 1e-12
+    if take.any():
+        _take(best, faced, take[P.group])
+        best_cost[take] = c[take]
 
 
 def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndarray | None = None,
@@ -374,13 +386,7 @@ def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndar
             holder[s.opt[seated]] = seated
         k += 1
     if sched.early:  # close the last degrees of facing, where that lowers a group's cost
-        faced = facing(P, best)
-        c = group_costs(P, faced)
-        take = np.zeros(G, bool)
-        take[ga] = c[ga] < best_cost[ga] - 1e-12
-        if take.any():
-            _take(best, faced, take[P.group])
-            best_cost[take] = c[take]
+        _face_best(P, best, best_cost, ga)
     stats.steps = k
     stats.seconds = time.perf_counter() - t_start
     return best, best_cost, stats

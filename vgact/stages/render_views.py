@@ -3,10 +3,13 @@
 A camera roams the free floor at eye height with seeded random positions and headings, looking
 slightly down. Candidates are spread over the scene's rooms (each room gets at least
 ``min_per_room``; the rest in proportion to free floor area), or over the connected parts of
-free floor when the scene has no rooms. Each candidate is rendered as instance ids + depth (the
-SEG pass); marks are filtered with the paper's thresholds. Selection is greedy set cover over
-the surviving marks, then views that join the view graph's components. Only the selected views'
-images are written (``save_candidates`` writes every candidate's), named by candidate index.
+free floor when the scene has no rooms. Each candidate is rendered once as instance ids + depth
+(vgact.views.render: one draw call, pyrender's SEG ids) in worker processes
+(vgact.views.candidates, ``[render] jobs``); marks are filtered with the paper's thresholds where
+the candidate was rendered. Selection is greedy set cover over the surviving marks, then views
+that join the view graph's components. Only the selected views'
+images are written (``save_candidates`` writes every candidate's), named by candidate index; their
+ids and depth are the candidate's own, kept from its render.
 """
 
 from __future__ import annotations

@@ -90,6 +90,7 @@ class Worker:
         return images
 
     def close(self) -> None:
+        """Close the scratch file and the GL context."""
         self._spill.close()
         self.renderer.close()
 
@@ -149,6 +150,7 @@ class Pool:
         return self.pool.imap(_images, tasks)
 
     def close(self) -> None:
+        """Let the workers finish and exit."""
         if self.local is not None:
             self.local.close()
         if self.pool is not None:
@@ -156,6 +158,7 @@ class Pool:
             self.pool.join()
 
     def terminate(self) -> None:
+        """Stop the workers now (after an error)."""
         if self.pool is not None:
             self.pool.terminate()
             self.pool.join()

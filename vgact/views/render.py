@@ -204,6 +204,7 @@ class _Target:
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
 
     def delete(self, GL) -> None:
+        """Free the framebuffer and its renderbuffers."""
         GL.glDeleteFramebuffers(1, [self.fb])
         GL.glDeleteRenderbuffers(2, list(self.rb))
 
@@ -336,6 +337,7 @@ class GLScene:
         return rgb
 
     def delete(self) -> None:
+        """Free the buffers, framebuffers and programs."""
         GL = self.gl
         for t in (self.id_fb, self.ms_fb, self.rgb_fb):
             t.delete(GL)
@@ -412,6 +414,7 @@ class SceneRenderer:
         return self.gl.lit(np.linalg.inv(pose), self._P, pose[:3, 3], lights, AMBIENT, BACKGROUND)
 
     def close(self) -> None:
+        """Free the GL objects and the context."""
         self.renderer._platform.make_current()
         self.gl.delete()
         self.renderer.delete()
