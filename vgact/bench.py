@@ -72,16 +72,14 @@ def bench_views(root: Path, fixtures: list[str], tmp: Path) -> dict:
     return out
 
 
-def _bare_pyrender(scene, intr):
-    """The limit: the scene's geometry as ONE pyrender node, rendered by pyrender's SEG pass (colour
-    ids + depth), the cheapest pyrender render that returns what a candidate needs."""
+def _bare_pyrender(meshes, intr):
+    """The limit: the renderer's geometry as ONE pyrender node, rendered by pyrender's SEG pass
+    (colour ids + depth), the cheapest pyrender render that returns what a candidate needs."""
     import numpy as np
     import trimesh
 
     from .gl import pyrender
 
-    meshes = [scene.object_mesh(o) for o in scene.objects]
-    meshes += [scene.structure_mesh(st) for st in scene.structure if st.kind not in ("door", "ceiling")]
     pr = pyrender.Scene()
     node = pr.add(pyrender.Mesh.from_trimesh(trimesh.util.concatenate(meshes), smooth=False))
     cam = pr.add(pyrender.PerspectiveCamera(yfov=intr.yfov, znear=0.05, zfar=60.0))
@@ -129,8 +127,8 @@ def bench_render(root: Path, fixtures: list[str], tmp: Path, views: int = 40) ->
         head, pitch = rv.camera_headings(scene, cfg, pos, rng)
         poses = [look_pose([x, y, cfg.eye_height], float(h), float(q)) for (x, y), h, q in zip(pos, head, pitch)]
         samples, names, rays = surface_samples(scene), {o.id: o.name for o in scene.objects}, intr.ray_scale()
-        bare, bare_r = _bare_pyrender(scene, intr)
         with SceneRenderer(scene, intr) as r:
+            bare, bare_r = _bare_pyrender(r.meshes, intr)
             for p in poses[:2]:  # warm both contexts up (shader compiles, buffers)
                 r.render_ids(p)
                 bare(p)

@@ -384,7 +384,8 @@ class SceneRenderer:
             parts.append(_checked(trimesh.util.concatenate(meshes), STRUCTURE_CODE, kind))
         for mesh, code in extra or []:
             parts.append(_checked(_coloured(mesh, None, None), code, "extra"))
-        self.faces = sum(len(m.faces) for m, _ in parts)
+        self.meshes = [m for m, _ in parts]  # what is drawn, in draw order
+        self.faces = sum(len(m.faces) for m in self.meshes)
         self.camera = pyrender.PerspectiveCamera(yfov=intr.yfov, znear=0.05, zfar=60.0)
         self._P = self.camera.get_projection_matrix(width=intr.width, height=intr.height)
         try:
