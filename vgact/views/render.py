@@ -298,12 +298,15 @@ class GLScene:
         GL.glBindVertexArray(0)
         GL.glUseProgram(0)
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, 0)
-        # pyrender's conversion of the depth buffer to metres, operation for operation
+        # pyrender's conversion of the depth buffer to metres, operation for operation (in place)
         inf = d == 1.0
-        d = 2.0 * d - 1.0
-        d = (2.0 * znear * zfar) / (zfar + znear - d * (zfar - znear))
-        d[inf] = 0.0
-        return ids, d
+        z = np.multiply(d, 2.0)
+        z -= 1.0
+        z *= zfar - znear
+        np.subtract(zfar + znear, z, out=z)
+        np.divide(2.0 * znear * zfar, z, out=z)
+        z[inf] = 0.0
+        return ids, z
 
     def lit(self, V: np.ndarray, P: np.ndarray, cam_pos, lights, ambient, bg) -> np.ndarray:
         """A lit colour image (H, W, 3) uint8; ``lights`` are (direction, intensity) pairs (two)."""
