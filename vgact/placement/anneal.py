@@ -191,6 +191,7 @@ class Schedule:
         self.since = np.full(rows, -1, np.int64)  # step at which the best went under the threshold
         self.improved = np.zeros(rows, np.int64)  # step of the last improvement by more than 1e-3
         self.mark = np.full(rows, np.inf)  # best cost at that step
+        self.last = np.full(rows, np.inf)  # best cost when the settle window last started
         self.q = np.zeros(rows, np.int64)  # descent steps taken
         self.sibling = np.arange(rows) if sibling is None else np.asarray(sibling)
 
@@ -225,7 +226,11 @@ class Schedule:
         self.phase[(self.phase == self.DESCEND) & (self.q >= c.settle_steps)] = self.DONE
         ex = self.phase == self.EXPLORE
         under = ex & (best < c.satisfied)
-        self.since[under & (self.since < 0)] = k
+        # the window starts when the best goes under the threshold and again whenever it still
+        # improves by more than 1e-4: a group settles once it has stopped getting better
+        moved = best < self.last - 1e-4
+        self.last[moved] = best[moved]
+        self.since[under & ((self.since < 0) | moved)] = k
         better = best < self.mark - 1e-3
         self.mark[better], self.improved[better] = best[better], k
         settle = under & (k - self.since >= c.settle_window)
