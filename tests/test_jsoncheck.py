@@ -19,20 +19,19 @@ from testutil import FIXTURES
 @pytest.fixture(scope="module")
 def artifacts(tmp_path_factory):
     """(schema name, document) pairs from a real small run: areas, views, scene graph, activity, place."""
-    from vgact.config import load
     from vgact.llm import ModelConfig
     from vgact.placement.config import PlaceConfig
-    from vgact.stages import activity, areas, place, render_views, scene_graph
+    from vgact.stages import Context, activity, areas, place, render_views, scene_graph
 
     work = tmp_path_factory.mktemp("jc") / "work"
-    areas.run(FIXTURES / "tiny", work, load(areas.AreasConfig))
-    render_views.run(work, render_views.RenderConfig(candidates=10, width=96, height=72), seed=0)
-    scene_graph.run(work, ModelConfig())
-    activity.run(work, ModelConfig(), activity.ActivityConfig(keyframes=3), seed=0)
-    place.run(work, PlaceConfig(iterations=40, plans=False), seed=0)
+    areas.run(work, areas.AreasConfig(), Context(options={"scene": FIXTURES / "tiny"}))
+    render_views.run(work, render_views.RenderConfig(candidates=10, width=96, height=72), Context())
+    scene_graph.run(work, scene_graph.SceneGraphConfig(), Context(model=ModelConfig()))
+    activity.run(work, activity.ActivityConfig(keyframes=3), Context(model=ModelConfig()))
+    place.run(work, PlaceConfig(iterations=40, plans=False), Context())
     names = {"scene.json": "scene", "areas.json": "areas", "views.json": "views", "scene_graph.json": "scene_graph",
              "activity.json": "activity", "constraints.json": "constraints", "placement.json": "placement",
-             "place.config.json": "stage_config", "render-views.config.json": "stage_config"}
+             "ledger.json": "ledger"}
     docs = [(name, io.load_json(work / f)) for f, name in names.items()]
     docs += [("scene", io.load_json(FIXTURES / f / "scene.json")) for f in ("bar",)]
     return work, docs

@@ -21,6 +21,8 @@ import time
 from pathlib import Path
 
 from . import __version__, io
+from .stages import Context
+from .workdir import Workdir
 
 FIXTURES = ["tiny", "apartment", "restaurant", "office", "barbershop", "bar"]
 
@@ -31,7 +33,6 @@ def _log(msg: str) -> None:
 
 def bench_views(root: Path, fixtures: list[str], tmp: Path) -> dict:
     """areas + render-views per fixture: wall times, per-view time, cover size vs the exact optimum."""
-    from .config import load
     from .views.selection import greedy_cover, optimal_cover
     from .stages import areas, render_views
 
@@ -42,9 +43,9 @@ def bench_views(root: Path, fixtures: list[str], tmp: Path) -> dict:
             continue
         work = tmp / name
         t0 = time.perf_counter()
-        areas.run(scene, work, load(areas.AreasConfig))
+        areas.run(work, areas.AreasConfig(), Context(options={"scene": scene}))
         t1 = time.perf_counter()
-        render_views.run(work, load(render_views.RenderConfig), seed=0)
+        render_views.run(work, render_views.RenderConfig(), Context(seed=0))
         t2 = time.perf_counter()
         views = io.read_json(work / "views.json", "views")
         cover = [{m["object"] for m in c["marks"]} for c in views["candidates"]]
@@ -107,14 +108,13 @@ def bench_render(root: Path, fixtures: list[str], tmp: Path, views: int = 40) ->
     lit render of a selected view. CPU and wall milliseconds; the ratios are what to compare."""
     import numpy as np
 
-    from .config import load
     from .floorplan import build
     from .scene import load_scene
     from .stages import render_views as rv
     from .views.marks import surface_samples, view_marks
     from .views.render import Intrinsics, SceneRenderer, look_pose
 
-    cfg = load(rv.RenderConfig)
+    cfg = rv.RenderConfig()
     intr = Intrinsics(cfg.width, cfg.height, cfg.yfov)
     out = {}
     for name in fixtures:
@@ -236,7 +236,6 @@ def bench_place(root: Path, fixtures: list[str], tmp: Path, da_keyframes: int = 
     """place per fixture on its scripted activity (vgact.placement.scripted): time per keyframe and
     in total, constraints satisfied, overlaps; and scipy's dual_annealing on the same groups and
     objective (the first ``da_keyframes`` keyframes) as the reference optimiser."""
-    from .config import load
     from .placement import knowledge as kb
     from .placement import scripted, solve
     from .placement.sitting import predictor
@@ -244,17 +243,17 @@ def bench_place(root: Path, fixtures: list[str], tmp: Path, da_keyframes: int = 
     from .scene import load_scene
     from .stages import areas, place
 
-    cfg = load(place.PlaceConfig)
+    cfg = place.PlaceConfig()
     out = {}
     for name in fixtures:
         scene = root / "fixtures" / name
         if not (scene / "scene.json").exists() or name not in scripted.ACTIVITIES:
             continue
         work = tmp / f"place-{name}"
-        areas.run(scene, work, load(areas.AreasConfig))
+        areas.run(work, areas.AreasConfig(), Context(options={"scene": scene}))
         io.write_json(work / "activity.json", scripted.activity(name), "activity")
         t0 = time.perf_counter()
-        place.run(work, cfg, seed=0, force=True)
+        place.run(work, cfg, Context(seed=0, force=True))
         stage_s = time.perf_counter() - t0
         # the placement alone, keyframe by keyframe, without file writing and plans
         sc = load_scene(work / "scene.json", check_meshes=False)
@@ -318,7 +317,6 @@ def bench_schedule(root: Path, fixtures: list[str], tmp: Path) -> dict:
     import dataclasses
     import shutil
 
-    from .config import load
     from .placement import knowledge as kb
     from .placement import scripted
     from .placement.sitting import predictor
@@ -326,22 +324,22 @@ def bench_schedule(root: Path, fixtures: list[str], tmp: Path) -> dict:
     from .scene import load_scene
     from .stages import areas, place
 
-    cfg = load(place.PlaceConfig)
+    cfg = place.PlaceConfig()
     full = dataclasses.replace(cfg, early_stop=False)
     works = {}
     for name in fixtures:
         work = tmp / f"place-{name}"
         if name in scripted.ACTIVITIES and (root / "fixtures" / name / "scene.json").exists():
             if not (work / "constraints.json").exists():
-                areas.run(root / "fixtures" / name, work, load(areas.AreasConfig), force=True)
+                areas.run(work, areas.AreasConfig(), Context(force=True, options={"scene": root / "fixtures" / name}))
                 io.write_json(work / "activity.json", scripted.activity(name), "activity")
-                place.run(work, cfg, seed=0, force=True)
+                place.run(work, cfg, Context(seed=0, force=True))
             works[name] = work
     peer = root.parent / "shared" / "bench" / "synthroom"
     if (peer / "activity.json").exists():
         work = tmp / "place-synthroom"
         shutil.copytree(peer, work, dirs_exist_ok=True)
-        place.run(work, cfg, seed=0, force=True)
+        place.run(work, cfg, Context(seed=0, force=True))
         works["synthroom"] = work
     out = {}
     for name, work in works.items():
@@ -367,7 +365,6 @@ def bench_activity(root: Path, fixtures: list[str], tmp: Path) -> dict:
     from .activity import knowledge
     from .activity.check import check_activity
     from .activity.world import World
-    from .config import load
     from .llm import ModelConfig
     from .stages import activity, areas, scene_graph
 
@@ -387,14 +384,14 @@ def bench_activity(root: Path, fixtures: list[str], tmp: Path) -> dict:
                 how = "views"
             else:
                 work = tmp / f"activity-{name}"
-                areas.run(scene, work, load(areas.AreasConfig), force=True)
+                areas.run(work, areas.AreasConfig(), Context(force=True, options={"scene": scene}))
                 io.write_json(work / "views.json", empty, "views")
                 how = "walks"
-            scene_graph.run(work, ModelConfig(), force=True)
+            scene_graph.run(work, scene_graph.SceneGraphConfig(), Context(model=ModelConfig(), force=True))
             (work / ".graph_from").write_text(how)
         cfg = activity.ActivityConfig(keyframes=n_kf, characters=n_chars)
         t0 = time.perf_counter()
-        activity.run(work, ModelConfig(), cfg, seed=0, force=True)
+        activity.run(work, cfg, Context(seed=0, model=ModelConfig(), force=True))
         dt = time.perf_counter() - t0
         data = io.read_json(work / "activity.json", "activity")
         world = World.from_artifacts(knowledge.load(), io.read_json(work / "scene.json"),
@@ -424,12 +421,11 @@ def bench_animate(root: Path, fixtures: list[str], tmp: Path, pairs: int = 40) -
     import numpy as np
 
     from .animation.paths import WalkGrid
-    from .config import load
     from .placement import scripted
     from .scene import load_scene
     from .stages import animate, areas, place
 
-    cfg = load(animate.AnimateConfig)
+    cfg = animate.AnimateConfig()
     out = {}
     for name in fixtures:
         scene_dir = root / "fixtures" / name
@@ -468,13 +464,13 @@ def bench_animate(root: Path, fixtures: list[str], tmp: Path, pairs: int = 40) -
         work = tmp / f"place-{name}"
         if name in scripted.ACTIVITIES:
             if not (work / "placement.json").exists():
-                areas.run(scene_dir, work, load(areas.AreasConfig), force=True)
+                areas.run(work, areas.AreasConfig(), Context(force=True, options={"scene": scene_dir}))
                 io.write_json(work / "activity.json", scripted.activity(name), "activity")
-                place.run(work, load(place.PlaceConfig), seed=0, force=True)
+                place.run(work, place.PlaceConfig(), Context(seed=0, force=True))
             t = time.perf_counter()
-            phases: dict = {}
-            animate.run(work, cfg, force=True, timings=phases)
+            animate.run(work, cfg, Context(force=True))
             stage_s = time.perf_counter() - t
+            phases = Workdir(work).ledger.entry("animate")["details"]["phases"]
             doc = io.read_json(work / "animation.json", "animation")
             row.update({"characters": len(doc["characters"]), "keyframes": len(doc["keyframes"]),
                         "stage_s": round(stage_s, 3), "phases_s": phases, "duration_s": doc["duration"],
@@ -567,7 +563,7 @@ def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
         if "error" in res:
             out[name] = res
             continue
-        timings = io.read_json(work / "run.json")["last_timings"]
+        timings = {s: e["wall_s"] for s, e in Workdir(work).ledger.entries().items()}
         total = sum(timings.values())
         act = io.read_json(work / "activity.json")
         out[name] = {

@@ -45,7 +45,7 @@ def rendered(tmp_path_factory):
 
     tmp = tmp_path_factory.mktemp("rv")
     src = write_scene(tmp / "scene", two_room_scene())
-    (tmp / "c.toml").write_text("[render]\ncandidates = 40\n")
+    (tmp / "c.toml").write_text("[render_views]\ncandidates = 40\n")
     work = tmp / "work"
     runner = CliRunner()
     r = runner.invoke(app, ["areas", str(src), "-o", str(work)])
@@ -142,7 +142,7 @@ def test_camera_that_sees_nothing_keeps_earlier_views(rendered, cli, tmp_path):
     w = tmp_path / "w"
     shutil.copytree(work, w)
     before = _snapshot(w)
-    (tmp_path / "blind.toml").write_text("[render]\ncandidates = 10\neye_height = 40.0\n")
+    (tmp_path / "blind.toml").write_text("[render_views]\ncandidates = 10\neye_height = 40.0\n")
     r = cli("render-views", w, "--config", tmp_path / "blind.toml")
     assert r.exit_code == 2 and "no candidate view shows any object" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
@@ -180,7 +180,7 @@ def test_workers_give_the_same_views_as_one_process(tmp_path):
 
     assert workers_for(2, 70) == 2 and workers_for(8, 70) == 2 and workers_for(0, 10) == 1
     src = write_scene(tmp_path / "scene", two_room_scene())
-    (tmp_path / "c.toml").write_text("[render]\ncandidates = 70\nwidth = 160\nheight = 120\n")
+    (tmp_path / "c.toml").write_text("[render_views]\ncandidates = 70\nwidth = 160\nheight = 120\n")
     runner = CliRunner()
     outs = []
     for jobs in (1, 2):
