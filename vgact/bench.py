@@ -584,10 +584,40 @@ def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
     return out
 
 
+def bench_large(tmp: Path, counts: tuple[int, ...] = (1000, 5000)) -> dict:
+    """`vgact areas` on large box scenes (vgact.synth.large: walled rooms of 50 objects), in a
+    fresh process each: wall time, peak memory, the visible pairs it ray-cast, the areas found."""
+    import subprocess
+
+    from .synth.large import large_scene
+
+    code = ("import sys, time; from pathlib import Path; from vgact import stages; "
+            "st = stages.get('areas'); t = time.perf_counter(); "
+            "st.run(Path(sys.argv[2]), st.load_config(), stages.context(st, options={'scene': Path(sys.argv[1])})); "
+            "print(time.perf_counter() - t, [l.split()[1] for l in open('/proc/self/status') if l.startswith('VmHWM:')][0])")
+    # VmHWM, not ru_maxrss: an exec'd child's ru_maxrss starts from the bench process's own size
+    out = {}
+    for n in counts:
+        scene = tmp / f"large-{n}"
+        io.write_json(scene / "scene.json", large_scene(n), "scene")
+        work = tmp / f"large-{n}-work"
+        res = subprocess.run([sys.executable, "-c", code, str(scene), str(work)], capture_output=True, text=True)
+        if res.returncode != 0:
+            out[str(n)] = {"error": res.stderr.strip().splitlines()[-1:]}
+            continue
+        wall, rss_kb = res.stdout.split()[-2:]
+        got = io.read_json(work / "areas.json")
+        out[str(n)] = {"objects": n, "areas_wall_s": round(float(wall), 2), "peak_rss_mb": round(int(rss_kb) / 1024, 1),
+                       "areas": len(got["areas"]), "visible_pairs": len(got["visible_pairs"])}
+        _log(f"large {n}: {out[str(n)]}")
+    return out
+
+
 # name -> section function(root, fixtures, tmp) -> dict; each section is independent (some reuse
 # the work dirs of earlier ones when they ran in the same invocation)
 SECTIONS = {"views": bench_views, "render": bench_render, "place": bench_place, "schedule": bench_schedule,
-            "activity": bench_activity, "animate": bench_animate, "run": bench_run}
+            "activity": bench_activity, "animate": bench_animate, "run": bench_run,
+            "large": lambda root, fixtures, tmp: bench_large(tmp)}
 
 # the acceptance targets these figures are held against (seconds, MB, milliseconds)
 TARGETS = {"office_run_s": 30.0, "office_peak_mb": 600.0, "apartment_run_s": 8.0, "office_render_views_s": 10.0,

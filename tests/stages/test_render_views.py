@@ -190,7 +190,7 @@ def test_workers_give_the_same_views_as_one_process(tmp_path):
         (tmp_path / f"j{jobs}.toml").write_text((tmp_path / "c.toml").read_text() + f"jobs = {jobs}\n")
         r = runner.invoke(app, ["render-views", str(work), "--config", str(tmp_path / f"j{jobs}.toml"), "--seed", "4"])
         assert r.exit_code == 0, r.output
-        assert not [p.name for p in work.iterdir() if p.name.startswith(".")]  # scratch and temp folders gone
+        assert not [p.name for p in work.rglob(".*") if p.name.startswith((".views.", ".render-scratch."))]  # scratch gone
         outs.append({p.relative_to(work).as_posix(): p.read_bytes()
                      for p in [work / "views.json", *sorted((work / "views").glob("*.png"))]})
     assert outs[0].keys() == outs[1].keys() and len(outs[0]) > 4

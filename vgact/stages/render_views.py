@@ -18,7 +18,6 @@ import dataclasses
 import math
 import shutil
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,7 +25,7 @@ import networkx as nx
 import numpy as np
 from scipy import ndimage
 
-from .. import floorplan, io
+from .. import floorplan, io, limits
 from ..errors import BadInput
 from ..views.candidates import Job, Pool, workers_for
 from ..views.marks import MarkFilters
@@ -214,6 +213,7 @@ def _progress():
 
 def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
     """Render candidates, select views, write views.json and views/*.png; return the paths."""
+    limits.check_image(cfg.width, cfg.height, "[render_views] width x height")
     work = Workdir(work_dir)
     work.require(work.scene_json)
     areas = work.read(work.areas_json, "areas")
@@ -243,8 +243,8 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
     pitches = np.concatenate([pitches, cfg.pitch + rng.normal(0.0, cfg.pitch_jitter, len(door_pos))])
     poses = [look_pose(np.array([xy[0], xy[1], cfg.eye_height]), float(yaw), float(pitch))
              for xy, yaw, pitch in zip(positions, headings, pitches)]
-    tmp = Path(tempfile.mkdtemp(prefix=".views.", dir=work.root))
-    scratch = Path(tempfile.mkdtemp(prefix=".render-scratch.", dir=work.root))
+    tmp = io.make_temp_dir(work.root, ".views.")
+    scratch = io.make_temp_dir(work.root, ".render-scratch.")  # the candidates' ids and depth
     job = Job(work.scene_json, intr, cfg.filters, scratch, cfg.som_outline)
     pool = None
     try:
@@ -271,9 +271,9 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
             if d.exists():
                 shutil.rmtree(d, ignore_errors=True)
     io.write_json(work.views_json, views, "views", checked=True)  # checked before the images went in place
-    outputs = [work.views_json] + sorted(work.views_dir.glob("*.png"))
+    outputs = [work.views_json] + io.glob(work.views_dir, "*.png")
     work.ledger.record("render-views", cfg, ctx, [work.scene_json, work.areas_json], outputs)
-    return [work.views_json] + sorted(work.views_dir.glob("som_*.png"))
+    return [work.views_json] + io.glob(work.views_dir, "som_*.png")
 
 
 def _select(work: Workdir, scene: Scene, cfg: RenderConfig, intr: Intrinsics, cams: list, rendered: list):

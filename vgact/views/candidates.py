@@ -21,7 +21,6 @@ from typing import Iterable
 
 import numpy as np
 
-from .. import io
 from .marks import MarkFilters, draw_som, surface_samples, view_marks
 from .render import Intrinsics, SceneRenderer
 
@@ -79,13 +78,13 @@ class Worker:
         raw = np.fromfile(self.job.scratch / spill[0], np.uint16, count=2 * h * w, offset=spill[1])
         ids, dmm = raw[: h * w].reshape(h, w), raw[h * w:].reshape(h, w)
         rgb = self.renderer.render_rgb(pose)
-        io.write_png(dest / f"rgb_{index:03d}.png", rgb)
-        io.write_png(dest / f"seg_{index:03d}.png", ids)
-        io.write_png(dest / f"depth_{index:03d}.png", dmm)
+        _png(dest / f"rgb_{index:03d}.png", rgb)
+        _png(dest / f"seg_{index:03d}.png", ids)
+        _png(dest / f"depth_{index:03d}.png", dmm)
         images = {"rgb": f"views/rgb_{index:03d}.png", "seg": f"views/seg_{index:03d}.png",
                   "depth": f"views/depth_{index:03d}.png"}
         if som:
-            io.write_png(dest / f"som_{index:03d}.png", draw_som(rgb, ids, marks, self.job.som_outline))
+            _png(dest / f"som_{index:03d}.png", draw_som(rgb, ids, marks, self.job.som_outline))
             images["som"] = f"views/som_{index:03d}.png"
         return images
 
@@ -93,6 +92,18 @@ class Worker:
         """Close the scratch file and the GL context."""
         self._spill.close()
         self.renderer.close()
+
+
+def _png(path: Path, image: np.ndarray) -> None:
+    """Write a PNG into the stage's fresh scratch folder (swapped into place whole by the stage, so a
+    plain write; a worker process has no part in the stage's transaction)."""
+    import cv2
+
+    img = cv2.cvtColor(image, cv2.COLOR_RGB2BGR) if image.ndim == 3 else np.ascontiguousarray(image)
+    ok, buf = cv2.imencode(".png", img)
+    if not ok:
+        raise RuntimeError(f"could not encode {path}")
+    path.write_bytes(buf.tobytes())
 
 
 def depth_mm(depth: np.ndarray) -> np.ndarray:
