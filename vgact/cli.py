@@ -134,9 +134,11 @@ def render_views(
     config: Optional[Path] = ConfigOpt,
     seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed for camera positions and headings.", callback=check_seed),
     candidates: Optional[int] = typer.Option(None, help="Number of candidate views to render."),
+    jobs: Optional[int] = typer.Option(None, help="Worker processes, a GL context each (0: one per core); the views do not depend on it."),
     force: bool = ForceOpt,
 ):
-    run_stage("render-views", work, config, {"candidates": candidates}, seed=seed, force=force)
+    """Render candidate views, filter Set-of-Mark labels, select a covering connected set."""
+    run_stage("render-views", work, config, {"candidates": candidates, "jobs": jobs}, seed=seed, force=force)
 
 
 @import_app.command("glb")

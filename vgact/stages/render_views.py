@@ -3,10 +3,13 @@
 A camera roams the free floor at eye height with seeded random positions and headings, looking
 slightly down. Candidates are spread over the scene's rooms (each room gets at least
 ``min_per_room``; the rest in proportion to free floor area), or over the connected parts of
-free floor when the scene has no rooms. Each candidate is rendered as instance ids + depth (the
-SEG pass); marks are filtered with the paper's thresholds. Selection is greedy set cover over
-the surviving marks, then views that join the view graph's components. Only the selected views'
-images are written (``save_candidates`` writes every candidate's), named by candidate index.
+free floor when the scene has no rooms. Each candidate is rendered once as instance ids + depth
+(vgact.views.render: one draw call, pyrender's SEG ids) in worker processes
+(vgact.views.candidates, ``[render_views] jobs``); marks are filtered with the paper's thresholds where
+the candidate was rendered. Selection is greedy set cover over the surviving marks, then views
+that join the view graph's components. Only the selected views'
+images are written (``save_candidates`` writes every candidate's), named by candidate index; their
+ids and depth are the candidate's own, kept from its render.
 """
 
 from __future__ import annotations
@@ -20,20 +23,19 @@ from pathlib import Path
 
 import networkx as nx
 import numpy as np
-import trimesh
 from scipy import ndimage
 
 from .. import floorplan, io, limits
 from ..errors import BadInput
 from ..views.bridges import bridge_cameras
-from ..views.marks import MarkFilters, draw_som, view_marks
-from ..views.render import Intrinsics, SceneRenderer, look_pose
+from ..views.candidates import Job, Pool, workers_for
+from ..views.marks import MarkFilters
+from ..views.render import Intrinsics, look_pose
 from ..scene import Scene, load_scene
 from ..views.selection import connect, greedy_cover, view_graph
 from ..workdir import Workdir
 from . import Context
 
-N_SAMPLES = 256  # surface samples per object for the out-of-view and occlusion shares
 
 
 @dataclass(frozen=True)
@@ -64,12 +66,15 @@ class RenderConfig:
     min_shared: int = 1  # objects two views must share to be adjacent in the view graph
     som_outline: bool = True
     save_candidates: bool = False
+    jobs: int = 0  # worker processes, one GL context each (0: one per core); results do not depend on it
 
     def check(self):
         if self.width < 16 or self.height < 16:
             raise BadInput("[render_views] width and height must be at least 16 pixels")
         if not 0.1 < self.yfov < 3.0:
             raise BadInput("[render_views] yfov must be between 0.1 and 3.0 radians")
+        if self.jobs < 0:
+            raise BadInput("--jobs must be >= 0 (0 = one per core)")
         if self.candidates < 0:
             raise BadInput("--candidates must be >= 0 (0 = automatic)")
 
@@ -200,25 +205,6 @@ def _rooms_of(scene: Scene, xy: np.ndarray) -> np.ndarray | None:
     return out
 
 
-def _surface_samples(scene: Scene) -> dict[int, np.ndarray]:
-    out = {}
-    for o in scene.objects:
-        mesh = scene.object_mesh(o)
-        pts, _ = trimesh.sample.sample_surface(mesh, N_SAMPLES, seed=o.id)
-        out[o.id] = np.asarray(pts)
-    return out
-
-
-def _summary(scene: Scene, cover: list[set], chosen: list[int], g: nx.Graph) -> dict:
-    """How connected and complete the selection is: view-graph components against the scene's
-    rooms (a scene without rooms counts as one), and the share of all objects covered."""
-    covered = set().union(*(cover[i] for i in chosen)) if chosen else set()
-    n = len(scene.objects)
-    return {"components": nx.number_connected_components(g), "rooms": max(len(scene.rooms), 1),
-            "objects": n, "coverable": len(set().union(*cover)) if cover else 0, "covered": len(covered),
-            "scene_coverage": round(len(covered) / n, 4) if n else 0.0}
-
-
 def _progress():
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
@@ -257,100 +243,126 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
     positions = np.vstack([positions, door_pos])
     headings = np.concatenate([headings, door_head])
     pitches = np.concatenate([pitches, cfg.pitch + rng.normal(0.0, cfg.pitch_jitter, len(door_pos))])
-    names = {o.id: o.name for o in scene.objects}
-    samples = _surface_samples(scene)
-    ray_scale = intr.ray_scale()
-
-    candidates, cover, seen, filtered, poses = [], [], set(), {}, []
-
-    def render(r, prog, xys, yaws, tilts) -> None:
-        task = prog.add_task("render-views", total=len(xys))
-        for xy, yaw, pitch in zip(xys, yaws, tilts):
-            pos = np.array([xy[0], xy[1], cfg.eye_height])
-            pose = look_pose(pos, float(yaw), float(pitch))
-            ids, depth = r.render_ids(pose)
-            marks, dropped = view_marks(ids, depth, ray_scale, pose, intr, samples, names, cfg.filters)
-            for d in dropped:
-                filtered.setdefault(d["object"], set()).update(d["reasons"])
-            seen.update(m["object"] for m in marks)
-            seen.update(d["object"] for d in dropped)
-            cover.append({m["object"] for m in marks})
-            poses.append(pose)
-            candidates.append({
-                "index": len(candidates), "selected": False,
-                "camera": {"position": [round(float(v), 4) for v in pos], "yaw": round(float(yaw), 5),
-                           "pitch": round(float(pitch), 5), "yfov": cfg.yfov, "intrinsics": intr.to_json(),
-                           "pose": [[round(float(v), 6) for v in row] for row in pose]},
-                "marks": marks, "dropped": dropped})
-            prog.advance(task)
-
-    with SceneRenderer(scene, intr) as r, _progress() as prog:
-        render(r, prog, positions, headings, pitches)
-        if not cfg.candidates:  # --candidates N is exactly N views
-            walls = floorplan.build(scene, include_objects=False)
-            # a bridge camera may stand closer to furniture (a person in a small bathroom does)
-            free, tried = grid.free(min(cfg.clearance, 0.22)), set()
-            for _ in range(cfg.bridge_rounds):
-                bxy, bhead, bpitch = bridge_cameras(scene, cover, free, grid, walls, cfg.yfov,
-                                                    cfg.width / cfg.height, cfg.eye_height, tried)
-                if not len(bxy):
-                    break
-                render(r, prog, bxy, bhead, bpitch)
-
-        if not any(cover):
-            raise BadInput(f"{work.root}: no candidate view shows any object past the mark filters — "
-                           "check [render_views] eye_height, pitch and yfov, or lower min_mark_share")
-        chosen = greedy_cover(cover)
-        chosen += connect(chosen, cover, cfg.min_shared)
-        g = view_graph(chosen, cover, cfg.min_shared)
-
-        tmp = io.make_temp_dir(work.root, ".views.")
-        try:
-            keep = range(len(candidates)) if cfg.save_candidates else chosen
-            for i in keep:
-                ids, depth = r.render_ids(poses[i])
-                rgb = r.render_rgb(poses[i])
-                images = {"rgb": f"views/rgb_{i:03d}.png", "seg": f"views/seg_{i:03d}.png",
-                          "depth": f"views/depth_{i:03d}.png"}
-                io.write_png(tmp / f"rgb_{i:03d}.png", rgb)
-                io.write_png(tmp / f"seg_{i:03d}.png", ids)
-                io.write_png(tmp / f"depth_{i:03d}.png", np.clip(np.round(depth * 1000), 0, 65535).astype(np.uint16))
-                if i in chosen:
-                    io.write_png(tmp / f"som_{i:03d}.png", draw_som(rgb, ids, candidates[i]["marks"], cfg.som_outline))
-                    images["som"] = f"views/som_{i:03d}.png"
-                candidates[i]["images"] = images
-            for i in chosen:
-                candidates[i]["selected"] = True
-            uncovered = []
-            covered = set().union(*(cover[i] for i in chosen))
-            for o in scene.objects:
-                if o.name in covered:
-                    continue
-                if o.name not in seen:
-                    uncovered.append({"object": o.name, "reason": "never visible"})
-                else:
-                    uncovered.append({"object": o.name, "reason": "always filtered",
-                                      "filters": sorted(filtered.get(o.name, ()))})
-            views = {
-                "schema": "vgact.views/1",
-                "image_size": [cfg.width, cfg.height],
-                "seg_encoding": "object id + 1; 0 = none",
-                "depth_encoding": "uint16 millimetres along the view axis; 0 = empty",
-                "candidates": candidates,
-                "selected": chosen,
-                "view_graph": {
-                    "edges": [{"a": a, "b": b, "shared": g.edges[a, b]["shared"]} for a, b in sorted(g.edges)],
-                    "components": sorted([sorted(c) for c in nx.connected_components(g)]),
-                },
-                "uncovered": uncovered,
-                "summary": _summary(scene, cover, chosen, g),
-            }
-            io.check(io.json_roundtrip(views), "views", work.views_json)
-            io.replace_dir(tmp, work.views_dir)
-        finally:
-            if tmp.exists():
-                shutil.rmtree(tmp, ignore_errors=True)
-    io.write_json(work.views_json, views, "views")
+    poses = [look_pose(np.array([xy[0], xy[1], cfg.eye_height]), float(yaw), float(pitch))
+             for xy, yaw, pitch in zip(positions, headings, pitches)]
+    tmp = io.make_temp_dir(work.root, ".views.")
+    scratch = io.make_temp_dir(work.root, ".render-scratch.")  # the candidates' ids and depth
+    job = Job(work.scene_json, intr, cfg.filters, scratch, cfg.som_outline)
+    pool = None
+    try:
+        pool = Pool(job, workers_for(cfg.jobs, len(poses)))  # before the progress bar's thread starts
+        rendered = []
+        with _progress() as prog:
+            task = prog.add_task("render-views", total=len(poses))
+            for r in pool.candidates(poses):
+                rendered.append(r)
+                prog.advance(task)
+            if not cfg.candidates:  # --candidates N is exactly N views
+                more = _bridges(scene, cfg, grid, rendered, pool, prog)
+                for pose, yaw, pitch in more:
+                    poses.append(pose)
+                    headings = np.append(headings, yaw)
+                    pitches = np.append(pitches, pitch)
+        views, chosen = _select(work, scene, cfg, intr, list(zip(poses, headings, pitches)), rendered)
+        keep = range(len(poses)) if cfg.save_candidates else chosen
+        tasks = [(i, poses[i], views["candidates"][i]["marks"], rendered[i][2], i in chosen, tmp) for i in keep]
+        for i, images in zip(keep, pool.images(tasks)):
+            views["candidates"][i]["images"] = images
+        pool.close()
+        pool = None
+        io.check(io.json_roundtrip(views), "views", work.views_json)
+        io.replace_dir(tmp, work.views_dir)
+    finally:
+        if pool is not None:
+            pool.terminate()
+        for d in (tmp, scratch):
+            if d.exists():
+                shutil.rmtree(d, ignore_errors=True)
+    io.write_json(work.views_json, views, "views", checked=True)  # checked before the images went in place
     outputs = [work.views_json] + io.glob(work.views_dir, "*.png")
     work.ledger.record("render-views", cfg, ctx, [work.scene_json, work.areas_json], outputs)
     return [work.views_json] + io.glob(work.views_dir, "som_*.png")
+
+
+def _bridges(scene: Scene, cfg: RenderConfig, grid, rendered: list, pool, prog) -> list[tuple]:
+    """Render rounds of bridge views (vgact.views.bridges) into ``rendered``; their (pose, yaw, pitch)."""
+    walls = floorplan.build(scene, include_objects=False)
+    # a bridge camera may stand closer to furniture (a person in a small bathroom does)
+    free, tried, out = grid.free(min(cfg.clearance, 0.22)), set(), []
+    for _ in range(cfg.bridge_rounds):
+        cover = [{m["object"] for m in r[0]} for r in rendered]
+        xy, head, pitch = bridge_cameras(scene, cover, free, grid, walls, cfg.yfov, cfg.width / cfg.height,
+                                         cfg.eye_height, tried)
+        if not len(xy):
+            break
+        cams = [(look_pose(np.array([p[0], p[1], cfg.eye_height]), float(y), float(t)), float(y), float(t))
+                for p, y, t in zip(xy, head, pitch)]
+        task = prog.add_task("render-views: bridges", total=len(cams))
+        for r in pool.candidates([c[0] for c in cams]):
+            rendered.append(r)
+            prog.advance(task)
+        out += cams
+    return out
+
+
+def _summary(scene: Scene, cover: list[set], chosen: list[int], g: nx.Graph) -> dict:
+    """How connected and complete the selection is: view-graph components against the scene's
+    rooms (a scene without rooms counts as one), and the share of all objects covered."""
+    covered = set().union(*(cover[i] for i in chosen)) if chosen else set()
+    n = len(scene.objects)
+    return {"components": nx.number_connected_components(g), "rooms": max(len(scene.rooms), 1),
+            "objects": n, "coverable": len(set().union(*cover)) if cover else 0, "covered": len(covered),
+            "scene_coverage": round(len(covered) / n, 4) if n else 0.0}
+
+
+def _select(work: Workdir, scene: Scene, cfg: RenderConfig, intr: Intrinsics, cams: list, rendered: list):
+    """views.json's content (images still to add) from the candidates' marks, and the selected indices.
+
+    ``cams`` holds (pose, yaw, pitch) per candidate, ``rendered`` (marks, dropped, _) per candidate.
+    """
+    candidates, cover, seen, filtered = [], [], set(), {}
+    for i, ((pose, yaw, pitch), (marks, dropped, _)) in enumerate(zip(cams, rendered)):
+        for d in dropped:
+            filtered.setdefault(d["object"], set()).update(d["reasons"])
+        seen.update(m["object"] for m in marks)
+        seen.update(d["object"] for d in dropped)
+        cover.append({m["object"] for m in marks})
+        candidates.append({
+            "index": i, "selected": False,
+            "camera": {"position": [round(float(v), 4) for v in pose[:3, 3]], "yaw": round(float(yaw), 5),
+                       "pitch": round(float(pitch), 5), "yfov": cfg.yfov, "intrinsics": intr.to_json(),
+                       "pose": [[round(float(v), 6) for v in row] for row in pose]},
+            "marks": marks, "dropped": dropped})
+    if not any(cover):
+        raise BadInput(f"{work.root}: no candidate view shows any object past the mark filters — "
+                       "check [render_views] eye_height, pitch and yfov, or lower min_mark_share")
+    chosen = greedy_cover(cover)
+    chosen += connect(chosen, cover, cfg.min_shared)
+    g = view_graph(chosen, cover, cfg.min_shared)
+    for i in chosen:
+        candidates[i]["selected"] = True
+    uncovered = []
+    covered = set().union(*(cover[i] for i in chosen))
+    for o in scene.objects:
+        if o.name in covered:
+            continue
+        if o.name not in seen:
+            uncovered.append({"object": o.name, "reason": "never visible"})
+        else:
+            uncovered.append({"object": o.name, "reason": "always filtered",
+                              "filters": sorted(filtered.get(o.name, ()))})
+    views = {
+        "schema": "vgact.views/1",
+        "image_size": [cfg.width, cfg.height],
+        "seg_encoding": "object id + 1; 0 = none",
+        "depth_encoding": "uint16 millimetres along the view axis; 0 = empty",
+        "candidates": candidates,
+        "selected": chosen,
+        "view_graph": {
+            "edges": [{"a": a, "b": b, "shared": g.edges[a, b]["shared"]} for a, b in sorted(g.edges)],
+            "components": sorted([sorted(c) for c in nx.connected_components(g)]),
+        },
+        "uncovered": uncovered,
+        "summary": _summary(scene, cover, chosen, g),
+    }
+    return views, chosen
