@@ -18,6 +18,7 @@ from .errors import BadInput
 
 SCENE_FILE = "scene.json"
 STRUCTURE_KINDS = ("wall", "floor", "ceiling", "door", "window")
+PLAIN_BOX = "plain_box"  # an object tag: draw the box itself, not its category's shape
 _NAME_RE = re.compile(r"^object_(\d+)-([a-z][a-z0-9_]*)$")
 MAX_OBJECT_ID = 65533  # instance images are 16-bit: id + 1, with 0 for none and 0xFFFF for walls
 
@@ -180,13 +181,16 @@ class Scene:
 
     def object_mesh(self, obj: SceneObject):
         """The object's geometry as a trimesh in world coordinates: its mesh, else its category's
-        shape fitted to its box (:func:`vgact.shapes.object_mesh`).
+        shape fitted to its box (:func:`vgact.shapes.object_mesh`), else, tagged ``plain_box``,
+        the box itself.
 
         Loaded once per scene; treat the result as read-only (copy before changing it).
         """
         cache = self.__dict__.setdefault("_meshes", {})
         if obj.id not in cache:
-            if obj.mesh is None:
+            if obj.mesh is None and PLAIN_BOX in obj.tags:
+                cache[obj.id] = obj.box.trimesh()
+            elif obj.mesh is None:
                 from .shapes import object_mesh
 
                 cache[obj.id] = object_mesh(obj)

@@ -17,18 +17,20 @@ INTR = Intrinsics(200, 150, 1.0472)
 
 
 def _clutter(seed: int = 5) -> dict:
-    """A room of random, overlapping, partly coplanar boxes (not a fixture scene)."""
+    """A room of random, overlapping, partly coplanar boxes (not a fixture scene), drawn as boxes."""
     rng = np.random.default_rng(seed)
     objects = []
     for i in range(25):
         sx, sy, sz = rng.uniform(0.2, 1.2, 3)
         cx, cy = rng.uniform(0.5, 5.5), rng.uniform(0.5, 4.5)
         z0 = 0.0 if i % 3 else float(rng.choice([0.0, 0.4]))  # some share the floor's plane, some stack
-        objects.append({"id": 3 * i + 1, "category": ["chair", "table", "lamp", "sofa"][i % 4],
+        objects.append({"id": 3 * i + 1, "category": ["chair", "table", "lamp", "sofa"][i % 4], "tags": ["plain_box"],
                         "box": {"center": [cx, cy, z0 + sz / 2], "size": [sx, sy, sz], "yaw": float(rng.uniform(-3, 3))}})
     # two boxes with a shared face: which one wins its pixels is decided by draw order
-    objects.append({"id": 200, "category": "shelf", "box": {"center": [3, 2, 0.5], "size": [1, 1, 1], "yaw": 0.0}})
-    objects.append({"id": 201, "category": "cabinet", "box": {"center": [3, 2, 0.5], "size": [1, 1, 1], "yaw": 0.0}})
+    objects.append({"id": 200, "category": "shelf", "tags": ["plain_box"],
+                    "box": {"center": [3, 2, 0.5], "size": [1, 1, 1], "yaw": 0.0}})
+    objects.append({"id": 201, "category": "cabinet", "tags": ["plain_box"],
+                    "box": {"center": [3, 2, 0.5], "size": [1, 1, 1], "yaw": 0.0}})
     structure = [{"kind": "floor", "box": {"center": [3, 2.5, -0.05], "size": [6, 5, 0.1], "yaw": 0.0}}]
     for c, s in (((3, -0.05), (6.1, 0.1)), ((3, 5.05), (6.1, 0.1)), ((-0.05, 2.5), (0.1, 5)), ((6.05, 2.5), (0.1, 5))):
         structure.append({"kind": "wall", "box": {"center": [c[0], c[1], 1.35], "size": [s[0], s[1], 2.7], "yaw": 0.0}})

@@ -92,7 +92,12 @@ class GeometricSeats:
             from ..scene import load_mesh
             from ..shapes import object_mesh
 
-            self._meshes[key] = object_mesh(obj) if obj.mesh is None else load_mesh(obj.mesh)
+            from ..scene import PLAIN_BOX
+
+            if obj.mesh is not None:
+                self._meshes[key] = load_mesh(obj.mesh)
+            else:
+                self._meshes[key] = obj.box.trimesh() if PLAIN_BOX in obj.tags else object_mesh(obj)
         return self._meshes[key]
 
     def _on_surface(self, obj: SceneObject, spots: list[Spot]) -> list[Spot]:
