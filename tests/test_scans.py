@@ -127,6 +127,12 @@ def test_scans_run_end_to_end(which, split, cluttered, tmp_path, cli):
     s = json.loads((work / "report.json").read_text())["summary"]
     assert s["animation.collision_free"] == 1.0 and s["animation.continuity"] == 1.0, s
     assert s["placement.character_overlaps"] == 0 and s["placement.furniture_overlaps"] == 0, s
-    assert s["placement.satisfied"] == 1.0, s
+    # every constraint is met but those of states place reported unreachable (and rerouted)
+    placement = json.loads((work / "placement.json").read_text())
+    for kf in placement["keyframes"]:
+        rerouted = {w.split(" is unreachable")[0].split(": ")[1].split()[0] for w in kf["warnings"] if "unreachable" in w}
+        for w in kf["warnings"]:
+            if " not " in w:
+                assert w.split(": ")[1].split()[0] in rerouted, w
     anim = json.loads((work / "animation.json").read_text())
     assert anim["stats"]["walks"] >= 1

@@ -59,8 +59,9 @@ def _offers(site: Site, ref: str, pose: str) -> bool:
     return bool(site.predictor.sitting(obj) if pose == "sitting" else site.predictor.lying(obj))
 
 
-def _alternative(site: Site, ref: str, pose: str, stand_reach: float) -> str | None:
-    """The nearest reachable object offering ``pose``: same category, else same shape, else any."""
+def _alternative(site: Site, ref: str, pose: str, stand_reach: float, used: dict) -> str | None:
+    """The nearest reachable object offering ``pose`` with a free place left (``used``: sitters
+    and sleepers per object in the keyframe): same category, else same shape, else any."""
     obj = site.scene.by_name[ref]
     shape = shape_for(obj.category)
     here = np.array(obj.box.center[:2])
@@ -73,8 +74,11 @@ def _alternative(site: Site, ref: str, pose: str, stand_reach: float) -> str | N
             continue  # standing beside another kind of thing is no stand-in for this one
         ranked.append((tier, float(np.linalg.norm(np.array(o.box.center[:2]) - here)), o.id, o.name))
     for *_, name in sorted(ranked):
-        if site.reachable(name, pose, stand_reach):
-            return name
+        if not site.reachable(name, pose, stand_reach):
+            continue
+        if pose != "standing" and used.get(name, 0) >= len(site.spots(name)[pose]):
+            continue  # full: every sitting (lying) place of it is taken in this keyframe
+        return name
     return None
 
 
@@ -90,22 +94,33 @@ def keep_reachable(activity: dict, site: Site, stand_reach: float) -> tuple[dict
     split = len(site.components()) > 1
     site.restrict(home)
     out = copy.deepcopy(activity)
+    used_in: dict[int, dict] = {}
+    for kf, st in _states(out):
+        if st["pose"] != "standing":
+            used = used_in.setdefault(id(kf), {})
+            used[st["reference"]] = used.get(st["reference"], 0) + 1
     for kf, st in _states(out):
         ref, pose = st["reference"], st["pose"]
+        used = used_in.setdefault(id(kf), {})
         if ref not in site.index or not _offers(site, ref, pose) or site.reachable(ref, pose, stand_reach):
             continue  # (a pose the reference cannot take at all is the activity check's to refuse)
         why = ("the walkable floor is split and it lies apart from the characters'" if split
                else "no walkable floor reaches it")
-        alt = _alternative(site, ref, pose, stand_reach)
+        alt = _alternative(site, ref, pose, stand_reach, used)
         head = f"keyframe {kf['index']}: {st['character']} {pose} at {ref} is unreachable ({why})"
-        if alt is None and pose != "standing" and site.reachable(ref, "standing", stand_reach):
+        if alt is None and pose != "standing":
             st["pose"] = "standing"
-            notes.append(f"{head}; stands at it instead")
+            used[ref] -= 1
+            near = site.reachable(ref, "standing", stand_reach)
+            notes.append(f"{head}; stands {'at it' if near else 'on the nearest reachable floor'} instead")
             continue
         if alt is None:
             notes.append(f"{head}; stands on the nearest reachable floor instead")
             continue
         st["reference"] = alt
+        if pose != "standing":
+            used[ref] -= 1
+            used[alt] = used.get(alt, 0) + 1
         inter = st.get("interaction") or {}
         if inter.get("target") == ref:
             inter["target"] = alt

@@ -146,7 +146,9 @@ def key_states(work: Workdir, scene: Scene, activity: dict, placement: dict, tab
             s = act[k].get(c)
             if s is None:
                 raise BadInput(f"{w}: activity.json's keyframe {k} has no state for {c} — rerun 'vgact place {work.root}'")
-            if s["pose"] != e["pose"]:
+            # place may stand a character whose seat no walk reaches, and says so in the keyframe
+            rerouted = any(f" {c} " in n and "unreachable" in n for n in kf.get("warnings", []))
+            if s["pose"] != e["pose"] and not rerouted:
                 raise BadInput(f"{w}: placed {e['pose']} but activity.json says {s['pose']} — rerun 'vgact place {work.root}'")
             if e["reference"] not in scene.by_name:
                 raise BadInput(f"{w}: reference {e['reference']} is not in scene.json — rerun 'vgact place {work.root}'")
