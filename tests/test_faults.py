@@ -53,6 +53,8 @@ def _ledger_digest(path: Path, volatile: set[str]) -> str:
     data = json.loads(path.read_text())
     for entry in data["stages"].values():
         entry.pop("wall_s", None)
+        entry.get("details", {}).pop("phases", None)  # seconds per phase, as volatile as wall_s
+        entry.pop("run_by", None)  # `vgact run` or the stage's own command: the same work either way
         for rel in volatile:
             if rel in entry.get("outputs", {}):
                 entry["outputs"][rel] = "present"
@@ -195,7 +197,10 @@ def _umount(where: Path) -> None:
 def test_a_full_disk_leaves_the_work_dir_as_before(tiny_run, tmp_path):
     mnt = tmp_path / "disk"
     used_kb = sum(p.stat().st_size for p in tiny_run.rglob("*") if p.is_file()) // 1024
-    real = _mount_tmpfs(mnt, 2 * used_kb + 4096)  # room for the run and a second set of views
+    views = json.loads((tiny_run / "views.json").read_text())
+    w, h = views["image_size"]
+    scratch_kb = len(views["candidates"]) * w * h * 4 // 1024  # render-views keeps each candidate's ids and depth
+    real = _mount_tmpfs(mnt, 2 * used_kb + scratch_kb + 4096)  # room for the run, its scratch, a second set of views
     try:
         work = copy_of(tiny_run, mnt / "w")
         before = snapshot(work)

@@ -45,7 +45,7 @@ JOURNAL = ".vgact-journal.json"
 STAGING_PREFIX = ".vgact-txn."
 LOGS = ("llm",)  # written directly: a failed stage keeps its model transcript
 # Temporary names vgact has used in a work dir; whatever of them a killed run left is removed.
-_TEMP_PREFIXES = (STAGING_PREFIX, ".views.", ".frames.", ".preview.tmp")
+_TEMP_PREFIXES = (STAGING_PREFIX, ".views.", ".render-scratch.", ".frames.", ".preview.tmp")
 
 _active: "Transaction | None" = None
 _locks: dict[str, list] = {}  # resolved root -> [fd, depth]
@@ -124,6 +124,7 @@ def locked(root: Path, command: str | None = None) -> Iterator[None]:
         return
     made = not root.exists()
     root.mkdir(parents=True, exist_ok=True)
+    lock_made = not (root / LOCK_FILE).exists()
     fd = os.open(root / LOCK_FILE, os.O_RDWR | os.O_CREAT, 0o666)
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -151,6 +152,8 @@ def locked(root: Path, command: str | None = None) -> Iterator[None]:
             os.ftruncate(fd, 0)  # an empty lock file: nobody holds it (a killed holder leaves its pid)
         except OSError:
             pass
+        if lock_made and not made and _only_lock_left(root):  # a failed first command leaves the dir as it was
+            (root / LOCK_FILE).unlink(missing_ok=True)
         os.close(fd)
         if made and _only_lock_left(root):  # a first command that failed leaves no empty work dir
             shutil.rmtree(root, ignore_errors=True)

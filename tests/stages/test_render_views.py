@@ -156,11 +156,9 @@ def test_mesh_that_fails_to_render(cli, tmp_path):
     (src / "meshes").mkdir()
     (src / "meshes" / "bed.obj").write_text("v 6 2 0\nv 7 2 0\nv nan 3 0.5\nf 1 2 3\n")
     work = tmp_path / "w"
-    assert cli("areas", src, "-o", work).exit_code == 0
-    before = _snapshot(work)
-    r = cli("render-views", work, "--candidates", "5")
-    assert r.exit_code == 2 and "object_2-bed" in r.stderr and "cannot be rendered" in r.stderr
-    assert _snapshot(work) == before
+    r = cli("areas", src, "-o", work)  # refused when the scene is loaded, before any stage works on it
+    assert r.exit_code == 2 and "bed.obj" in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert not work.exists()
 
 
 def test_empty_scene_in_workdir(cli, tmp_path):
