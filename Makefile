@@ -4,8 +4,11 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.vgact-setup
 export PYOPENGL_PLATFORM ?= osmesa
+# bash with pipefail: a failing pip in a pipe fails the recipe
+SHELL := /bin/bash
+.SHELLFLAGS := -o pipefail -c
 
-.PHONY: setup test test-quick demo bench fixtures viewer-assets clean
+.PHONY: setup test test-quick demo bench fixtures viewer-assets clean lock
 
 setup: $(STAMP)
 	@dpkg -s libosmesa6 >/dev/null 2>&1 || $(MAKE) --no-print-directory apt
@@ -15,17 +18,18 @@ apt:
 	@if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
 	 $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq libosmesa6 >/dev/null
 
-# pyrender 0.1.45 pins PyOpenGL==3.1.0, which lacks OSMesaCreateContextAttribs. Installing both in
-# one pip command makes pip pick pyrender 0.1.18, so: pyrender first, then PyOpenGL 3.1.10 over it
-# (pip then reports that one conflict and exits 0), then vgact itself without re-resolving.
-$(STAMP): requirements.txt pyproject.toml
+# Installs the lock (exact versions, sha256 of every file): pyrender 0.1.45 pins PyOpenGL==3.1.0,
+# which lacks OSMesaCreateContextAttribs, so requirements.lock holds PyOpenGL 3.1.10 and
+# pyrender's other dependencies, and pyrender itself comes after them without its dependencies
+# (requirements-pyrender.lock); then vgact itself, built with the locked setuptools.
+PIP := $(BIN)/pip install -q --disable-pip-version-check --require-hashes
+$(STAMP): requirements.lock requirements-pyrender.lock pyproject.toml
 	@dpkg -s libosmesa6 >/dev/null 2>&1 || $(MAKE) --no-print-directory apt
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install -q --disable-pip-version-check -r requirements.txt
-	$(BIN)/pip install -q --disable-pip-version-check pyrender==0.1.45 2>&1 | grep -v "^WARNING: Location" || true
-	$(BIN)/pip install -q --disable-pip-version-check PyOpenGL==3.1.10 2>&1 | grep -v -e "^WARNING: Location" -e "dependency resolver" -e "requires PyOpenGL==3.1.0" || true
-	$(BIN)/pip install -q --disable-pip-version-check --no-deps -e .
-	$(BIN)/python -c "import vgact.gl, pyrender, OpenGL; assert pyrender.__version__ == '0.1.45', pyrender.__version__; print('pyrender', pyrender.__version__, 'PyOpenGL', OpenGL.__version__)"
+	$(PIP) -r requirements.lock
+	$(PIP) --no-deps -r requirements-pyrender.lock 2>&1 | { grep -v -e "dependency resolver" -e "requires PyOpenGL==3.1.0" || true; }
+	$(BIN)/pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e .
+	$(BIN)/python -c "import vgact.gl, pyrender, OpenGL, numpy; assert pyrender.__version__ == '0.1.45', pyrender.__version__; print('pyrender', pyrender.__version__, 'PyOpenGL', OpenGL.__version__, 'numpy', numpy.__version__)"
 	@touch $@
 
 test: setup
@@ -44,6 +48,22 @@ demo: setup
 	@echo "  views/som_*.png        the Set-of-Mark views"
 	@echo "  report.json            the scores (vgact evaluate)"
 	@echo "or open it in the browser: .venv/bin/vgact view out/apartment"
+
+# Refresh the locks from requirements.in: the newest versions that fit its ranges, with the
+# sha256 of every file on the index (review the diff, then run make test). pip-tools runs in its
+# own venv, .lock-venv/.
+LOCK_VENV := .lock-venv
+COMPILE   := $(LOCK_VENV)/bin/pip-compile -q --upgrade --generate-hashes --allow-unsafe --strip-extras \
+             --no-emit-index-url --no-emit-find-links
+lock:
+	@test -x $(LOCK_VENV)/bin/pip-compile || { $(PYTHON) -m venv $(LOCK_VENV) && \
+	  $(LOCK_VENV)/bin/pip install -q --disable-pip-version-check pip-tools==7.7.0; }
+	$(COMPILE) -o requirements.lock requirements.in
+	@sed -i 's/^#    pip-compile .*/#    make lock/' requirements.lock
+	echo "pyrender==0.1.45" > $(LOCK_VENV)/pyrender.in
+	$(COMPILE) -o $(LOCK_VENV)/pyrender.lock $(LOCK_VENV)/pyrender.in
+	{ echo "# pyrender alone, installed with --no-deps after requirements.lock (see Makefile setup); made by make lock"; \
+	  awk '/^pyrender==/{p=1; print; next} p && /^[^ ]/{p=0} p && /--hash/' $(LOCK_VENV)/pyrender.lock; } > requirements-pyrender.lock
 
 bench: setup
 	$(BIN)/python -m vgact.bench bench/results.json
