@@ -235,6 +235,22 @@ def test_fixtures_stay_small():
     assert total < 10 * 2**20
 
 
+@pytest.mark.parametrize("category", ["lamp", "plant", "toilet", "stove", "stool", "chair"])
+def test_mesh_bytes_do_not_depend_on_last_bits(category):
+    """Another CPU (AVX-512 or not) or library version computes sin/cos and sums a last bit apart:
+    the GLB bytes must not change. Every vertex nudged by one ulp either way gives the same file."""
+    mesh = furniture.world_mesh(category, [1.3, -0.7, 0.45], [0.5, 0.5, 0.9], 0.6)
+    want = furniture.glb_bytes(mesh)
+    for direction in (np.inf, -np.inf):
+        nudged = mesh.copy()
+        nudged.vertices = np.nextafter(np.asarray(mesh.vertices), direction)
+        assert furniture.glb_bytes(nudged) == want, direction
+    zero = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]], process=False)
+    negative = zero.copy()
+    negative.vertices = np.where(negative.vertices == 0, -1e-17, negative.vertices)  # -0.0 after rounding
+    assert furniture.glb_bytes(negative) == furniture.glb_bytes(zero)
+
+
 def test_regenerating_tiny_gives_identical_files(tmp_path):
     FIXTURES["tiny"]().write(tmp_path / "tiny")
     ours = sorted(p.relative_to(tmp_path / "tiny") for p in (tmp_path / "tiny").rglob("*") if p.is_file())

@@ -866,12 +866,19 @@ def world_mesh(category: str, center: Sequence[float], size: Sequence[float], ya
     return mesh
 
 
-def glb_bytes(mesh: trimesh.Trimesh, decimals: int = 5) -> bytes:
-    """The mesh as GLB bytes, deterministic for the same input.
+NORMAL_DECIMALS = 6  # unit normals to 1e-6: far inside glTF's unit-length tolerance
 
-    Vertices are rounded (to 10 µm by default) so that last-bit differences in sin/cos between
-    machines do not change the file; metadata that trimesh's primitives carry is dropped.
+
+def glb_bytes(mesh: trimesh.Trimesh, decimals: int = 5) -> bytes:
+    """The mesh as GLB bytes, the same on every machine for the same input.
+
+    Vertices are rounded (to 10 µm by default) and so are the vertex normals computed from them:
+    sin/cos and numpy's SIMD reductions (the normals' sums and norms) differ in the last bits
+    between CPUs (AVX-512 or not) and library versions, and the file must not. Metadata that
+    trimesh's primitives carry is dropped.
     """
-    clean = trimesh.Trimesh(np.round(np.asarray(mesh.vertices, float), decimals), np.asarray(mesh.faces),
+    # + 0.0 turns -0.0 (a rounded -1e-17 where another CPU gives +1e-17) into 0.0
+    clean = trimesh.Trimesh(np.round(np.asarray(mesh.vertices, float), decimals) + 0.0, np.asarray(mesh.faces),
                             vertex_colors=np.asarray(mesh.visual.vertex_colors), process=False)
+    clean.vertex_normals = np.round(np.asarray(clean.vertex_normals, float), NORMAL_DECIMALS) + 0.0
     return trimesh.exchange.gltf.export_glb(clean, include_normals=True)
