@@ -31,7 +31,7 @@ INTENT_KEYS = ("vgact_version", "settings", "options", "seed", "model")
 
 @dataclass(frozen=True)
 class Workdir:
-    """Every path of a run's work directory (see DESIGN.md, "Artifacts")."""
+    """Every path of a run's work directory (see DESIGN.md, "The work dir")."""
 
     root: Path
 

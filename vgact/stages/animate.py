@@ -94,10 +94,6 @@ class AnimateConfig:
             raise BadInput("[animate] video_max_frames must be at least 2")
 
 
-def _log(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)
-
-
 def _progress():
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
@@ -375,16 +371,13 @@ def run(work_dir: Path, cfg: AnimateConfig, ctx: Context) -> list[Path]:
         if tmp_dir.exists():
             shutil.rmtree(tmp_dir, ignore_errors=True)
         tmp_video.unlink(missing_ok=True)
-    written = [work.animation_json] + frame_paths
-    if video is not None:
-        written.append(work.preview_mp4)
-    if glb is not None:
-        written.append(work.animation_glb)
+    written = [work.animation_json] + frame_paths + ([work.preview_mp4] if video is not None else []) + (
+        [work.animation_glb] if glb is not None else [])
     phases = {"paths": round(t_paths, 3), "frames": round(t2 - t1, 3), "video": round(t3 - t2, 3),
               "glb": round(t4 - t3, 3)}
     work.ledger.record(STAGE, cfg, ctx, [work.scene_json, work.activity_json, work.placement_json], written,
                        details={"phases": phases})
     n_walks = sum(1 for tl in timelines for s in tl.segments if s.move == "walk")
-    _log(f"animate: {len(timelines)} characters, {len(keyframes)} keyframes, {duration:.1f} s, {n_walks} walks "
-         f"(paths {t_paths:.1f} s, frames {t2 - t1:.1f} s, video {t3 - t2:.1f} s, glb {t4 - t3:.1f} s)")
+    ctx.log(f"animate: {len(timelines)} characters, {len(keyframes)} keyframes, {duration:.1f} s, {n_walks} walks "
+            f"({', '.join(f'{k} {v:.1f} s' for k, v in phases.items())})")
     return written

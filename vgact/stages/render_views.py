@@ -216,13 +216,8 @@ def _progress():
                     console=Console(stderr=True), transient=True, disable=not sys.stderr.isatty())
 
 
-def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
-    """Render candidates, select views, write views.json and views/*.png; return the paths."""
-    work = Workdir(work_dir)
-    work.require(work.scene_json)
-    areas = work.read(work.areas_json, "areas")
-    work.guard_edits("render-views", ctx.force)
-    scene = load_scene(work.scene_json)
+def _check_inputs(work: Workdir, scene: Scene, areas: dict) -> None:
+    """BadInput for a scene without objects or areas naming an object the scene lacks."""
     if not scene.objects:
         raise BadInput(f"{work.scene_json}: $.objects: the scene has no objects — nothing to render")
     known = {o.name for o in scene.objects}
@@ -230,6 +225,57 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
         for name in body["objects"]:
             if name not in known:
                 raise BadInput(f"{work.areas_json}: $.areas.{area}: {name} is not in scene.json — rerun 'vgact areas'")
+
+
+def _candidate(i: int, pos, yaw: float, pitch: float, pose, cfg: RenderConfig, intr: Intrinsics, marks: list,
+               dropped: list) -> dict:
+    """One candidate of views.json: its camera (rounded for stable bytes), marks and dropped objects."""
+    return {"index": i, "selected": False,
+            "camera": {"position": [round(float(v), 4) for v in pos], "yaw": round(yaw, 5),
+                       "pitch": round(pitch, 5), "yfov": cfg.yfov, "intrinsics": intr.to_json(),
+                       "pose": [[round(float(v), 6) for v in row] for row in pose]},
+            "marks": marks, "dropped": dropped}
+
+
+def _uncovered(scene: Scene, cover: list[set], chosen: list[int], seen: set, filtered: dict) -> list[dict]:
+    """The objects no selected view covers, and why (never visible, or always filtered by which filters)."""
+    out = []
+    covered = set().union(*(cover[i] for i in chosen))
+    for o in scene.objects:
+        if o.name in covered:
+            continue
+        if o.name not in seen:
+            out.append({"object": o.name, "reason": "never visible"})
+        else:
+            out.append({"object": o.name, "reason": "always filtered", "filters": sorted(filtered.get(o.name, ()))})
+    return out
+
+
+def _views_doc(cfg: RenderConfig, candidates: list[dict], chosen: list[int], g: nx.Graph, uncovered: list) -> dict:
+    """views.json's content."""
+    return {
+        "schema": "vgact.views/1",
+        "image_size": [cfg.width, cfg.height],
+        "seg_encoding": "object id + 1; 0 = none",
+        "depth_encoding": "uint16 millimetres along the view axis; 0 = empty",
+        "candidates": candidates,
+        "selected": chosen,
+        "view_graph": {
+            "edges": [{"a": a, "b": b, "shared": g.edges[a, b]["shared"]} for a, b in sorted(g.edges)],
+            "components": sorted([sorted(c) for c in nx.connected_components(g)]),
+        },
+        "uncovered": uncovered,
+    }
+
+
+def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
+    """Render candidates, select views, write views.json and views/*.png; return the paths."""
+    work = Workdir(work_dir)
+    work.require(work.scene_json)
+    areas = work.read(work.areas_json, "areas")
+    work.guard_edits("render-views", ctx.force)
+    scene = load_scene(work.scene_json)
+    _check_inputs(work, scene, areas)
 
     rng = np.random.default_rng(ctx.seed)
     intr = Intrinsics(cfg.width, cfg.height, cfg.yfov)
@@ -264,12 +310,7 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
             seen.update(d["object"] for d in dropped)
             cover.append({m["object"] for m in marks})
             poses.append(pose)
-            candidates.append({
-                "index": i, "selected": False,
-                "camera": {"position": [round(float(v), 4) for v in pos], "yaw": round(float(yaw), 5),
-                           "pitch": round(float(pitch), 5), "yfov": cfg.yfov, "intrinsics": intr.to_json(),
-                           "pose": [[round(float(v), 6) for v in row] for row in pose]},
-                "marks": marks, "dropped": dropped})
+            candidates.append(_candidate(i, pos, float(yaw), float(pitch), pose, cfg, intr, marks, dropped))
             prog.advance(task)
 
         if not any(cover):
@@ -296,29 +337,7 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
                 candidates[i]["images"] = images
             for i in chosen:
                 candidates[i]["selected"] = True
-            uncovered = []
-            covered = set().union(*(cover[i] for i in chosen))
-            for o in scene.objects:
-                if o.name in covered:
-                    continue
-                if o.name not in seen:
-                    uncovered.append({"object": o.name, "reason": "never visible"})
-                else:
-                    uncovered.append({"object": o.name, "reason": "always filtered",
-                                      "filters": sorted(filtered.get(o.name, ()))})
-            views = {
-                "schema": "vgact.views/1",
-                "image_size": [cfg.width, cfg.height],
-                "seg_encoding": "object id + 1; 0 = none",
-                "depth_encoding": "uint16 millimetres along the view axis; 0 = empty",
-                "candidates": candidates,
-                "selected": chosen,
-                "view_graph": {
-                    "edges": [{"a": a, "b": b, "shared": g.edges[a, b]["shared"]} for a, b in sorted(g.edges)],
-                    "components": sorted([sorted(c) for c in nx.connected_components(g)]),
-                },
-                "uncovered": uncovered,
-            }
+            views = _views_doc(cfg, candidates, chosen, g, _uncovered(scene, cover, chosen, seen, filtered))
             io.check(io.json_roundtrip(views), "views", work.views_json)
             io.replace_dir(tmp, work.views_dir)
         finally:

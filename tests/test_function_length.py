@@ -1,0 +1,66 @@
+"""No function over 80 lines (synth data tables excepted); the ones left are listed here, by owner.
+
+Run ``python tests/test_function_length.py`` to list every function over the limit.
+"""
+
+from __future__ import annotations
+
+import ast
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+LIMIT = 80
+
+# (module path, qualified name): functions over the limit that are left as they are, with why.
+KNOWN: dict[tuple[str, str], str] = {
+    ("vgact/activity/check.py", "check_keyframes"): "h12 (activity) owns it",
+    ("vgact/stages/activity.py", "run"): "h12 is rewriting this stage body (issues 12, 14)",
+    ("vgact/bench.py", "bench_place"): "h16 (speed) owns bench.py",
+    ("vgact/evaluation/placement.py", "score"): "evaluation of place: h13/h15 change what it scores",
+    ("vgact/importers/glb.py", "run"): "h13 (imported scenes) owns the importers",
+    ("vgact/importers/procthor.py", "_walls"): "h18 (ProcTHOR data set) owns it",
+    ("vgact/placement/anneal.py", "anneal"): "h16 (placement early stop) is changing it",
+    ("vgact/placement/problem.py", "compile_keyframe"): "h13 (reachability in placement) owns placement",
+    ("vgact/scenegraph/layout.py", "validator"): "Task I's algorithms; h13 moves the floor grid out of it",
+    ("vgact/scenegraph/layout.py", "validator.check"): "the closure inside validator",
+    ("vgact/scenegraph/layout.py", "area_links"): "Task I's algorithms; h13 moves the floor grid out of it",
+}
+
+
+def long_functions(root: Path = ROOT, limit: int = LIMIT) -> list[tuple[str, str, int]]:
+    """(path, qualified name, lines) of every function in vgact/ longer than ``limit`` lines."""
+    out = []
+    for path in sorted((root / "vgact").rglob("*.py")):
+        rel = path.relative_to(root).as_posix()
+        tree = ast.parse(path.read_text(), rel)
+
+        def visit(node, prefix=""):
+            for child in ast.iter_child_nodes(node):
+                if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                    name = f"{prefix}{child.name}"
+                    if not isinstance(child, ast.ClassDef):
+                        n = child.end_lineno - child.lineno + 1
+                        if n > limit:
+                            out.append((rel, name, n))
+                    visit(child, name + ".")
+
+        visit(tree)
+    return out
+
+
+def test_no_new_function_over_80_lines():
+    found = {(p, n): k for p, n, k in long_functions()}
+    new = sorted(set(found) - set(KNOWN))
+    assert not new, "functions over 80 lines: " + ", ".join(f"{p}:{n} ({found[(p, n)]})" for p, n in new)
+
+
+def test_the_known_list_is_current():
+    found = {(p, n) for p, n, _ in long_functions()}
+    gone = sorted(set(KNOWN) - found)
+    assert not gone, f"no longer over the limit, drop from KNOWN: {gone}"
+
+
+if __name__ == "__main__":
+    for p, n, k in long_functions(limit=int(sys.argv[1]) if len(sys.argv) > 1 else LIMIT):
+        print(f"{k:5d}  {p}:{n}")
