@@ -16,11 +16,9 @@ LIMIT = 80
 KNOWN: dict[tuple[str, str], str] = {
     ("vgact/activity/check.py", "check_keyframes"): "h12 (activity) owns it",
     ("vgact/stages/activity.py", "run"): "h12 is rewriting this stage body (issues 12, 14)",
-    ("vgact/bench.py", "bench_place"): "h16 (speed) owns bench.py",
     ("vgact/evaluation/placement.py", "score"): "evaluation of place: h13/h15 change what it scores",
     ("vgact/importers/glb.py", "run"): "h13 (imported scenes) owns the importers",
     ("vgact/importers/procthor.py", "_walls"): "h18 (ProcTHOR data set) owns it",
-    ("vgact/placement/anneal.py", "anneal"): "h16 (placement early stop) is changing it",
     ("vgact/placement/problem.py", "compile_keyframe"): "h13 (reachability in placement) owns placement",
     ("vgact/scenegraph/layout.py", "validator"): "Task I's algorithms; h13 moves the floor grid out of it",
     ("vgact/scenegraph/layout.py", "validator.check"): "the closure inside validator",

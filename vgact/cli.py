@@ -13,7 +13,7 @@ from typing import Optional
 import typer
 
 from . import __version__, stages
-from .errors import VgactError
+from .errors import VgactError, environment_fault
 
 app = typer.Typer(
     help="vgact: populate 3D indoor scenes with believable multi-character activities.\n\n"
@@ -28,17 +28,38 @@ app.add_typer(import_app, name="import")
 
 
 def user_errors(fn):
-    """Turn VgactError into one line on stderr and exit status 2."""
+    """Turn VgactError (and environment faults: a full disk, a read-only folder) into one line on
+    stderr and exit status 2; secrets are redacted from the line."""
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
+        from .secrets import redact
+
         try:
             return fn(*args, **kwargs)
         except VgactError as e:
-            typer.echo(f"error: {e}", err=True)
+            typer.echo(f"error: {redact(str(e))}", err=True)
             raise typer.Exit(e.exit_code) from None
+        except OSError as e:
+            fault = environment_fault(e)
+            if fault is None:
+                raise
+            typer.echo(f"error: {redact(str(fault))}", err=True)
+            raise typer.Exit(fault.exit_code) from None
 
     return wrapper
+
+
+MAX_SEED = 2**63 - 1
+
+
+def check_seed(value: Optional[int]) -> Optional[int]:
+    """--seed callback: a negative or huge seed is refused at once, in one line (exit 2)."""
+    if value is not None and not 0 <= value <= MAX_SEED:
+        typer.echo(f"error: --seed {value}: a seed is a whole number from 0 to {MAX_SEED} — pass a non-negative seed",
+                   err=True)
+        raise typer.Exit(2)
+    return value
 
 
 def emit(*paths: Path) -> None:
@@ -57,7 +78,8 @@ def run_stage(name: str, work: Path, config: Path | None, overrides: dict | None
     model_cfg = None
     if stage.uses_model:
         model_cfg = stages.load_model(config, model=model, images=False if no_images else None, cache=cache)
-    ctx = stages.context(stage, seed=seed, model=model_cfg, force=force, options=options)
+    ctx = stages.context(stage, seed=seed, model=model_cfg, force=force, options=options,
+                         limits=stages.load_limits(config))
     emit(*stage.run(work, cfg, ctx))
 
 
@@ -84,11 +106,14 @@ OutOpt = typer.Option(..., "-o", "--out", help="Output folder.", show_default=Fa
 
 @app.command()
 @user_errors
-def validate(path: Path = typer.Argument(..., help="A scene (folder or scene.json) or any vgact artifact (JSON).")):
-    """Check a scene or any artifact against its schema (and a scene's meaning); print it if valid."""
+def validate(path: Path = typer.Argument(..., help="A scene (folder or scene.json) or any vgact artifact (JSON)."),
+             config: Optional[Path] = typer.Option(None, "--config", help="A TOML file whose [limits] apply.")):
+    """Check a scene or any artifact against its schema and the checks of the stage that reads it; print it if valid."""
+    from .limits import use
     from .validate import run
 
-    emit(run(path))
+    with use(stages.load_limits(config)):
+        emit(run(path))
 
 
 ConfigOpt = typer.Option(None, "--config", help="A TOML file overriding the defaults (see configs/default.toml).")
@@ -107,11 +132,13 @@ def areas(scene: Path = SceneArg, out: Path = OutOpt, config: Optional[Path] = C
 def render_views(
     work: Path = WorkArg,
     config: Optional[Path] = ConfigOpt,
-    seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed for camera positions and headings."),
+    seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed for camera positions and headings.", callback=check_seed),
     candidates: Optional[int] = typer.Option(None, help="Number of candidate views to render."),
+    jobs: Optional[int] = typer.Option(None, help="Worker processes, a GL context each (0: one per core); the views do not depend on it."),
     force: bool = ForceOpt,
 ):
-    run_stage("render-views", work, config, {"candidates": candidates}, seed=seed, force=force)
+    """Render candidate views, filter Set-of-Mark labels, select a covering connected set."""
+    run_stage("render-views", work, config, {"candidates": candidates, "jobs": jobs}, seed=seed, force=force)
 
 
 @import_app.command("glb")
@@ -167,7 +194,7 @@ CacheOpt = typer.Option(None, "--cache", help="Model answer cache: use (default)
 @user_errors
 def scene_graph(work: Path = WorkArg, model: Optional[str] = ModelOpt, config: Optional[Path] = ConfigOpt,
                 seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed sent to the model (the built-in reasoner "
-                                         "needs none)."),
+                                         "needs none).", callback=check_seed),
                 no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt, force: bool = ForceOpt):
     run_stage("scene-graph", work, config, seed=seed, force=force, model=model, no_images=no_images, cache=cache)
 
@@ -175,7 +202,7 @@ def scene_graph(work: Path = WorkArg, model: Optional[str] = ModelOpt, config: O
 @app.command("run")
 @user_errors
 def run_all(scene: Path = SceneArg, out: Path = OutOpt, config: Optional[Path] = ConfigOpt,
-            seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed for every stage that samples."),
+            seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed for every stage that samples.", callback=check_seed),
             model: Optional[str] = ModelOpt, no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt,
             from_stage: Optional[str] = typer.Option(None, "--from", help="Redo this stage and every stage after it: "
                                                      + ", ".join(stages.names()) + ".")):
@@ -204,7 +231,7 @@ def view(work: Path = WorkArg,
 @stage_command("place")
 @user_errors
 def place(work: Path = WorkArg, config: Optional[Path] = ConfigOpt,
-          seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed of the annealer (same seed, same placement)."),
+          seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed of the annealer (same seed, same placement).", callback=check_seed),
           iterations: Optional[int] = typer.Option(None, help="Annealing steps per keyframe (default 1500; 'iterations' in the config's place section)."),
           avatar: Optional[str] = typer.Option(None, help="A fixed user avatar at 'X,Y' or 'X,Y,YAW' (metres, radians): "
                                                "everyone keeps clear; the activity's \"user\" character is pinned there."),
@@ -266,7 +293,7 @@ def activity(
     scene_type: Optional[str] = typer.Option(None, "--scene-type", help="home, restaurant, office, barbershop, bar or "
                                              "generic (default: inferred from the objects)."),
     model: Optional[str] = ModelOpt, config: Optional[Path] = ConfigOpt,
-    seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed of the built-in reasoner (and sent to the model)."),
+    seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed of the built-in reasoner (and sent to the model).", callback=check_seed),
     no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt, force: bool = ForceOpt,
 ):
     overrides = {"characters": characters, "roles": roles, "brief": brief, "keyframes": keyframes,

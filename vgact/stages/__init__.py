@@ -29,6 +29,9 @@ if TYPE_CHECKING:  # for annotations only: the model layer imports the work dir,
 MODEL_SECTION = "model"
 """The config section of the model layer ([model]), shared by every stage that asks the model."""
 MODEL_CONFIG = ("vgact.llm.config", "ModelConfig")
+LIMITS_SECTION = "limits"
+"""The config section of the size limits every stage checks before its work ([limits])."""
+LIMITS_CONFIG = ("vgact.limits", "Limits")
 DEFAULT_SEED = 0
 """The seed of every stage that samples or asks the model, run alone or by `vgact run`."""
 
@@ -56,6 +59,8 @@ class Context:
     """The command that ran the stage ("vgact run", "vgact place"), recorded in the ledger."""
     started: float = field(default_factory=time.perf_counter)
     """When the stage started (perf_counter), for its wall time in the ledger."""
+    limits: Any = None
+    """The [limits] in force while the stage runs (a vgact.limits.Limits; None: the defaults)."""
 
 
 @dataclass(frozen=True)
@@ -111,8 +116,16 @@ class Stage:
                            renamed=renamed_sections())
 
     def run(self, work: Path, cfg: Any, ctx: Context) -> list[Path]:
-        """Run the stage on the work dir; return the paths it wrote (for stdout)."""
-        return list(self.impl.run(Path(work), cfg, ctx))
+        """Run the stage on the work dir; return the paths it wrote (for stdout).
+
+        The stage holds the work dir's lock and its writes are one commit (vgact/txn.py): a
+        failure or a kill leaves the work dir as before or as after, never between; its
+        [limits] are in force meanwhile (vgact/limits.py)."""
+        from ..limits import use
+        from ..txn import stage_transaction
+
+        with use(ctx.limits), stage_transaction(Path(work), self.name):
+            return list(self.impl.run(Path(work), cfg, ctx))
 
 
 STAGES: tuple[Stage, ...] = (
@@ -178,8 +191,8 @@ def artifacts() -> dict[str, Stage]:
 
 
 def known_sections() -> list[str]:
-    """Every section a config file may hold: each stage's, and [model]."""
-    return [s.section for s in STAGES] + [MODEL_SECTION]
+    """Every section a config file may hold: each stage's, [model] and [limits]."""
+    return [s.section for s in STAGES] + [MODEL_SECTION, LIMITS_SECTION]
 
 
 def renamed_sections() -> dict[str, str]:
@@ -192,6 +205,8 @@ def config_types() -> dict[str, type]:
     out = {s.section: s.config_type for s in STAGES}
     module, cls = MODEL_CONFIG
     out[MODEL_SECTION] = getattr(importlib.import_module(module), cls)
+    module, cls = LIMITS_CONFIG
+    out[LIMITS_SECTION] = getattr(importlib.import_module(module), cls)
     return out
 
 
@@ -202,13 +217,23 @@ def load_model(file: Path | None = None, model: str | None = None, images: bool 
     return importlib.import_module(module).model_config(file, model=model, images=images, cache=cache)
 
 
+def load_limits(file: Path | None = None):
+    """The [limits] config (vgact.limits.Limits) from defaults and the file."""
+    from .. import config
+
+    module, cls = LIMITS_CONFIG
+    return config.load(getattr(importlib.import_module(module), cls), file, section=LIMITS_SECTION,
+                       known=known_sections(), renamed=renamed_sections())
+
+
 def context(stage: Stage, seed: int = DEFAULT_SEED, model: "ModelConfig | None" = None, force: bool = False,
             log: Callable[[str], None] = _stderr, options: Mapping[str, Any] | None = None,
-            run_by: str = "") -> Context:
+            run_by: str = "", limits: Any = None) -> Context:
     """A context for ``stage``: the seed and model only where the stage uses them, options without unset ones."""
     given = {k: v for k, v in (options or {}).items() if v not in (None, False, 0, "")}
     return Context(seed=seed if stage.seeded else DEFAULT_SEED, model=model if stage.uses_model else None,
-                   force=force, log=log, options=MappingProxyType(given), run_by=run_by or f"vgact {stage.name}")
+                   force=force, log=log, options=MappingProxyType(given), run_by=run_by or f"vgact {stage.name}",
+                   limits=limits)
 
 
 def restarted(ctx: Context, **changes) -> Context:

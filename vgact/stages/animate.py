@@ -18,17 +18,15 @@ renamed into place at the end, so a failure leaves the earlier artifacts as they
 from __future__ import annotations
 
 import math
-import os
 import shutil
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .. import io
+from .. import io, limits
 from ..errors import BadInput, RenderError
 from ..scene import Scene, load_scene
 from ..workdir import Workdir
@@ -302,6 +300,22 @@ def animation_json(timelines, keyframes, duration, cfg: AnimateConfig, table, ma
     }
 
 
+def _swap_in(work: Workdir, tmp_dir: Path, frame_paths: list[Path], video: Path | None, glb: bytes | None,
+             doc: dict) -> list[Path]:
+    """Everything is made: move it into place (frames, preview, glTF, animation.json last); the frames' paths."""
+    io.replace_dir(tmp_dir, work.frames_dir)
+    if video is not None:
+        io.move_file(video, work.preview_mp4)
+    else:
+        io.remove(work.preview_mp4)  # a stale preview of an earlier run would mislead
+    if glb is not None:
+        io.atomic_write_bytes(work.animation_glb, glb)
+    else:
+        io.remove(work.animation_glb)
+    io.write_json(work.animation_json, doc, "animation", checked=True)
+    return [work.frames_dir / p.name for p in frame_paths]
+
+
 def run(work_dir: Path, cfg: AnimateConfig, ctx: Context) -> list[Path]:
     """Animate the placed activity; write animation.json, frames/, preview.mp4, animation.glb.
 
@@ -311,6 +325,9 @@ def run(work_dir: Path, cfg: AnimateConfig, ctx: Context) -> list[Path]:
     from ..animation import clips as clipmod
     from ..animation import mannequin as mq
 
+    limits.check_image(cfg.frame_width, cfg.frame_height, "[animate] frame_width x frame_height")
+    if cfg.video:
+        limits.check_image(cfg.video_width, cfg.video_height, "[animate] video_width x video_height")
     work = Workdir(work_dir)
     work.require(work.scene_json)
     activity = work.read(work.activity_json, "activity")
@@ -327,8 +344,8 @@ def run(work_dir: Path, cfg: AnimateConfig, ctx: Context) -> list[Path]:
     t_paths = time.perf_counter() - t0
     mannequins = [mq.Mannequin(i) for i in range(len(timelines))]
 
-    tmp_dir = Path(tempfile.mkdtemp(prefix=".frames.", dir=work.root))
-    tmp_video = work.root / ".preview.tmp.mp4"  # OpenCV picks the container by the extension
+    tmp_dir = io.make_temp_dir(work.root, ".frames.")
+    tmp_video = io.make_temp_dir(work.root, ".preview.tmp.") / "preview.mp4"  # OpenCV picks the container by the extension
     try:
         from ..animation.frames import ActivityRenderer
         from ..views.render import Intrinsics
@@ -355,22 +372,11 @@ def run(work_dir: Path, cfg: AnimateConfig, ctx: Context) -> list[Path]:
         doc["frames"] = shots
         io.check(io.json_roundtrip(doc), "animation", work.animation_json)
 
-        # everything is made: swap it into place
-        io.replace_dir(tmp_dir, work.frames_dir)
-        frame_paths = [work.frames_dir / p.name for p in frame_paths]
-        if video is not None:
-            os.replace(tmp_video, work.preview_mp4)
-        elif work.preview_mp4.exists():
-            work.preview_mp4.unlink()  # a stale preview of an earlier run would mislead
-        if glb is not None:
-            io.atomic_write_bytes(work.animation_glb, glb)
-        elif work.animation_glb.exists():
-            work.animation_glb.unlink()
-        io.write_json(work.animation_json, doc, "animation")
+        frame_paths = _swap_in(work, tmp_dir, frame_paths, tmp_video if video is not None else None, glb, doc)
     finally:
         if tmp_dir.exists():
             shutil.rmtree(tmp_dir, ignore_errors=True)
-        tmp_video.unlink(missing_ok=True)
+        shutil.rmtree(tmp_video.parent, ignore_errors=True)
     written = [work.animation_json] + frame_paths + ([work.preview_mp4] if video is not None else []) + (
         [work.animation_glb] if glb is not None else [])
     phases = {"paths": round(t_paths, 3), "frames": round(t2 - t1, 3), "video": round(t3 - t2, 3),

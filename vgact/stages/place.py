@@ -16,7 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-from .. import io
+from .. import io, limits
 from ..errors import BadInput
 from ..llm.config import with_model
 from ..placement import agent, constraints, output, plan
@@ -88,6 +88,7 @@ def run(work_dir: Path, cfg: PlaceConfig, ctx: Context) -> list[Path]:
     work = Workdir(work_dir)
     activity = work.read(work.activity_json, "activity")
     scene = load_scene(work.require(work.scene_json), check_meshes=False)
+    limits.check_characters(len(activity["characters"]), scene, str(work.activity_json))
     edited = work.ledger.edited_outputs(STAGE)
     cons_rel = work.rel(work.constraints_json)
     reuse = not force and (cons_rel in edited or _kept_before(work, cons_rel))
@@ -140,9 +141,9 @@ def run(work_dir: Path, cfg: PlaceConfig, ctx: Context) -> list[Path]:
     written.append(work.placement_json)
     written += [io.write_png(path, img) for path, img in images]
     keep = {w.name for w in written}
-    for old in work.plans_dir.glob("keyframe_*.png"):  # plans of another run (other keyframes, --no-plans)
+    for old in io.glob(work.plans_dir, "keyframe_*.png"):  # plans of another run (other keyframes, --no-plans)
         if old.name not in keep:
-            old.unlink()
+            io.remove(old)
 
     warnings = [w for e in entries for w in e["warnings"]]
     for w in warnings[:MAX_WARNINGS_SHOWN]:
