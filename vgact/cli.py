@@ -121,17 +121,25 @@ def import_glb(
 @import_app.command("procthor")
 @user_errors
 def import_procthor(
-    src: Path = typer.Argument(..., help="A ProcTHOR / Holodeck house JSON."),
+    src: Path = typer.Argument(..., help="A ProcTHOR / Holodeck house JSON, or a data set of houses: JSON Lines "
+                               "(.jsonl, .jsonl.gz) or a JSON list (one scene folder per house in OUT)."),
     out: Path = OutOpt,
     assets: Optional[Path] = typer.Option(
         None, "--assets", help="Asset bounding boxes JSON ({assetId: {boundingBox, objectType}} or ProcTHOR's "
         "asset-database.json); default: asset_boxes.json beside the house."),
     wall_thickness: float = typer.Option(0.1, help="Wall thickness in metres (the house gives none)."),
+    skip_bad: bool = typer.Option(False, "--skip-bad", help="Data sets: report a bad house and import the others."),
+    limit: Optional[int] = typer.Option(None, help="Data sets: import the first N houses."),
 ):
-    """Import a ProcTHOR / Holodeck house: rooms, walls cut open at doors, objects with boxes."""
+    """Import a ProcTHOR / Holodeck house (or a data set of them): rooms, walls cut open at doors, objects."""
     from .importers import procthor
 
-    emit(procthor.run(src, out, assets=assets, wall_thickness=wall_thickness))
+    if procthor.is_dataset(src):
+        warn = lambda line: typer.echo(f"warning: {line}", err=True)  # noqa: E731
+        emit(*procthor.run_dataset(src, out, assets=assets, wall_thickness=wall_thickness, skip_bad=skip_bad,
+                                   limit=limit, warn=warn))
+    else:
+        emit(procthor.run(src, out, assets=assets, wall_thickness=wall_thickness))
 
 
 @import_app.command("scannet")
@@ -179,6 +187,46 @@ def run_all(scene: Path = SceneArg, out: Path = OutOpt, config: Optional[Path] =
 
     opts = pipeline.Options(seed=seed, config=config, model=model, no_images=no_images, cache=cache)
     emit(*pipeline.run(scene, out, opts, from_stage=from_stage))
+
+
+@app.command()
+@user_errors
+def batch(scenes: list[str] = typer.Argument(..., help="Scene folders, scene.json files, globs, folders of scene "
+                                             "folders, or text files of paths (one a line).", show_default=False),
+          out: Path = OutOpt, config: Optional[Path] = ConfigOpt,
+          seed: int = typer.Option(0, help="Seed for every stage that samples."),
+          model: Optional[str] = ModelOpt, no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt,
+          run_args: Optional[str] = typer.Option(None, "--run-args", help="More 'vgact run' options for every "
+                                                 "scene, as one string (checked against 'vgact run --help')."),
+          ray: Optional[str] = typer.Option(None, "--ray", help="auto: join the running Ray cluster; local: start "
+                                            "one here (the default when Ray is installed); off: a local process "
+                                            "pool; or a cluster address."),
+          workers: Optional[int] = typer.Option(None, help="Scenes at once (default: the CPUs over --cpus-per-scene)."),
+          retries: int = typer.Option(2, help="Retries of a scene whose run failed."),
+          timeout: Optional[float] = typer.Option(None, help="Seconds an attempt may take before it is killed."),
+          cpus_per_scene: int = typer.Option(1, help="CPUs each scene declares (and its numpy threads)."),
+          memory_per_scene: Optional[int] = typer.Option(None, help="MB each scene declares (default: "
+                                                         "estimated from its size)."),
+          fail_under: list[str] = typer.Option([], "--fail-under", help="SCORE=VALUE: exit 3 when the batch's "
+                                               "mean is lower (min:SCORE=VALUE: any scene); repeatable.")):
+    """Run every scene through the pipeline into OUT/<scene>, on Ray or a process pool; resumable."""
+    from . import batch as runner
+    from .batch import report
+
+    opts = runner.BatchOptions(out=out, seed=seed, config=config, model=model, no_images=no_images, cache=cache,
+                               run_args=runner.check_run_args(run_args), ray=ray, workers=workers, retries=retries,
+                               timeout=timeout, cpus=cpus_per_scene, memory_mb=memory_per_scene,
+                               fail_under=tuple(fail_under))
+    try:
+        path, doc = runner.run(scenes, opts)
+    except KeyboardInterrupt:
+        typer.echo(f"interrupted — {out}/batch.json has what finished; rerun the same command to do the rest", err=True)
+        raise typer.Exit(130) from None
+    report.print_tables(doc)
+    emit(path)
+    code = report.exit_status(doc)  # 1: a scene failed; 3: a --fail-under floor broke
+    if code:
+        raise typer.Exit(code)
 
 
 @app.command()

@@ -166,6 +166,27 @@ def is_fresh(work: Workdir, stage: str, fingerprint: str, state: dict) -> bool:
     return state.get(stage) == fingerprint and work.recorded_run_holds(stage)
 
 
+def _made_from(work: Workdir, scene: Path) -> bool:
+    """Whether the work dir's areas were made from ``scene``: a work dir reused for another scene
+    (same settings, the first scene unchanged) is not up to date for it."""
+    from .scene import resolve_scene_path
+
+    try:
+        path = resolve_scene_path(Path(scene))
+        rec = io.read_json(work.stage_config("areas"), "stage_config")
+    except BadInput:
+        return False
+    return work.rel(path) in rec["inputs"] or path.resolve() == work.scene_json.resolve()
+
+
+def stale_stages(scene: Path, work_dir: Path, options: Options) -> list[str]:
+    """The stages `vgact run SCENE -o WORK` would run now (none: the run is up to date)."""
+    work = Workdir(work_dir)
+    state = _load_state(work)
+    return [s.name for k, s in enumerate(STAGES)
+            if not is_fresh(work, s.name, fingerprint(s, options), state) or (k == 0 and not _made_from(work, scene))]
+
+
 def run(scene: Path, work_dir: Path, options: Options, from_stage: str | None = None,
         log: Callable[[str], None] | None = None) -> list[Path]:
     """Run every stage in order on ``work_dir``; return the paths the last stage wrote."""
@@ -182,7 +203,7 @@ def run(scene: Path, work_dir: Path, options: Options, from_stage: str | None = 
     for k, stage in enumerate(STAGES):
         fp = fingerprint(stage, options)
         forced = redo and k >= start
-        if not forced and is_fresh(work, stage.name, fp, state):
+        if not forced and is_fresh(work, stage.name, fp, state) and (k > 0 or _made_from(work, scene)):
             log(f"{stage.name}: up to date, skipped")
             continue
         t0 = time.perf_counter()

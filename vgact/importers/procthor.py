@@ -34,20 +34,32 @@ Decisions:
   the rooms on its sides are open to each other without a door.
 - Floors. One ``floor`` per room: the floor polygon triangulated at z = 0, meshes/floor_<room>.glb.
   Ceilings are left out (they would hide the rooms from any top-down view).
+- Data sets. A JSON Lines file (ProcTHOR-10k's layout: one house per line, ``.jsonl`` or
+  ``.jsonl.gz``) or a JSON list of houses becomes a folder of scene folders,
+  ``DIR/<stem>_<index>`` (the house's index in the file, zero-padded to the count, so that names
+  sort in file order; the houses carry no ids of their own). The asset boxes are read once. All
+  houses are converted first, into a staging folder inside DIR, and moved into place when every
+  one succeeded; a bad house stops the import with DIR as it was, naming the house's line (or
+  list index), unless ``--skip-bad`` reports it and imports the others. ``--limit N`` imports the
+  first N houses.
 """
 
 from __future__ import annotations
 
+import gzip
+import json
 import logging
 import math
 import re
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from .. import io
 from ..errors import BadInput
-from .glb import box_with_yaw, category_of, check_out, finish_scene, snake_case, staged_output
+from .glb import _commit, box_with_yaw, category_of, check_out, finish_scene, snake_case, staged_output
 
 log = logging.getLogger(__name__)
 
@@ -419,34 +431,159 @@ def _floor_mesh(room: dict):
     return trimesh.Trimesh(vertices=verts, faces=faces, process=False)
 
 
-def run(src: Path, out: Path, *, assets: Path | None = None, wall_thickness: float = 0.1) -> Path:
-    """Import a ProcTHOR/Holodeck house JSON with its asset boxes; returns out/scene.json."""
-    src, out = Path(src), check_out(Path(out))
-    assets = Path(assets) if assets is not None else src.parent / "asset_boxes.json"
+def convert(house, src: str, boxes: dict, assets: Path, wall_thickness: float, name: str) -> tuple[dict, list]:
+    """A house (parsed JSON) as scene.json data and its floors' (relative path, mesh) pairs.
+
+    ``src`` names the house in errors (a file, or a file and line)."""
+    if not isinstance(house, dict):
+        raise BadInput(f"{src}: expected a JSON object (a ProcTHOR/Holodeck house) — pass the house JSON")
+    where = Path(src)
+    rooms, room_ids = _rooms(house, where)
+    walls, openings = _walls(house, where, room_ids, rooms, wall_thickness)
+    objects = _objects(house, where, boxes, assets, rooms)
+    floors, meshes = [], []
+    for r in rooms:
+        rel = f"meshes/floor_{r['id']}.glb"
+        meshes.append((rel, _floor_mesh(r)))
+        floors.append({"kind": "floor", "id": f"floor_{r['id']}", "mesh": rel, "rooms": [r["id"]]})
+    data = {"schema": "vgact.scene/1", "name": name,
+            "source": {"importer": "procthor", "file": src.split("/")[-1], "assets": assets.name,
+                       "wall_thickness": wall_thickness},
+            "objects": objects, "structure": walls + openings + floors, "rooms": rooms}
+    log.info("imported %d rooms, %d objects, %d walls, %d doors/windows from %s",
+             len(rooms), len(objects), len(walls), len(openings), src)
+    return data, meshes
+
+
+def _write_scene(folder: Path, data: dict, meshes: list) -> Path:
+    (folder / "meshes").mkdir(parents=True)
+    for rel, mesh in meshes:
+        (folder / rel).write_bytes(mesh.export(file_type="glb"))
+    return finish_scene(folder, data)
+
+
+def _checked_args(src: Path, out: Path, assets: Path | None, wall_thickness: float) -> Path:
+    check_out(Path(out))
+    assets = Path(assets) if assets is not None else Path(src).parent / "asset_boxes.json"
     if not assets.exists():
         raise BadInput(f"{assets}: asset boxes file not found — pass --assets ASSET_BOXES.json")
     if not (0 < wall_thickness <= 1):
         raise BadInput(f"--wall-thickness {wall_thickness}: expected metres in (0, 1]")
-    house = io.load_json(src)
-    if not isinstance(house, dict):
-        raise BadInput(f"{src}: expected a JSON object (a ProcTHOR/Holodeck house) — pass the house JSON")
-    boxes = load_assets(assets)
-    rooms, room_ids = _rooms(house, src)
-    walls, openings = _walls(house, src, room_ids, rooms, wall_thickness)
-    objects = _objects(house, src, boxes, assets, rooms)
+    return assets
 
+
+def is_dataset(src: Path) -> bool:
+    """Whether ``src`` holds many houses: JSON Lines (``.jsonl``, ``.jsonl.gz``) or a JSON list."""
+    name = Path(src).name.lower()
+    if name.endswith((".jsonl", ".jsonl.gz")):
+        return True
+    try:
+        with open(src, "rb") as f:
+            head = f.read(4096).lstrip()
+    except OSError:
+        return False
+    return head.startswith(b"[")
+
+
+def run(src: Path, out: Path, *, assets: Path | None = None, wall_thickness: float = 0.1) -> Path:
+    """Import a ProcTHOR/Holodeck house JSON with its asset boxes; returns out/scene.json."""
+    src, out = Path(src), check_out(Path(out))
+    assets = _checked_args(src, out, assets, wall_thickness)
+    house = io.load_json(src)
+    data, meshes = convert(house, str(src), load_assets(assets), assets, wall_thickness, src.stem)
     with staged_output(out) as tmp:
-        (tmp / "meshes").mkdir()
-        floors = []
-        for r in rooms:
-            rel = f"meshes/floor_{r['id']}.glb"
-            (tmp / rel).write_bytes(_floor_mesh(r).export(file_type="glb"))
-            floors.append({"kind": "floor", "id": f"floor_{r['id']}", "mesh": rel, "rooms": [r["id"]]})
-        data = {"schema": "vgact.scene/1", "name": src.stem,
-                "source": {"importer": "procthor", "file": src.name, "assets": assets.name,
-                           "wall_thickness": wall_thickness},
-                "objects": objects, "structure": walls + openings + floors, "rooms": rooms}
-        finish_scene(tmp, data)
-    log.info("imported %d rooms, %d objects, %d walls, %d doors/windows from %s",
-             len(rooms), len(objects), len(walls), len(openings), src)
+        _write_scene(tmp, data, meshes)
     return out / "scene.json"
+
+
+# --------------------------------------------------------------------------- data sets
+
+def _dataset_stem(src: Path) -> str:
+    name = src.name
+    for suffix in (".gz", ".jsonl", ".json"):
+        if name.lower().endswith(suffix):
+            name = name[: -len(suffix)]
+    return _sanitise(name) or "house"
+
+
+def _jsonl_lines(src: Path):
+    opener = gzip.open if src.name.lower().endswith(".gz") else open
+    try:
+        with opener(src, "rt", encoding="utf-8") as f:
+            yield from enumerate(f, 1)
+    except FileNotFoundError:
+        raise BadInput(f"{src}: file not found — check the path") from None
+    except (OSError, UnicodeDecodeError, EOFError) as e:
+        raise BadInput(f"{src}: cannot read it as (gzipped) UTF-8 JSON Lines ({e}) — check the file") from None
+
+
+def houses(src: Path):
+    """(where, house, error) for every house of a JSON Lines file (``.jsonl``, ``.jsonl.gz``: one
+    house per line, blank lines skipped) or a JSON list; ``error`` is the BadInput of a line that
+    does not parse (None otherwise)."""
+    src = Path(src)
+    if src.name.lower().endswith((".jsonl", ".jsonl.gz")):
+        for n, line in _jsonl_lines(src):
+            if not line.strip():
+                continue
+            where = f"{src}, line {n}"
+            try:
+                yield where, json.loads(line, parse_constant=io._reject_constant), None
+            except ValueError as e:
+                yield where, None, BadInput(f"{where}: invalid JSON ({' '.join(str(e).split())}) — fix the line")
+        return
+    data = io.load_json(src)
+    if not isinstance(data, list):
+        raise BadInput(f"{src}: expected a JSON list of houses or JSON Lines — pass a data set file")
+    for i, house in enumerate(data):
+        yield f"{src}: $[{i}]", house, None
+
+
+def _count(src: Path) -> int:
+    if src.name.lower().endswith((".jsonl", ".jsonl.gz")):
+        return sum(1 for _, line in _jsonl_lines(src) if line.strip())
+    return sum(1 for _ in houses(src))
+
+
+def run_dataset(src: Path, out: Path, *, assets: Path | None = None, wall_thickness: float = 0.1,
+                skip_bad: bool = False, limit: int | None = None, warn=None) -> list[Path]:
+    """Import every house of a data set file into OUT/<stem>_<index>/ (``houses_0042``: the index
+    in the file, zero-padded so that names sort in file order); returns the scene.json paths.
+
+    Houses are converted into a staging folder inside OUT and moved into place only when all of
+    them converted, so a bad house leaves OUT as it was, unless ``skip_bad``: then each bad house
+    is reported through ``warn`` and the others are imported."""
+    src, out = Path(src), check_out(Path(out))
+    assets = _checked_args(src, out, assets, wall_thickness)
+    if limit is not None and limit < 1:
+        raise BadInput(f"--limit {limit}: expected 1 or more houses")
+    total = _count(src)
+    if total == 0:
+        raise BadInput(f"{src}: no houses in it — pass a JSON Lines file or a JSON list of houses")
+    n = min(total, limit) if limit is not None else total
+    width = len(str(n - 1))
+    stem = _dataset_stem(src)
+    boxes = load_assets(assets)
+    out.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=".procthor-import-", dir=out))
+    try:
+        made = []
+        for i, (where, house, error) in enumerate(houses(src)):
+            if i >= n:
+                break
+            name = f"{stem}_{i:0{width}d}"
+            try:
+                if error is not None:
+                    raise error
+                data, meshes = convert(house, where, boxes, assets, wall_thickness, name)
+                _write_scene(staging / name, data, meshes)
+                made.append(name)
+            except BadInput as e:
+                if not skip_bad:
+                    raise BadInput(f"{e} (nothing was imported; pass --skip-bad to import the other houses)") from None
+                (warn or log.warning)(f"skipped house {i}: {e}")
+        for name in made:
+            _commit(staging / name, out / name)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return [out / name / "scene.json" for name in made]
