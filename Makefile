@@ -18,10 +18,11 @@ apt:
 # pyrender 0.1.45 pins PyOpenGL==3.1.0, which lacks OSMesaCreateContextAttribs. Installing both in
 # one pip command makes pip pick pyrender 0.1.18, so: pyrender first, then PyOpenGL 3.1.10 over it
 # (pip then reports that one conflict and exits 0), then vgact itself without re-resolving.
-$(STAMP): requirements.txt pyproject.toml
+$(STAMP): requirements.txt requirements-ray.txt pyproject.toml
 	@dpkg -s libosmesa6 >/dev/null 2>&1 || $(MAKE) --no-print-directory apt
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q --disable-pip-version-check -r requirements.txt
+	$(BIN)/pip install -q --disable-pip-version-check -r requirements-ray.txt
 	$(BIN)/pip install -q --disable-pip-version-check pyrender==0.1.45 2>&1 | grep -v "^WARNING: Location" || true
 	$(BIN)/pip install -q --disable-pip-version-check PyOpenGL==3.1.10 2>&1 | grep -v -e "^WARNING: Location" -e "dependency resolver" -e "requires PyOpenGL==3.1.0" || true
 	$(BIN)/pip install -q --disable-pip-version-check --no-deps -e .
@@ -59,23 +60,13 @@ viewer-assets:
 clean:
 	rm -rf out .pytest_cache
 
-# make batch SCENES="fixtures/*" OUT=out/batch [-j4]: `vgact run` (its last stage is evaluate)
-# in OUT/<scene> for every scene folder, in parallel under -j. Each scene's exit status goes to
-# OUT/<scene>/.status and its output to OUT/<scene>/batch.log, so one failing scene never stops
-# the others; then the reports are summarised into bench/batch.json and a table.
-SCENES ?= fixtures/*
-OUT    ?= out/batch
-BATCH_DIRS := $(patsubst %/scene.json,%,$(wildcard $(addsuffix /scene.json,$(SCENES))))
-BATCH_RUNS := $(foreach d,$(BATCH_DIRS),$(OUT)/$(notdir $(d))/.status)
+# make batch SCENES="fixtures/*" OUT=out/batch [BATCH_ARGS="--ray auto --workers 8"]: vgact batch,
+# on a local Ray (the default; --ray auto joins a running cluster, --ray off uses a process pool).
+# Resumable: run it again after a crash or a kill and it does only what is left.
+SCENES     ?= fixtures/*
+OUT        ?= out/batch
+BATCH_ARGS ?=
 
-.PHONY: batch batch-always
-batch: $(BATCH_RUNS)
-	$(BIN)/python -m vgact.batch summary $(OUT) bench/batch.json
-
-$(OUT)/%/.status: batch-always | setup
-	@mkdir -p $(@D)
-	@echo "batch: $* ..." >&2
-	@$(BIN)/vgact run $(firstword $(filter %/$* $*,$(BATCH_DIRS))) -o $(@D) >$(@D)/batch.log 2>&1; \
-	 rc=$$?; echo $$rc >$@; [ $$rc = 0 ] && echo "batch: $* done" >&2 || echo "batch: $* FAILED (exit $$rc, see $(@D)/batch.log)" >&2
-
-batch-always:
+.PHONY: batch
+batch: setup
+	$(BIN)/vgact batch $(SCENES) -o $(OUT) $(BATCH_ARGS)

@@ -72,7 +72,7 @@ def check_run_args(text: str | None) -> tuple[str, ...]:
     except typer.TyperException as e:
         raise BadInput(f"--run-args {text!r}: {e.format_message()} — see 'vgact run --help'") from None
     given = {p for p in ctx.params if ctx.get_parameter_source(p).name == "COMMANDLINE"}
-    if given & {"scene", "out"} or ctx.args:
+    if str(ctx.params.get("scene")) != "SCENE" or str(ctx.params.get("out")) != "OUT" or ctx.args:
         raise BadInput(f"--run-args {text!r}: give only options; the batch passes each scene and -o itself")
     if "from_stage" in given:
         raise BadInput(f"--run-args {text!r}: --from redoes stages on every run, which a resumable batch "
@@ -260,7 +260,6 @@ def run(args: list[str], o: BatchOptions) -> tuple[Path, dict]:
     floors = _check(o)
     scenes = collect([str(a) for a in args])
     out = Path(o.out)
-    out.mkdir(parents=True, exist_ok=True)
     entries = plan(scenes, o, o.workers or 2)
     head = {"vgact_version": __version__, "out": out.resolve().as_posix(),
             "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "finished": None, "complete": False,
@@ -280,6 +279,7 @@ def run(args: list[str], o: BatchOptions) -> tuple[Path, dict]:
             ex = _executor(o)
             head["startup_s"] = round(time.monotonic() - t1, 3)
             head["executor"].update(kind=ex.kind, address=ex.address, workers=ex.workers)
+            out.mkdir(parents=True, exist_ok=True)  # only now: a batch that cannot start writes nothing
             t2 = time.monotonic()
             try:
                 checkpoint()
