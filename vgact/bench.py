@@ -348,11 +348,67 @@ def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
     return out
 
 
+BATCH_CONFIG = """# small and quick: the bench measures the batch machinery over many scenes
+[render]
+width = 320
+height = 240
+[place]
+iterations = 300
+replicas = 2
+[activity]
+keyframes = 3
+[animate]
+video = false
+glb = false
+frame_width = 320
+frame_height = 240
+"""
+
+
+def bench_batch(root: Path, tmp: Path, count: int = 50, workers: int = 2) -> dict:
+    """`vgact batch` over ``count`` generated box-only scenes (vgact.synth.variants, with the
+    small BATCH_CONFIG) with ``workers`` workers, from scratch through a local Ray and through
+    the plain process pool: scenes per minute (over the run, and with the executor's start-up),
+    each scene's wall time and peak memory, and a rerun with everything up to date."""
+    import tomllib
+
+    from .batch import BatchOptions, run
+    from .batch.executors import ray_available
+    from .synth import variants
+
+    scenes = tmp / "batch-variants"
+    variants.write(scenes, count)
+    cfg = tmp / "batch.toml"
+    cfg.write_text(BATCH_CONFIG)
+    out: dict = {"scenes": count, "workers": workers, "config": tomllib.loads(BATCH_CONFIG)}
+    for kind in (["ray"] if ray_available() else []) + ["pool"]:
+        opts = BatchOptions(out=tmp / f"batch-{kind}", config=cfg, ray="local" if kind == "ray" else "off",
+                            workers=workers, retries=1, progress=False)
+        t0 = time.perf_counter()
+        _, doc = run([str(scenes)], opts)
+        wall = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        _, again = run([str(scenes)], opts)
+        rerun = time.perf_counter() - t1
+        tot, done = doc["totals"], [s for s in doc["scenes"] if s["status"] == "done"]
+        out[kind] = {"wall_s": round(wall, 2), "startup_s": tot["startup_s"], "run_s": tot["run_s"],
+                     "scenes_per_minute": tot["scenes_per_minute"],
+                     "scenes_per_minute_with_startup": round(60 * (tot["done"] + tot["failed"]) / wall, 3),
+                     "done": tot["done"], "failed": tot["failed"], "attempts": tot["attempts"],
+                     "mean_scene_s": round(sum(s["wall_s"] for s in done) / max(len(done), 1), 2),
+                     "max_peak_rss_mb": max((s["peak_rss_mb"] or 0 for s in done), default=None),
+                     "mean_declared_mb": round(sum(s["memory_mb"] for s in done) / max(len(done), 1)),
+                     "rerun_s": round(rerun, 2), "rerun_up_to_date": again["totals"]["skipped"],
+                     "rerun_executor": again["executor"]["kind"]}
+        _log(f"batch {kind}: {out[kind]}")
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path)
     ap.add_argument("--fixtures", default=",".join(FIXTURES))
-    ap.add_argument("--only", default="", help="comma-separated sections to run (views, place, activity, animate, run); default: all")
+    ap.add_argument("--only", default="", help="comma-separated sections to run (views, place, activity, animate, run, batch); default: all")
     args = ap.parse_args(argv)
     root = Path(__file__).resolve().parents[1]
     fixtures = [f for f in args.fixtures.split(",") if f]
@@ -370,6 +426,8 @@ def main(argv=None) -> int:
             results["animate"] = bench_animate(root, fixtures, Path(tmp))
         if not only or "run" in only:
             results["run"] = bench_run(root, fixtures, Path(tmp))
+        if not only or "batch" in only:
+            results["batch"] = bench_batch(root, Path(tmp))
     io.write_json(args.out, results)
     print(args.out)
     return 0
