@@ -179,12 +179,19 @@ def _made_from(work: Workdir, scene: Path) -> bool:
     return work.rel(path) in rec["inputs"] or path.resolve() == work.scene_json.resolve()
 
 
-def stale_stages(scene: Path, work_dir: Path, options: Options) -> list[str]:
-    """The stages `vgact run SCENE -o WORK` would run now (none: the run is up to date)."""
+def fingerprints(options: Options) -> dict[str, str]:
+    """Every stage's fingerprint for ``options`` (they do not depend on the scene)."""
+    return {s.name: fingerprint(s, options) for s in STAGES}
+
+
+def stale_stages(scene: Path, work_dir: Path, options: Options | None, fps: dict[str, str] | None = None) -> list[str]:
+    """The stages `vgact run SCENE -o WORK` would run now with ``options`` (or their precomputed
+    ``fps``, see :func:`fingerprints`); an empty list: the run is up to date."""
+    fps = fps if fps is not None else fingerprints(options)
     work = Workdir(work_dir)
     state = _load_state(work)
     return [s.name for k, s in enumerate(STAGES)
-            if not is_fresh(work, s.name, fingerprint(s, options), state) or (k == 0 and not _made_from(work, scene))]
+            if not is_fresh(work, s.name, fps[s.name], state) or (k == 0 and not _made_from(work, scene))]
 
 
 def run(scene: Path, work_dir: Path, options: Options, from_stage: str | None = None,

@@ -107,3 +107,22 @@ def test_schema_is_packaged():
     s = io.schema("batch")
     assert s["$id"] == "vgact.batch/1" and "scenes" in s["required"]
     assert json.loads(json.dumps(s)) == s
+
+
+def test_up_to_date_check_follows_the_scene(tmp_path):
+    """A work dir made from one scene is not up to date for another one with the same settings."""
+    from vgact import pipeline
+    from vgact.config import load
+    from vgact.stages import areas
+
+    a = write_scene(tmp_path / "a", variant(11))
+    b = write_scene(tmp_path / "b", variant(12))
+    work = tmp_path / "work"
+    areas.run(a, work, load(areas.AreasConfig))
+    fps = pipeline.fingerprints(pipeline.Options())
+    # what `vgact run` records after running areas with these options
+    io.write_json(work / "run.json", {"schema": "vgact.run/1", "stages": {"areas": fps["areas"]}}, "run")
+    assert "areas" not in pipeline.stale_stages(a, work, None, fps)
+    assert pipeline.stale_stages(b, work, pipeline.Options())[0] == "areas"
+    assert pipeline.stale_stages(a, work, pipeline.Options(seed=3)) == pipeline.stale_stages(a, work, None, fps)
+    assert pipeline.stale_stages(a, tmp_path / "nothing", None, fps) == pipeline.stage_names()

@@ -132,12 +132,11 @@ def _previous(out: Path) -> dict[str, dict]:
     return {s["scene"]: s for s in doc["scenes"]}
 
 
-def _up_to_date(entry: dict, o: BatchOptions, previous: dict) -> bool:
+def _up_to_date(entry: dict, o: BatchOptions, previous: dict, fingerprints: dict) -> bool:
     from .. import pipeline
 
-    opts = pipeline.Options(seed=o.seed, config=o.config, model=o.model, no_images=o.no_images, cache=o.cache)
     try:
-        if pipeline.stale_stages(Path(entry["source"]), Path(entry["work"]), opts):
+        if pipeline.stale_stages(Path(entry["source"]), Path(entry["work"]), None, fingerprints):
             return False
     except VgactError:
         return False  # a broken record: `vgact run` will say what is wrong
@@ -162,8 +161,16 @@ def plan(scenes: list[Scene], o: BatchOptions, workers: int) -> list[dict]:
     args = run_args(o)
     entries = [_entry(s, o, args) for s in scenes]
     previous = _previous(o.out)
+    from .. import pipeline
+
+    opts = pipeline.Options(seed=o.seed, config=o.config, model=o.model, no_images=o.no_images, cache=o.cache)
+    try:
+        fingerprints = pipeline.fingerprints(opts)  # the same for every scene: computed once
+    except VgactError:
+        fingerprints = None  # a bad config: every scene runs, and `vgact run` says what is wrong
     with cf.ThreadPoolExecutor(max_workers=max(2, workers)) as pool:
-        fresh = list(pool.map(lambda e: _up_to_date(e, o, previous), entries))
+        fresh = list(pool.map(lambda e: fingerprints is not None and _up_to_date(e, o, previous, fingerprints),
+                              entries))
     for e, ok in zip(entries, fresh):
         if ok:
             _with_report(e)
@@ -217,18 +224,19 @@ def _start_next(queue: deque, inflight: dict, ex, o: BatchOptions, tracker) -> N
 def _finish(entry: dict, res: dict, queue: deque, o: BatchOptions, tracker) -> None:
     _record(entry, res)
     if not res.get("error"):
-        _with_report(entry)
-        entry["status"] = "done" if entry["status"] != "failed" else "failed"
+        _with_report(entry)  # a report that does not validate makes the scene failed, with its error
+    if entry["status"] != "failed" and not res.get("error"):
+        entry["status"] = "done"
         ran = ", ".join(entry["stages_run"]) or "nothing to do"
-        tracker.finished(entry["status"] == "done", f"{entry['scene']}: done in {res.get('wall_s', 0):.1f} s ({ran})")
-    elif entry["attempts"] <= o.retries:
+        tracker.finished(True, f"{entry['scene']}: done in {res.get('wall_s', 0):.1f} s ({ran})")
+    elif res.get("error") and entry["attempts"] <= o.retries:
         entry["status"] = "pending"
         queue.append(entry)
         tracker.retrying(f"{entry['scene']}: attempt {entry['attempts']} of {1 + o.retries} failed, "
                          f"will retry — {res['error']}")
     else:
         entry["status"] = "failed"
-        tracker.finished(False, f"{entry['scene']}: FAILED after {entry['attempts']} attempt(s) — {res['error']} "
+        tracker.finished(False, f"{entry['scene']}: FAILED after {entry['attempts']} attempt(s) — {entry['error']} "
                                 f"(see {entry['work']}/batch.log)")
 
 

@@ -141,9 +141,9 @@ class RayExecutor:
     def wait(self, handles: list, timeout: float) -> list:
         """The refs among ``handles`` that finished within ``timeout`` seconds."""
         done, _ = self.ray.wait(handles, num_returns=1, timeout=timeout)
-        if done:  # collect every other finished one too, without waiting
-            more, _ = self.ray.wait([h for h in handles if h not in done], num_returns=len(handles) - len(done),
-                                    timeout=0)
+        rest = [h for h in handles if h not in done]
+        if done and rest:  # collect every other finished one too, without waiting
+            more, _ = self.ray.wait(rest, num_returns=len(rest), timeout=0)
             done += more
         return done
 
@@ -157,7 +157,10 @@ class RayExecutor:
     def cancel(self, handles: list) -> None:
         """Stop every attempt still running (Ctrl-C): their workers, and so their scenes, are killed."""
         for h in handles:
-            self.ray.cancel(h, force=True)
+            try:
+                self.ray.cancel(h, force=True)
+            except Exception:  # Ray itself may be going down (Ctrl-C reaches its processes too)
+                pass
 
     def close(self) -> None:
         """Stop the Ray instance this batch started, or disconnect from the cluster it joined."""
