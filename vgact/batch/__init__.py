@@ -29,7 +29,6 @@ from pathlib import Path
 from .. import __version__, io
 from ..errors import BadInput, VgactError
 from . import report
-from .report import main as _summary_main  # noqa: F401  (python -m vgact.batch summary)
 from .scenes import Scene, collect
 
 CHECKPOINT_S = 5.0  # batch.json is rewritten at most this often while scenes run
@@ -276,6 +275,7 @@ def run(args: list[str], o: BatchOptions) -> tuple[Path, dict]:
             "run_args": run_args(o), "wall_s": None, "startup_s": 0.0, "run_s": 0.0}
 
     def checkpoint(validate: bool = False) -> Path:
+        """Write OUT/batch.json as things stand (schema-checked at the end)."""
         head["wall_s"] = round(time.monotonic() - t0, 3)
         return report.write(out, report.document(head, entries, floors), validate=validate)
 

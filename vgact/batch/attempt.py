@@ -74,6 +74,7 @@ def _wait(proc: subprocess.Popen, timeout: float | None) -> tuple[int, object, b
     expired = threading.Event()
 
     def expire():
+        """Kill the scene at its deadline (unless it was reaped just before)."""
         if _signal(proc.pid, signal.SIGKILL):
             expired.set()
 
