@@ -20,6 +20,7 @@ record of what it did; the final one has the scores' aggregates and the ``--fail
 from __future__ import annotations
 
 import concurrent.futures as cf
+import os
 import shlex
 import time
 from collections import deque
@@ -184,8 +185,6 @@ def _executor(o: BatchOptions):
 
     mode = o.ray if o.ray is not None else ("local" if ray_available() else "off")
     if mode == "off":
-        import os
-
         return PoolExecutor(o.workers or max(1, (os.cpu_count() or 1) // o.cpus))
     return RayExecutor(mode, o.workers, o.cpus)
 
