@@ -21,7 +21,7 @@ from vgact.synth.variants import variant
 
 # small and quick: the batch machinery is under test here, not the stages' defaults
 CONFIG = """
-[render]
+[render_views]
 width = 320
 height = 240
 [place]

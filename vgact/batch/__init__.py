@@ -132,14 +132,15 @@ def _previous(out: Path) -> dict[str, dict]:
     return {s["scene"]: s for s in doc["scenes"]}
 
 
-def _up_to_date(entry: dict, o: BatchOptions, previous: dict, fingerprints: dict) -> bool:
+def _up_to_date(entry: dict, o: BatchOptions, previous: dict) -> bool:
     from .. import pipeline
 
+    opts = pipeline.Options(seed=o.seed, config=o.config, model=o.model, no_images=o.no_images, cache=o.cache)
     try:
-        if pipeline.stale_stages(Path(entry["source"]), Path(entry["work"]), None, fingerprints):
+        if pipeline.stale_stages(Path(entry["source"]), Path(entry["work"]), opts):
             return False
     except VgactError:
-        return False  # a broken record: `vgact run` will say what is wrong
+        return False  # a broken ledger or config: `vgact run` will say what is wrong
     if not o.run_args:
         return True
     prev = previous.get(entry["scene"])
@@ -161,16 +162,8 @@ def plan(scenes: list[Scene], o: BatchOptions, workers: int) -> list[dict]:
     args = run_args(o)
     entries = [_entry(s, o, args) for s in scenes]
     previous = _previous(o.out)
-    from .. import pipeline
-
-    opts = pipeline.Options(seed=o.seed, config=o.config, model=o.model, no_images=o.no_images, cache=o.cache)
-    try:
-        fingerprints = pipeline.fingerprints(opts)  # the same for every scene: computed once
-    except VgactError:
-        fingerprints = None  # a bad config: every scene runs, and `vgact run` says what is wrong
     with cf.ThreadPoolExecutor(max_workers=max(2, workers)) as pool:
-        fresh = list(pool.map(lambda e: fingerprints is not None and _up_to_date(e, o, previous, fingerprints),
-                              entries))
+        fresh = list(pool.map(lambda e: _up_to_date(e, o, previous), entries))
     for e, ok in zip(entries, fresh):
         if ok:
             _with_report(e)
