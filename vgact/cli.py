@@ -219,7 +219,8 @@ def batch(scenes: list[str] = typer.Argument(..., help="Scene folders, scene.jso
     from .batch import report
 
     opts = runner.BatchOptions(out=out, seed=seed, config=config, model=model, no_images=no_images, cache=cache,
-                               run_args=runner.check_run_args(run_args), ray=ray, workers=workers, retries=retries,
+                               run_args=runner.check_run_args(run_args, typer.main.get_command(app).commands["run"]),
+                               ray=ray, workers=workers, retries=retries,
                                timeout=timeout, cpus=cpus_per_scene, memory_mb=memory_per_scene,
                                fail_under=tuple(fail_under))
     try:

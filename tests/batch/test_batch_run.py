@@ -15,16 +15,22 @@ from vgact.synth.variants import variant
 
 
 def test_run_args_are_checked_against_vgact_run():
-    assert check_run_args(None) == ()
-    assert check_run_args("  ") == ()
+    import typer
+
+    from vgact.cli import app
+
+    run = typer.main.get_command(app).commands["run"]
+    check = lambda text: check_run_args(text, run)  # noqa: E731
+    assert check(None) == ()
+    assert check("  ") == ()
     with pytest.raises(BadInput, match="No such option: --bogus"):
-        check_run_args("--bogus 3")
+        check("--bogus 3")
     with pytest.raises(BadInput, match="pass --seed to vgact batch itself"):
-        check_run_args("--seed 4")
+        check("--seed 4")
     with pytest.raises(BadInput, match="--from redoes stages on every run"):
-        check_run_args("--from place")
+        check("--from place")
     with pytest.raises(BadInput, match="give only options"):
-        check_run_args("-o elsewhere")
+        check("-o elsewhere")
 
 
 def test_reason_of_a_failed_attempt():

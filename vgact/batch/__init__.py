@@ -57,16 +57,14 @@ class BatchOptions:
     progress: bool = True  # the bar and the event lines on stderr
 
 
-def check_run_args(text: str | None) -> tuple[str, ...]:
-    """``--run-args`` split like a shell and checked against `vgact run`'s own options."""
+def check_run_args(text: str | None, cmd) -> tuple[str, ...]:
+    """``--run-args`` split like a shell and checked against `vgact run`'s own options (``cmd``:
+    the command line's ``run`` command, as click sees it)."""
     import typer
-
-    from ..cli import app
 
     args = tuple(shlex.split(text or ""))
     if not args:
         return ()
-    cmd = typer.main.get_command(app).commands["run"]
     try:
         ctx = cmd.make_context("run", ["SCENE", "-o", "OUT", *args], resilient_parsing=False)
     except typer.TyperException as e:

@@ -21,9 +21,8 @@ import threading
 import time
 from pathlib import Path
 
-from .child import PARENT_ENV
-
 LOG = "batch.log"
+PARENT_ENV = "VGACT_BATCH_PARENT"  # the pid that started a scene's process (see .child)
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
 _STAGE_DONE = re.compile(r"^([a-z][a-z-]*): done in ")
 _ERROR_LINE = re.compile(r"^error: ")

@@ -12,7 +12,7 @@ import os
 import signal
 import sys
 
-PARENT_ENV = "VGACT_BATCH_PARENT"  # the pid that started this process, set by the batch
+from .attempt import PARENT_ENV
 
 
 def die_with_parent() -> None:
