@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-from . import stages
+from . import stages, txn
 from .errors import BadInput
 from .stages import DEFAULT_SEED, Stage
 from .workdir import Workdir, intent
@@ -49,7 +49,7 @@ def prepare(stage: Stage, scene: Path, o: Options, force: bool = False,
     if stage.name == stages.STAGES[0].name:
         extra["scene"] = Path(scene).resolve()  # the first stage starts the work dir from the scene
     ctx = stages.context(stage, seed=o.seed, model=model, force=force, options=extra, run_by="vgact run",
-                         **({"log": log} if log else {}))
+                         limits=stages.load_limits(o.config), **({"log": log} if log else {}))
     return cfg, ctx
 
 
@@ -75,20 +75,21 @@ def run(scene: Path, work_dir: Path, options: Options, from_stage: str | None = 
     work = Workdir(work_dir)
     start = names.index(from_stage) if from_stage else len(names)
     written: list[Path] = []
-    for k, stage in enumerate(stages.STAGES):
-        forced = k >= start
-        cfg, ctx = prepare(stage, scene, options, forced, log)
-        if not forced:
-            status = work.ledger.status(stage.name, intent(stage.name, cfg, ctx))
-            if status.fresh:
-                log(f"{stage.name}: up to date, skipped")
-                continue
-            if status.state != "not run":
-                log(f"{stage.name}: {status.state} ({'; '.join(status.reasons)})")
-        log(f"{stage.name}: running")
-        t0 = time.perf_counter()
-        written = stage.run(work.root, cfg, stages.restarted(ctx))
-        log(f"{stage.name}: done in {time.perf_counter() - t0:.1f} s")
+    with txn.locked(work.root):  # the whole run holds the lock; each stage commits on its own
+        for k, stage in enumerate(stages.STAGES):
+            forced = k >= start
+            cfg, ctx = prepare(stage, scene, options, forced, log)
+            if not forced:
+                status = work.ledger.status(stage.name, intent(stage.name, cfg, ctx))
+                if status.fresh:
+                    log(f"{stage.name}: up to date, skipped")
+                    continue
+                if status.state != "not run":
+                    log(f"{stage.name}: {status.state} ({'; '.join(status.reasons)})")
+            log(f"{stage.name}: running")
+            t0 = time.perf_counter()
+            written = stage.run(work.root, cfg, stages.restarted(ctx))
+            log(f"{stage.name}: done in {time.perf_counter() - t0:.1f} s")
     return written
 
 

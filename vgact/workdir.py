@@ -132,11 +132,23 @@ class Workdir:
         return path
 
     def read(self, path: Path, schema: str):
-        """Read and validate an artifact that must exist; warn if its inputs changed since."""
-        data = io.read_json(self.require(path), schema)
+        """Read and validate an artifact that must exist (unless its bytes are what its stage wrote
+        and recorded: they were validated then); warn if its inputs changed since."""
+        data = io.read_json(self.require(path), schema, trusted=self.recorded_digest(path))
         for line in self.ledger.stale_inputs(path):
             print(f"warning: {line}", file=sys.stderr)
         return data
+
+    def recorded_digest(self, artifact: Path) -> str | None:
+        """The sha256 the ledger holds for ``artifact`` as its stage wrote it (this vgact version only)."""
+        try:
+            found = self.ledger.producer_of(artifact)
+        except BadInput:
+            return None
+        if found is None or found[1].get("vgact_version") != __version__:
+            return None
+        sha = found[1].get("outputs", {}).get(self.rel(artifact))
+        return sha if isinstance(sha, str) else None
 
     def rel(self, p: Path) -> str:
         """``p`` relative to the work dir (posix), or absolute when it lies outside."""
@@ -335,4 +347,4 @@ def _legacy_entries(work: Workdir) -> dict[str, dict]:
 def _drop_legacy(work: Workdir) -> None:
     for pattern in LEGACY:
         for p in work.root.glob(pattern):
-            p.unlink(missing_ok=True)
+            io.remove(p)  # inside the stage's commit, like the ledger entry that replaces them
