@@ -53,6 +53,18 @@ def prepare(stage: Stage, scene: Path, o: Options, force: bool = False,
     return cfg, ctx
 
 
+def stale_stages(scene: Path, work_dir: Path, options: Options) -> list[str]:
+    """The stages `vgact run SCENE -o WORK` with ``options`` would run now, by the same ledger
+    check as :func:`run` (an empty list: the run is up to date, nothing would run)."""
+    work = Workdir(work_dir)
+    out = []
+    for stage in stages.STAGES:
+        cfg, ctx = prepare(stage, scene, options)
+        if not work.ledger.status(stage.name, intent(stage.name, cfg, ctx)).fresh:
+            out.append(stage.name)
+    return out
+
+
 def run(scene: Path, work_dir: Path, options: Options, from_stage: str | None = None,
         log: Callable[[str], None] | None = None) -> list[Path]:
     """Run every stage in order on ``work_dir``; return the paths the last stage wrote."""
