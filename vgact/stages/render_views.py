@@ -27,6 +27,7 @@ from scipy import ndimage
 
 from .. import floorplan, io, limits
 from ..errors import BadInput
+from ..views.bridges import bridge_cameras
 from ..views.candidates import Job, Pool, workers_for
 from ..views.marks import MarkFilters
 from ..views.render import Intrinsics, look_pose
@@ -57,6 +58,7 @@ class RenderConfig:
     aim_jitter: float = 0.35  # radians, standard deviation
     pair_share: float = 0.4  # share of aimed views that aim between two objects of different areas
     door_views: int = 3  # candidates on each side of every door, looking through it
+    bridge_rounds: int = 5  # rounds of bridge views joining the candidate graph's components (0: none)
     min_mark_share: float = 0.04
     max_mark_distance: float = 10.0
     max_out_of_view: float = 0.2
@@ -255,6 +257,12 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
             for r in pool.candidates(poses):
                 rendered.append(r)
                 prog.advance(task)
+            if not cfg.candidates:  # --candidates N is exactly N views
+                more = _bridges(scene, cfg, grid, rendered, pool, prog)
+                for pose, yaw, pitch in more:
+                    poses.append(pose)
+                    headings = np.append(headings, yaw)
+                    pitches = np.append(pitches, pitch)
         views, chosen = _select(work, scene, cfg, intr, list(zip(poses, headings, pitches)), rendered)
         keep = range(len(poses)) if cfg.save_candidates else chosen
         tasks = [(i, poses[i], views["candidates"][i]["marks"], rendered[i][2], i in chosen, tmp) for i in keep]
@@ -274,6 +282,37 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
     outputs = [work.views_json] + io.glob(work.views_dir, "*.png")
     work.ledger.record("render-views", cfg, ctx, [work.scene_json, work.areas_json], outputs)
     return [work.views_json] + io.glob(work.views_dir, "som_*.png")
+
+
+def _bridges(scene: Scene, cfg: RenderConfig, grid, rendered: list, pool, prog) -> list[tuple]:
+    """Render rounds of bridge views (vgact.views.bridges) into ``rendered``; their (pose, yaw, pitch)."""
+    walls = floorplan.build(scene, include_objects=False)
+    # a bridge camera may stand closer to furniture (a person in a small bathroom does)
+    free, tried, out = grid.free(min(cfg.clearance, 0.22)), set(), []
+    for _ in range(cfg.bridge_rounds):
+        cover = [{m["object"] for m in r[0]} for r in rendered]
+        xy, head, pitch = bridge_cameras(scene, cover, free, grid, walls, cfg.yfov, cfg.width / cfg.height,
+                                         cfg.eye_height, tried)
+        if not len(xy):
+            break
+        cams = [(look_pose(np.array([p[0], p[1], cfg.eye_height]), float(y), float(t)), float(y), float(t))
+                for p, y, t in zip(xy, head, pitch)]
+        task = prog.add_task("render-views: bridges", total=len(cams))
+        for r in pool.candidates([c[0] for c in cams]):
+            rendered.append(r)
+            prog.advance(task)
+        out += cams
+    return out
+
+
+def _summary(scene: Scene, cover: list[set], chosen: list[int], g: nx.Graph) -> dict:
+    """How connected and complete the selection is: view-graph components against the scene's
+    rooms (a scene without rooms counts as one), and the share of all objects covered."""
+    covered = set().union(*(cover[i] for i in chosen)) if chosen else set()
+    n = len(scene.objects)
+    return {"components": nx.number_connected_components(g), "rooms": max(len(scene.rooms), 1),
+            "objects": n, "coverable": len(set().union(*cover)) if cover else 0, "covered": len(covered),
+            "scene_coverage": round(len(covered) / n, 4) if n else 0.0}
 
 
 def _select(work: Workdir, scene: Scene, cfg: RenderConfig, intr: Intrinsics, cams: list, rendered: list):
@@ -324,5 +363,6 @@ def _select(work: Workdir, scene: Scene, cfg: RenderConfig, intr: Intrinsics, ca
             "components": sorted([sorted(c) for c in nx.connected_components(g)]),
         },
         "uncovered": uncovered,
+        "summary": _summary(scene, cover, chosen, g),
     }
     return views, chosen
