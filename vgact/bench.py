@@ -594,6 +594,62 @@ def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
     return out
 
 
+BATCH_CONFIG = """# small and quick: the bench measures the batch machinery over many scenes
+[render_views]
+width = 320
+height = 240
+[place]
+iterations = 300
+replicas = 2
+[activity]
+keyframes = 3
+[animate]
+video = false
+glb = false
+frame_width = 320
+frame_height = 240
+"""
+
+
+def bench_batch(root: Path, tmp: Path, count: int = 50, workers: int = 2) -> dict:
+    """`vgact batch` over ``count`` generated box-only scenes (vgact.synth.variants, with the
+    small BATCH_CONFIG) with ``workers`` workers, from scratch through a local Ray and through
+    the plain process pool: scenes per minute (over the run, and with the executor's start-up),
+    each scene's wall time and peak memory, and a rerun with everything up to date."""
+    import tomllib
+
+    from .batch import BatchOptions, run
+    from .batch.executors import ray_available
+    from .synth import variants
+
+    scenes = tmp / "batch-variants"
+    variants.write(scenes, count)
+    cfg = tmp / "batch.toml"
+    cfg.write_text(BATCH_CONFIG)
+    out: dict = {"scenes": count, "workers": workers, "config": tomllib.loads(BATCH_CONFIG)}
+    for kind in (["ray"] if ray_available() else []) + ["pool"]:
+        opts = BatchOptions(out=tmp / f"batch-{kind}", config=cfg, ray="local" if kind == "ray" else "off",
+                            workers=workers, retries=1, progress=False)
+        t0 = time.perf_counter()
+        _, doc = run([str(scenes)], opts)
+        wall = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        _, again = run([str(scenes)], opts)
+        rerun = time.perf_counter() - t1
+        tot, done = doc["totals"], [s for s in doc["scenes"] if s["status"] == "done"]
+        out[kind] = {"wall_s": round(wall, 2), "startup_s": tot["startup_s"], "run_s": tot["run_s"],
+                     "scenes_per_minute": tot["scenes_per_minute"],
+                     "scenes_per_minute_with_startup": round(60 * (tot["done"] + tot["failed"]) / wall, 3),
+                     "done": tot["done"], "failed": tot["failed"], "attempts": tot["attempts"],
+                     "mean_scene_s": round(sum(s["wall_s"] for s in done) / max(len(done), 1), 2),
+                     "max_peak_rss_mb": max((s["peak_rss_mb"] or 0 for s in done), default=None),
+                     "mean_declared_mb": round(sum(s["memory_mb"] for s in done) / max(len(done), 1)),
+                     "rerun_s": round(rerun, 2), "rerun_up_to_date": again["totals"]["skipped"],
+                     "rerun_executor": again["executor"]["kind"]}
+        _log(f"batch {kind}: {out[kind]}")
+    return out
+
+
 def bench_large(tmp: Path, counts: tuple[int, ...] = (1000, 5000)) -> dict:
     """`vgact areas` on large box scenes (vgact.synth.large: walled rooms of 50 objects), in a
     fresh process each: wall time, peak memory, the visible pairs it ray-cast, the areas found."""
@@ -627,7 +683,8 @@ def bench_large(tmp: Path, counts: tuple[int, ...] = (1000, 5000)) -> dict:
 # the work dirs of earlier ones when they ran in the same invocation)
 SECTIONS = {"views": bench_views, "render": bench_render, "place": bench_place, "schedule": bench_schedule,
             "activity": bench_activity, "animate": bench_animate, "run": bench_run,
-            "large": lambda root, fixtures, tmp: bench_large(tmp)}
+            "large": lambda root, fixtures, tmp: bench_large(tmp),
+            "batch": lambda root, fixtures, tmp: bench_batch(root, tmp)}
 
 # the acceptance targets these figures are held against (seconds, MB, milliseconds)
 TARGETS = {"office_run_s": 30.0, "office_peak_mb": 600.0, "apartment_run_s": 8.0, "office_render_views_s": 10.0,
@@ -674,6 +731,9 @@ def _history_line(results: dict, root: Path) -> dict:
         line[f"schedule.{name}.speedup"] = r["speedup"]
     for name, r in results.get("render", {}).items():
         line[f"render.{name}.candidate_over_limit"] = r["candidate_over_limit"]
+    for kind in ("ray", "pool"):
+        if kind in results.get("batch", {}):
+            line[f"batch.{kind}.scenes_per_minute"] = results["batch"][kind]["scenes_per_minute"]
     return line
 
 
