@@ -9,6 +9,7 @@ import pytest
 
 from vgact import io
 from vgact.animation import clips as clipmod
+from vgact.animation.crowd import speed_factor
 from vgact.animation.frames import body_points
 from vgact.config import load
 from vgact.scene import load_scene
@@ -91,7 +92,9 @@ def test_walks_are_clear_and_join_the_moves_around_them(built):
             assert np.allclose(w[0], s.begin.anchor[:2]) and np.allclose(w[-1], s.finish.anchor[:2])
             before, after = tl.segments[i - 1], tl.segments[i + 1]
             assert np.allclose(before.finish.anchor[:2], w[0]) and np.allclose(after.begin.anchor[:2], w[-1])
-            assert abs(s.duration - s.length / cfg.speed) < 0.002
+            v = cfg.speed * speed_factor(tl.character, cfg.speed_spread)
+            assert abs(s.duration - s.length / v) < 0.002
+            assert abs(v / cfg.speed - 1) <= cfg.speed_spread
     assert walks > 0
 
 
@@ -100,8 +103,8 @@ def test_moves_around_seats_and_beds(built):
     moves = {tl.character: [s.move for s in tl.segments if s.kind == "move"] for tl in tls}
     if fixture == "tiny":
         # the husband stays on the sofa (head turn), then walks to a chair; the wife walks from the shelf to a chair
-        assert moves["character_0"] == ["shift", "stand_up", "walk", "sit_down"]
-        assert moves["character_1"] == ["walk", "sit_down", "shift"]
+        assert moves["character_0"] == ["settle", "stand_up", "walk", "sit_down"]
+        assert moves["character_1"] == ["walk", "sit_down", "settle"]
     else:
         assert moves["character_0"][:2] == ["get_up", "walk"]  # out of bed, to the sink
         assert moves["character_1"][0] == "turn"  # stays at the stove, turns to talk

@@ -17,7 +17,9 @@ from .mannequin import ARM_POSES
 
 TABLE = Path(__file__).resolve().parents[1] / "knowledge" / "clips.toml"
 POSES = ("standing", "sitting", "lying")
-MOVES = ("walk", "stand_up", "sit_down", "lie_down", "get_up", "sit_up", "turn", "shift")
+MOVES = ("walk", "stand_up", "sit_down", "lie_down", "get_up", "sit_up", "turn", "shift", "settle", "wait")
+# moves a clip table written before they existed may lack: they play the clip of another move
+LATER_MOVES = {"settle": "shift", "wait": "turn"}
 
 
 @dataclass(frozen=True)
@@ -111,6 +113,7 @@ def parse(data: dict, path: Path = TABLE) -> ClipTable:
         raise BadInput(f"{where}: [fallback] lacks {missing[0]} — give a clip for every pose ({', '.join(POSES)})")
     fallback = {p: known(fb[p], f"{where}: [fallback].{p}") for p in POSES}
     mv = data.get("moves") or {}
+    mv = {**{m: mv[other] for m, other in LATER_MOVES.items() if other in mv}, **mv}
     missing = [m for m in MOVES if m not in mv]
     if missing:
         raise BadInput(f"{where}: [moves] lacks {missing[0]} — give a clip for every move ({', '.join(MOVES)})")

@@ -2,8 +2,9 @@
 
 Between keyframe k and k+1 a character
 
-* that stays put (same pose, within ``min_move``) turns on the spot (``turn``; ``shift`` when
-  seated or lying) if its facing or head changes, else just keeps its clip going;
+* that stays put (same pose, within ``min_move``) turns on the spot (``turn``; ``settle`` when
+  seated or lying: a head turn, a new facing on the seat) if its facing or head changes, else
+  just keeps its clip going;
 * that changes pose on the same piece of furniture (sits up in bed, lies down on the sofa it
   sits on) does so directly (``lie_down``, ``sit_up``), and one that moves less than 0.8 m along
   it slides over (``shift``);
@@ -11,7 +12,10 @@ Between keyframe k and k+1 a character
   its seat, walks the collision-free path (``walk``) to where it stands next — or to the
   step-out point of its next seat — and sits or lies down there (``sit_down``, ``lie_down``).
 
-Durations: walks take their length over ``speed``; the other moves their configured times.
+Durations: walks take their length over the character's speed (``speed`` times a factor within
+``speed_spread`` fixed by the character's id: people do not all walk alike); the other moves
+their configured times. The walks of one transition are then scheduled together
+(:mod:`vgact.animation.crowd`): waits keep every two walkers ``separation`` apart.
 Times are kept in integer milliseconds while building, so that every segment starts exactly
 where the previous one ends and all characters meet each keyframe at the same instant.
 """
@@ -26,6 +30,7 @@ import numpy as np
 from ..errors import BadInput
 from . import mannequin as mq
 from .clips import ClipTable
+from .crowd import Scheduler, speed_factor
 from .paths import WalkGrid
 from .timeline import KeyState, Segment, Timeline, endpoint, wrap
 
@@ -41,6 +46,8 @@ class Timing:
     get_up: float = 2.0
     turn: float = 0.6
     min_move: float = 0.05
+    speed_spread: float = 0.08
+    separation: float = 0.5
 
 
 @dataclass
@@ -74,6 +81,13 @@ class Planner:
         self.timing = timing
         self._exits: dict[tuple[str, int], np.ndarray] = {}
 
+    def speed_of(self, character: str) -> float:
+        """This character's walking speed (m/s)."""
+        return self.timing.speed * speed_factor(character, self.timing.speed_spread)
+
+    def walk_time(self, character: str, length: float) -> float:
+        return max(length / self.speed_of(character), 0.2)
+
     def exit_point(self, character: str, s: KeyState) -> np.ndarray:
         """Where a seated or lying character stands when it gets up (and before it sits down)."""
         key = (character, s.keyframe)
@@ -98,7 +112,7 @@ class Planner:
         dist = float(np.linalg.norm(b.position[:2] - a.position[:2]))
         if a.pose == b.pose and dist < t.min_move and abs(b.position[2] - a.position[2]) < t.min_move:
             if _angle(a.body_yaw, b.body_yaw) > 0.03 or _angle(a.head_yaw, b.head_yaw) > 0.03 or a.arms != b.arms:
-                name = "turn" if a.pose == "standing" else "shift"
+                name = "turn" if a.pose == "standing" else "settle"
                 return [Move(name, t.turn, pa, pb, endpoint(a.pose, a.position, a.body_yaw),
                              endpoint(b.pose, b.position, b.body_yaw))]
             return []
@@ -106,7 +120,7 @@ class Planner:
         near = 2.0 if a.pose != b.pose else SLIDE
         if a.pose != "standing" and b.pose != "standing" and a.reference == b.reference and dist < near:
             name = {("sitting", "lying"): "lie_down", ("lying", "sitting"): "sit_up"}.get((a.pose, b.pose), "shift")
-            dur = {"lie_down": t.lie_down, "sit_up": t.get_up}.get(name, max(t.turn, 2 * dist / t.speed))
+            dur = {"lie_down": t.lie_down, "sit_up": t.get_up}.get(name, max(t.turn, 2 * dist / self.speed_of(character)))
             return [Move(name, dur, pa, pb, endpoint(a.pose, a.position, a.body_yaw),
                          endpoint(b.pose, b.position, b.body_yaw))]
         out: list[Move] = []
@@ -132,7 +146,7 @@ class Planner:
             goal_pose, goal = pb, b.position[:2]
         route = self.grid.require_route(start, goal, f"{character} (keyframe {a.keyframe} to {b.keyframe})")
         if route.length > 0.02:
-            out.append(Move("walk", max(route.length / t.speed, 0.2), cur, goal_pose,
+            out.append(Move("walk", self.walk_time(character, route.length), cur, goal_pose,
                             endpoint("standing", cur.anchor, cur.yaw), endpoint("standing", goal_pose.anchor, goal_pose.yaw),
                             route))
         elif b.pose == "standing":
@@ -156,11 +170,16 @@ def build(characters: list[tuple[str, str]], keys: dict[str, list[KeyState]], pl
     ids = [c for c, _ in characters]
     n_key = len(keys[ids[0]])
     plans: dict[str, list[list[Move]]] = {c: [] for c in ids}
+    crowd = Scheduler(t.separation, Move, planner.walk_time)
     for k in range(n_key - 1):
+        step = {}
         for c in ids:
-            plans[c].append(planner.moves(c, keys[c][k], keys[c][k + 1]))
+            step[c] = planner.moves(c, keys[c][k], keys[c][k + 1])
             if progress:
                 progress()
+        step = crowd.schedule(step) if t.separation > 0 else step
+        for c in ids:
+            plans[c].append(step[c])
     hold, gap = _ms(t.hold), _ms(t.min_gap)
     times = [0]
     for k in range(n_key - 1):

@@ -65,7 +65,7 @@ class Segment:
     end: float
     begin: mq.Pose  # the pose at ``start``
     finish: mq.Pose  # the pose at ``end``
-    move: str | None = None  # walk, stand_up, sit_down, lie_down, get_up, sit_up, turn, shift
+    move: str | None = None  # walk, stand_up, sit_down, lie_down, get_up, sit_up, turn, shift, settle, wait
     state: KeyState | None = None  # for holds
     waypoints: np.ndarray | None = None  # for walks, (N, 2)
     length: float = 0.0

@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from .context import Run, rnd, share
+from .walking import walker_distances
 
 TIME_TOL = 1e-3  # seconds: animate keeps times in whole milliseconds
 MIN_STRAIGHT = 0.3  # metres: shorter walks (a step aside) say nothing about detours
@@ -120,7 +121,11 @@ def score(run: Run, cfg) -> dict:
     * ``detour``: the mean, over walks whose ends are at least 0.3 m apart, of the path length
       over the straight-line distance between its ends (1 is a straight walk); ``detour_max``;
     * ``continuity``: characters whose timeline has no break (see :func:`timeline_breaks`) /
-      characters.
+      characters;
+    * ``walker_min_distance``: the least distance (m) between two characters walking at the same
+      instant, exact between the walks' events (None when no two walk at once);
+      ``close_passes``: approaches of two walkers within ``[evaluate] close_pass`` metres;
+      ``idle_shifts``: ``shift`` moves (sliding along a seat) that do not move.
     """
     anim = run.get("animation.json")
     placement = run.maybe("placement.json")
@@ -152,6 +157,9 @@ def score(run: Run, cfg) -> dict:
                 ratios.append(length / straight)
     breaks = timeline_breaks(anim, placement, cfg.continuity_tolerance)
     n_chars = len(anim["characters"])
+    near = walker_distances(anim, cfg.close_pass)
+    idle_shifts = sum(1 for ch in anim["characters"] for e in ch["timeline"]
+                      if e.get("move") == "shift" and not _far(_begin(e), _end(e), 0.02))
     return {
         "status": "scored",
         "characters": n_chars,
@@ -162,6 +170,9 @@ def score(run: Run, cfg) -> dict:
         "detour_max": rnd(float(np.max(ratios)), 4) if ratios else None,
         "continuity": share(sum(1 for b in breaks.values() if not b), n_chars),
         "breaks": sum(len(b) for b in breaks.values()),
-        "details": {"blocked_walks": hits[:50],
+        "walker_min_distance": rnd(near["min_distance"], 4) if near["min_distance"] is not None else None,
+        "close_passes": near["close_passes"],
+        "idle_shifts": idle_shifts,
+        "details": {"blocked_walks": hits[:50], "closest_walkers": near["closest"],
                     "breaks": {c: b[:20] for c, b in breaks.items() if b}},
     }

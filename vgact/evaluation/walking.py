@@ -83,3 +83,64 @@ class Walks:
             if math.isfinite(d):
                 return d
         return math.inf
+
+
+# --- walkers among walkers ------------------------------------------------------------------------
+def walk_tracks(anim: dict) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
+    """Per character, its walks in animation.json as (times (N,), positions (N, 2)): a walk goes at
+    constant speed along its waypoints from its start to its end time."""
+    out: dict[str, list] = {}
+    for ch in anim["characters"]:
+        walks = []
+        for e in ch["timeline"]:
+            if e.get("move") != "walk" or not e.get("waypoints"):
+                continue
+            pts = np.asarray(e["waypoints"], float).reshape(-1, 2)
+            cum = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))]
+            dur = e["end"] - e["start"]
+            u = cum / cum[-1] if cum[-1] > 0 else np.linspace(0.0, 1.0, len(pts))
+            walks.append((e["start"] + u * dur, pts))
+        out[ch["character"]] = walks
+    return out
+
+
+def _at(times: np.ndarray, pts: np.ndarray, t: np.ndarray) -> np.ndarray:
+    return np.c_[np.interp(t, times, pts[:, 0]), np.interp(t, times, pts[:, 1])]
+
+
+def walker_distances(anim: dict, close: float) -> dict:
+    """How near walking characters come to each other while both walk.
+
+    Between any two event times (a walk's start, end or waypoint, of either walker) both move
+    in straight lines at constant speed, so the closest approach in each stretch is exact.
+    Returns the minimum distance over all pairs and times (None without two walkers at once),
+    ``close_passes``: the times a pair comes within ``close`` metres (one per approach), and the
+    closest approaches (pair, time, distance), nearest first.
+    """
+    tracks = [(c, w) for c, ws in walk_tracks(anim).items() for w in ws]
+    best, passes, worst = None, 0, []
+    for i in range(len(tracks)):
+        ci, (ti, pi) = tracks[i]
+        for j in range(i + 1, len(tracks)):
+            cj, (tj, pj) = tracks[j]
+            if ci == cj:
+                continue
+            lo, hi = max(ti[0], tj[0]), min(ti[-1], tj[-1])
+            if hi <= lo:
+                continue
+            ts = np.unique(np.r_[lo, hi, ti[(ti > lo) & (ti < hi)], tj[(tj > lo) & (tj < hi)]])
+            r = _at(ti, pi, ts) - _at(tj, pj, ts)
+            d0, d = r[:-1], np.diff(r, axis=0)
+            dd = np.einsum("ij,ij->i", d, d)
+            u = np.clip(np.where(dd > 1e-12, -np.einsum("ij,ij->i", d0, d) / np.maximum(dd, 1e-12), 0.0), 0.0, 1.0)
+            dist = np.linalg.norm(d0 + d * u[:, None], axis=1)
+            k = int(np.argmin(dist))
+            m = float(dist[k])
+            if best is None or m < best:
+                best = m
+            near = dist < close
+            passes += int(near[0]) + int(np.sum(near[1:] & ~near[:-1]))
+            worst.append((m, ci, cj, float(ts[k] + u[k] * (ts[k + 1] - ts[k]))))
+    worst.sort()
+    return {"min_distance": best, "close_passes": passes,
+            "closest": [{"characters": [a, b], "time": round(t, 3), "distance": round(m, 4)} for m, a, b, t in worst[:10]]}

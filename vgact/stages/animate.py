@@ -45,6 +45,8 @@ class AnimateConfig:
 
     clips: str = ""  # clip table (TOML); "" = vgact/knowledge/clips.toml
     speed: float = 1.2  # walking speed, m/s
+    speed_spread: float = 0.08  # each character walks at speed x (1 +- this), fixed by its id
+    separation: float = 0.5  # metres kept between two walkers at the same instant (0: walks planned apart)
     keyframe_hold: float = 4.0  # seconds each keyframe is held (its clips play)
     min_gap: float = 1.0  # seconds between two keyframes' holds, even when nobody moves
     stand_up_time: float = 1.2  # seconds, sitting -> standing
@@ -76,7 +78,9 @@ class AnimateConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise BadInput(f"[animate] {name} must be > 0, got {v}")
-        for name in ("min_gap", "min_move", "clearance", "cutaway"):
+        if not 0.0 <= self.speed_spread < 0.5:
+            raise BadInput(f"[animate] speed_spread must be in [0, 0.5), got {self.speed_spread}")
+        for name in ("min_gap", "min_move", "clearance", "cutaway", "separation"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise BadInput(f"[animate] {name} must be >= 0, got {v}")
@@ -279,7 +283,8 @@ def build_timelines(scene: Scene, chars, per, cfg: AnimateConfig, table, progres
 
     grid = WalkGrid(scene, cfg.grid_resolution, cfg.clearance)
     timing = Timing(cfg.speed, cfg.keyframe_hold, cfg.min_gap, cfg.stand_up_time, cfg.sit_down_time,
-                    cfg.lie_down_time, cfg.get_up_time, cfg.turn_time, cfg.min_move)
+                    cfg.lie_down_time, cfg.get_up_time, cfg.turn_time, cfg.min_move, cfg.speed_spread,
+                    cfg.separation)
     planner = Planner(grid, table, timing)
     timelines, keyframes, total_ms = build(chars, per, planner, progress)
     return grid, timelines, keyframes, total_ms / 1000

@@ -43,6 +43,8 @@ SUMMARY: tuple[tuple[str, str], ...] = (
     ("animation.collision_free", "high"),
     ("animation.detour", "low"),
     ("animation.continuity", "high"),
+    ("animation.walker_min_distance", "high"),
+    ("animation.close_passes", "low"),
     ("cost.wall_s", "low"),
     ("cost.total_tokens", "low"),
 )
@@ -72,10 +74,13 @@ class EvaluateConfig:
     """Metres between the points of a walk checked for collisions."""
     continuity_tolerance: float = 0.02
     """Metres an animation may jump between two timeline entries before it counts as a break."""
+    close_pass: float = 0.6
+    """Metres: two characters walking at the same instant nearer than this pass close."""
 
     def check(self) -> None:
         """Raise BadInput for a tolerance out of range."""
-        for name in ("overlap_tolerance", "spot_tolerance", "nearest_slack", "nearest_share", "walk_clearance", "continuity_tolerance"):
+        for name in ("overlap_tolerance", "spot_tolerance", "nearest_slack", "nearest_share", "walk_clearance", "continuity_tolerance",
+                     "close_pass"):
             if not getattr(self, name) >= 0:
                 raise BadInput(f"[evaluate] {name} must be >= 0, got {getattr(self, name)}")
         if not 0 < self.facing_tolerance <= 180:

@@ -1,0 +1,229 @@
+"""Walks planned together: prioritised space-time scheduling within one keyframe transition.
+
+Each character's moves towards keyframe k+1 end when that keyframe begins, so within a
+transition a character's whereabouts are a function of the time left before the keyframe.
+Walkers are planned one after another (the one with most to do first, then by character
+order); each later walker's paths stay as the walk grid found them, and its timing is chosen
+against the walks already reserved, so that two characters that walk at the same instant are
+never closer than ``separation``:
+
+* **yield** — stop short of the first conflict (``separation`` + 0.3 m before it, at a doorway
+  or a corner where the other walker passes) and wait there;
+* **go first** — set off earlier and wait, arrived (seated when the move ends on a seat), at
+  the end;
+
+trying waits of growing length and keeping the one whose conflicts come latest until none is
+left. A walker that still meets others after a few rounds goes entirely before every reserved
+walk (and waits at its destination), so a schedule always exists. Waits are ``wait`` moves; a
+waiting, standing or seated character is no walker (it has stepped aside), but among schedules
+the first kept is one where waiting characters are clear of the walkers too.
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+import numpy as np
+
+from . import mannequin as mq
+from .paths import Route, polyline_length
+from .timeline import endpoint
+
+DT = 0.05  # seconds between the samples conflicts are looked for at
+WAITS = (0.4, 0.8, 1.2, 1.6, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 13.0)
+ROUNDS = 6
+
+
+def speed_factor(character: str, spread: float) -> float:
+    """A character's walking speed over the configured one: 1 +- ``spread``, fixed by its id."""
+    h = zlib.crc32(character.encode("utf-8")) / 0xFFFFFFFF  # deterministic on every CPU
+    return round(1.0 + spread * (2.0 * h - 1.0), 3)
+
+
+def _ms(seconds: float) -> int:
+    return max(1, int(round(seconds * 1000)))
+
+
+class Track:
+    """One character's moves in one transition, sampled on a grid of times before its end."""
+
+    def __init__(self, moves: list):
+        self.moves = moves
+        self.durs = [_ms(m.duration) for m in moves]
+        self.total = sum(self.durs) / 1000
+
+    def walks(self) -> bool:
+        return any(m.move == "walk" for m in self.moves)
+
+    def sample(self, t: np.ndarray):
+        """Positions (T, 2), walking (T,), waiting (T,) and metres walked (T,) at times ``t`` <= 0."""
+        xy = np.zeros((len(t), 2))
+        walking = np.zeros(len(t), bool)
+        waiting = np.zeros(len(t), bool)
+        walked = np.zeros(len(t))
+        if not self.moves:
+            return xy, walking, waiting, walked
+        xy[:] = self.moves[0].begin.anchor[:2]
+        clock, done = -self.total, 0.0
+        for m, d in zip(self.moves, self.durs):
+            d = d / 1000
+            sel = (t >= clock - 1e-9) & (t <= clock + d + 1e-9)
+            u = np.clip((t[sel] - clock) / max(d, 1e-9), 0.0, 1.0)
+            if m.move == "walk":
+                pts = np.asarray(m.route.waypoints, float)
+                cum = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))]
+                s = u * cum[-1]
+                xy[sel] = np.c_[np.interp(s, cum, pts[:, 0]), np.interp(s, cum, pts[:, 1])]
+                walking[sel] = True
+                walked[sel] = done + s
+                done += cum[-1]
+            else:
+                a, b = np.asarray(m.begin.anchor[:2]), np.asarray(m.finish.anchor[:2])
+                xy[sel] = a + (b - a) * u[:, None]
+                waiting[sel] = m.move == "wait"
+                walked[sel] = done
+            later = t > clock + d + 1e-9
+            xy[later] = m.finish.anchor[:2]
+            walked[later] = done
+            clock += d
+        return xy, walking, waiting, walked
+
+
+def _split(route: Route, s: float) -> tuple[Route, Route, np.ndarray, float]:
+    """A route cut ``s`` metres along: the two parts, the cut point, the heading there."""
+    pts = np.asarray(route.waypoints, float)
+    cum = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))]
+    i = int(min(max(np.searchsorted(cum, s, side="right") - 1, 0), len(pts) - 2))
+    u = (s - cum[i]) / max(cum[i + 1] - cum[i], 1e-12)
+    p = np.round(pts[i] + (pts[i + 1] - pts[i]) * u, 4)
+    d = pts[i + 1] - pts[i]
+    head = math.atan2(d[1], d[0])
+    a = np.vstack([pts[:i + 1], p])
+    b = np.vstack([p, pts[i + 1:]])
+    return (Route(a, polyline_length(a), route.clearance), Route(b, polyline_length(b), route.clearance), p, head)
+
+
+class Scheduler:
+    """Prioritised planning of one transition's moves: see the module's docstring."""
+
+    def __init__(self, separation: float, move_class, walk_time):
+        self.sep = separation
+        self.move = move_class  # plan.Move: (move, duration, begin, finish, src, dst, route)
+        self.walk_time = walk_time  # (character, length) -> seconds
+
+    def schedule(self, plans: dict[str, list]) -> dict[str, list]:
+        """Each character's moves with the waits that keep walkers apart (same keys as ``plans``)."""
+        tracks = {c: Track(m) for c, m in plans.items()}
+        order = sorted(plans, key=lambda c: (-tracks[c].total, list(plans).index(c)))
+        walkers = [c for c in order if tracks[c].walks()]
+        if len(walkers) < 2:
+            return plans
+        self._horizon = 0.0
+        self._reserved: list[tuple[str, Track]] = []
+        self._static = [tracks[c] for c in order if not tracks[c].walks()]
+        out = dict(plans)
+        for c in walkers:
+            best = self._resolve(c, tracks[c])
+            out[c] = best.moves
+            self._reserved.append((c, best))
+        return out
+
+    # --- sampling -----------------------------------------------------------------------------
+    def _grid(self, need: float) -> np.ndarray:
+        if need > self._horizon:
+            self._horizon = max(need, 2 * self._horizon, 10.0)
+            n = int(math.ceil(self._horizon / DT))
+            self._t = -np.arange(n, -1, -1) * DT
+            self._cache = {}
+        return self._t
+
+    def _samples(self, track: Track):
+        key = id(track)
+        if key not in self._cache:
+            self._cache[key] = (track, track.sample(self._t))
+        return self._cache[key][1]
+
+    def _conflict(self, track: Track, strict: bool):
+        """The first sample where ``track`` walks closer than the separation to a reserved walker
+        (``strict``: or to a waiting one), as (index, metres walked), or None."""
+        self._grid(track.total + 1.0)
+        xy, walking, waiting, walked = track.sample(self._t)
+        active = walking | (waiting if strict else False)
+        if not active.any():
+            return None
+        bad = np.zeros(len(self._t), bool)
+        for _, other in self._reserved:
+            oxy, ow, owait, _ = self._samples(other)
+            both = (walking & (ow | (owait if strict else False))) | (strict & waiting & ow)
+            if both.any():
+                bad |= both & (np.linalg.norm(xy - oxy, axis=1) < self.sep)
+        if not bad.any():
+            return None
+        i = int(np.argmax(bad))
+        return i, float(walked[i])
+
+    # --- candidates ---------------------------------------------------------------------------
+    def _wait(self, pose: mq.Pose, seconds: float, at: dict | None = None):
+        at = at or endpoint("standing", pose.anchor, pose.yaw)
+        return self.move("wait", seconds, pose, pose, at, at)
+
+    def _go_first(self, track: Track, w: float) -> Track:
+        last = track.moves[-1]
+        return Track(track.moves + [self._wait(last.finish, w, last.dst)])
+
+    def _yield(self, c: str, track: Track, walked: float, w: float) -> Track | None:
+        s_stop = walked - (self.sep + 0.3)
+        done, out = 0.0, []
+        for i, m in enumerate(track.moves):
+            if m.move != "walk" or done + m.route.length < s_stop - 1e-6:
+                if m.move == "walk":
+                    done += m.route.length
+                out.append(m)
+                continue
+            local = s_stop - done
+            if local <= 0.05:  # stop where this walk begins
+                out += [self._wait(m.begin, w), m] + track.moves[i + 1:]
+                return Track(out)
+            if local >= m.route.length - 0.05:
+                return None
+            a, b, p, head = _split(m.route, local)
+            mid = mq.standing((float(p[0]), float(p[1]), 0.0), head)
+            here = endpoint("standing", mid.anchor, head)
+            first = self.move("walk", self.walk_time(c, a.length), m.begin, mid, m.src, here, a)
+            second = self.move("walk", self.walk_time(c, b.length), mid, m.finish, here, m.dst, b)
+            return Track(out + [first, self._wait(mid, w), second] + track.moves[i + 1:])
+        return None
+
+    def _resolve(self, c: str, track: Track) -> Track:
+        for strict in (True, False):
+            cand = track
+            for _ in range(ROUNDS):
+                hit = self._conflict(cand, strict)
+                if hit is None:
+                    return cand
+                best = None
+                for w in WAITS:
+                    for opt in (self._yield(c, cand, hit[1], w), self._go_first(cand, w)):
+                        if opt is None:
+                            continue
+                        h = self._conflict(opt, strict)
+                        if h is None:
+                            return opt
+                        score = (h[1], -w)  # how far it walks before the next conflict, then the shorter wait
+                        if best is None or score > best[0]:
+                            best = (score, opt)
+                if best is None or best[0][0] <= hit[1] + 1e-6:
+                    break
+                cand = best[1]
+        return self._before_all(track)
+
+    def _before_all(self, track: Track) -> Track:
+        """Walk before every reserved walk starts, then wait at the destination."""
+        self._grid(track.total + 1.0)
+        _, walking, _, _ = track.sample(self._t)
+        starts = [self._t[np.argmax(self._samples(o)[1])] for _, o in self._reserved if self._samples(o)[1].any()]
+        if not walking.any() or not starts:
+            return track
+        last = self._t[len(walking) - 1 - int(np.argmax(walking[::-1]))]
+        w = max(0.0, float(last - min(starts))) + 0.5
+        return self._go_first(track, round(w, 3))
