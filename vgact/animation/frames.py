@@ -71,8 +71,8 @@ def body_points(pose: mq.Pose) -> np.ndarray:
     """Feet, pelvis and head top of a posed mannequin (world), for framing and occlusion tests."""
     tf = pose.world_transforms()
     head = tf["head"] @ np.array([0.0, 0.0, 0.26, 1.0])
-    feet = [tf[k] @ np.array([0.0, 0.0, -mq.SHIN - mq.SOLE, 1.0]) for k in ("knee_l", "knee_r")]
-    return np.array([head[:3], tf["pelvis"][:3, 3], feet[0][:3], feet[1][:3]])
+    feet = [tf[k] @ np.array([0.0, 0.0, -mq.SOLE, 1.0]) for k in ("foot_l", "foot_r")]
+    return np.array([head[:3], tf["hips"][:3, 3], feet[0][:3], feet[1][:3]])
 
 
 @dataclasses.dataclass(frozen=True)

@@ -14,20 +14,31 @@ numpy. Layout (all in one buffer, the GLB's BIN chunk; every buffer view 4-byte 
   shade flat, as the glTF spec asks.
 * ``character_<n>`` — a character's root: ``translation`` is its anchor (placement.json's
   ``position``: the feet when standing, the sitting point, the pelvis when lying) and
-  ``rotation`` its body yaw about z. Below it, the joints of
-  :mod:`vgact.animation.mannequin` as nodes ``character_<n>/pelvis``, ``.../spine``,
-  ``.../head``, ``.../shoulder_l`` ... each holding its body part's mesh (``mannequin/<joint>``,
-  shared between characters where the colours agree); the pelvis's
+  ``rotation`` its body yaw about z. Below it, the joints of :mod:`vgact.animation.mannequin`,
+  a humanoid hierarchy named as Unity's Humanoid avatar names its bones:
+  ``character_<n>:Hips`` > ``:Spine`` > ``:Chest`` > ``:Neck`` > ``:Head``; ``:Chest`` >
+  ``:LeftUpperArm`` > ``:LeftLowerArm`` > ``:LeftHand`` (and Right...); ``:Hips`` >
+  ``:LeftUpperLeg`` > ``:LeftLowerLeg`` > ``:LeftFoot`` (and Right...). The hips'
   ``translation`` (its height over the anchor) and every joint's ``rotation`` are animated.
-  The root's ``extras`` hold the role, the colour and the clip timeline
+  The root's ``extras`` hold the role, the colour, the rig and the clip timeline
   (``clips: [{clip, start, end, keyframe, kind, move}]``).
+* ``character_<n>:body`` — rig "skinned" (the default): the character's body as ONE skinned
+  mesh (skin ``character_<n>``: the 17 joints, their inverse bind matrices, skeleton = Hips),
+  each vertex bound with weight 1 to the joint of its body part, modelled in the bind pose
+  (standing at the origin, arms down). As glTF asks of skinned meshes, this node is a scene
+  root without a transform (the joints carry the motion), so the scene has one root per
+  character besides ``vgact_scene``. Blender imports it as an armature, three.js as a
+  SkinnedMesh with a Skeleton, Unity maps the bone names onto its Humanoid avatar.
+  Rig "parts" instead hangs a rigid part mesh on every joint (nodes ``character_<n>/<joint>``
+  with meshes ``mannequin/<joint>``, shared between characters where the colours agree).
 * animation 0 ``activity`` — per character, LINEAR samplers for the root translation (VEC3)
-  and rotation (VEC4 quaternions x, y, z, w), the pelvis translation and rotation, and the
+  and rotation (VEC4 quaternions x, y, z, w), the hips translation and rotation, and the
   rotation of every other joint; inputs are times in seconds (float32). Keys are sampled at every
-  segment boundary and waypoint and at ``fps`` per second during moves, then each channel drops
-  the keys that linear interpolation restores (a hold is two keys, a straight walk its corners),
-  so channels may have their own time accessors. ``extras``: the duration and, per character,
-  the clip names in order.
+  segment boundary and waypoint and at ``fps`` per second during moves (and at half of it
+  while a held clip's idle motion plays), then each channel drops the keys that linear
+  interpolation restores (a still hold is two keys, a straight walk its corners), so channels
+  may have their own time accessors. ``extras``: the duration and, per character, the clip
+  names in order.
 """
 
 from __future__ import annotations
@@ -61,6 +72,7 @@ class _Builder:
         self.views: list[dict] = []
         self.accessors: list[dict] = []
         self.meshes: list[dict] = []
+        self.skins: list[dict] = []
         self.materials: list[dict] = [{"name": "vertex_colour", "pbrMetallicRoughness": {
             "baseColorFactor": [1.0, 1.0, 1.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.9}}]
         self._material_of: dict[tuple, int] = {}
@@ -160,7 +172,7 @@ def channels(tl: Timeline, times: np.ndarray) -> dict[str, np.ndarray]:
     poses = [tl.pose_at(float(t)) for t in times]
     quats = mq.local_quats(poses)
     out = {"root.translation": np.array([p.anchor for p in poses], float), "root.rotation": quats.pop("root"),
-           "pelvis.translation": np.array([p.pelvis for p in poses], float)}
+           "hips.translation": np.array([p.pelvis for p in poses], float)}
     out.update({f"{j}.rotation": quats[j] for j in mq.JOINTS})
     for k, a in out.items():
         if k.endswith("rotation") and len(a) > 1:  # keep consecutive quaternions in one hemisphere
@@ -188,9 +200,98 @@ def linear_keys(times: np.ndarray, values: np.ndarray, tol: float = 1e-4) -> np.
     return keep
 
 
+def _joints(b: "_Builder", add_node, character: str, man: mq.Mannequin, p0: mq.Pose, root: int, rig: str) -> dict:
+    """The joint nodes of one character under its root, posed as at time 0: humanoid names
+    (``character_0:Hips``) for the skinned rig, ``character_0/hips`` holding a part mesh each
+    for the rigid one."""
+    joint_node: dict[str, int] = {}
+    rots = p0.local_rotations()
+    for j in mq.JOINTS:
+        parent = root if mq.PARENT[j] is None else joint_node[mq.PARENT[j]]
+        if rig == "skinned":
+            node = {"name": f"{character}:{mq.HUMANOID[j]}"}
+        else:
+            node = {"name": f"{character}/{j}", "mesh": b.mesh(man.parts[j], f"mannequin/{j}", share=True)}
+        node["translation"] = [float(v) for v in (p0.pelvis if j == "hips" else mq.OFFSET[j])]
+        node["rotation"] = [float(v) for v in mq.quat_xyzw(rots[j])]
+        joint_node[j] = add_node(node, parent)
+    return joint_node
+
+
+def bind_transforms() -> dict[str, np.ndarray]:
+    """Each joint's 4x4 transform in the bind pose: standing at the origin facing +x, arms down,
+    in vgact's z-up coordinates (the frame below the scene's root node)."""
+    return mq.Pose((0.0, 0.0, 0.0), 0.0).world_transforms()
+
+
+def _skinned_body(b: "_Builder", add_node, nodes: list, character: str, man: mq.Mannequin, joint_node: dict) -> int:
+    """One skinned mesh for a character's body: every part's vertices bound (weight 1) to its
+    joint, in the bind pose, in glTF's y-up world (the mesh node is a scene root without a
+    transform, as skinned mesh nodes should be); inverse bind matrices and the skin. Returns the node."""
+    up = np.eye(4)
+    up[:3, :3] = mq.quat_matrix(Z_UP_TO_Y_UP)
+    bind = bind_transforms()
+    verts, faces, cols, joints, ibms, off = [], [], [], [], [], 0
+    for k, j in enumerate(mq.JOINTS):
+        m = man.parts[j]
+        v = np.c_[np.asarray(m.vertices, float), np.ones(len(m.vertices))] @ (up @ bind[j]).T
+        verts.append(v[:, :3])
+        faces.append(np.asarray(m.faces, np.int64) + off)
+        cols.append(np.asarray(m.visual.vertex_colors, np.uint8))
+        joints.append(np.full(len(m.vertices), k, np.uint8))
+        ibms.append(np.linalg.inv(up @ bind[j]))
+        off += len(m.vertices)
+    v = np.vstack(verts).astype(np.float32)
+    rgba = np.vstack(cols)
+    lin = np.c_[srgb_to_linear(rgba[:, :3] / 255), rgba[:, 3:] / 255]
+    jnt = np.zeros((len(v), 4), np.uint8)
+    jnt[:, 0] = np.concatenate(joints)
+    wgt = np.zeros((len(v), 4), np.float32)
+    wgt[:, 0] = 1.0
+    attrs = {"POSITION": b.accessor(v, "VEC3", ARRAY_BUFFER, minmax=True),
+             "COLOR_0": b.accessor(np.round(lin * 65535).astype(np.uint16), "VEC4", ARRAY_BUFFER, normalized=True),
+             "JOINTS_0": b.accessor(jnt, "VEC4", ARRAY_BUFFER), "WEIGHTS_0": b.accessor(wgt, "VEC4", ARRAY_BUFFER)}
+    idx = b.accessor(np.vstack(faces).astype(np.uint32).reshape(-1), "SCALAR", ELEMENT_ARRAY_BUFFER)
+    b.meshes.append({"name": f"{character}:body", "primitives": [{"attributes": attrs, "indices": idx, "material": 0}]})
+    mats = np.array([m.T.reshape(-1) for m in ibms], np.float32)  # glTF matrices are column-major
+    mats[:, [3, 7, 11]] = 0.0
+    mats[:, 15] = 1.0
+    b.skins.append({"name": character, "joints": [joint_node[j] for j in mq.JOINTS],
+                    "skeleton": joint_node["hips"], "inverseBindMatrices": b.accessor(mats, "MAT4")})
+    nodes.append({"name": f"{character}:body", "mesh": len(b.meshes) - 1, "skin": len(b.skins) - 1})
+    return len(nodes) - 1
+
+
+def _animate(b: "_Builder", tl: Timeline, fps: float, root: int, joint_node: dict, samplers: list, channels_json: list):
+    """The samplers and channels that play one character's timeline."""
+    times = sample_times(tl, fps)
+    values = channels(tl, times)
+    t_all = None
+    inputs: dict[bytes, int] = {}
+    for key, arr in values.items():
+        part, path = key.split(".")
+        target = root if part == "root" else joint_node[part]
+        keep = linear_keys(times, arr)
+        if keep.all():
+            if t_all is None:
+                t_all = b.accessor(times.astype(np.float32), "SCALAR", minmax=True)
+            t_acc = t_all
+        else:
+            tk = times[keep].astype(np.float32)
+            if tk.tobytes() not in inputs:
+                inputs[tk.tobytes()] = b.accessor(tk, "SCALAR", minmax=True)
+            t_acc = inputs[tk.tobytes()]
+        out = b.accessor(arr[keep], "VEC3" if path == "translation" else "VEC4")
+        samplers.append({"input": t_acc, "output": out, "interpolation": "LINEAR"})
+        channels_json.append({"sampler": len(samplers) - 1, "target": {"node": target, "path": path}})
+
+
+RIGS = ("skinned", "parts")
+
+
 def write_glb(scene: Scene, timelines: list[Timeline], mannequins: list[mq.Mannequin], duration: float,
-              fps: float = 10.0) -> bytes:
-    """The GLB bytes of ``scene`` with the characters of ``timelines`` animated."""
+              fps: float = 10.0, rig: str = "skinned") -> bytes:
+    """The GLB bytes of ``scene`` with the characters of ``timelines`` animated (``rig``: see RIGS)."""
     b = _Builder()
     nodes: list[dict] = [{"name": "vgact_scene", "rotation": Z_UP_TO_Y_UP, "children": []}]
 
@@ -214,7 +315,7 @@ def write_glb(scene: Scene, timelines: list[Timeline], mannequins: list[mq.Manne
         m = trimesh.util.concatenate(meshes)
         add_node({"name": kind, "mesh": b.mesh(m, kind, STRUCTURE_COLOURS.get(kind, (200, 200, 200, 255)))})
 
-    channels_json, samplers, clip_names = [], [], {}
+    channels_json, samplers, clip_names, roots = [], [], {}, [0]
     for tl, man in zip(timelines, mannequins):
         clips = [{k: v for k, v in (("clip", s.clip), ("start", s.start), ("end", s.end), ("keyframe", s.keyframe),
                                     ("kind", s.kind), ("move", s.move)) if v is not None} for s in tl.segments]
@@ -222,43 +323,20 @@ def write_glb(scene: Scene, timelines: list[Timeline], mannequins: list[mq.Manne
         p0 = tl.pose_at(0.0)
         root = add_node({"name": tl.character, "translation": [float(v) for v in p0.anchor],
                          "rotation": [float(v) for v in mq.quat_xyzw(mq.rot_z(p0.yaw))],
-                         "extras": {"role": tl.role, "colour": list(man.colour), "clips": clips}})
-        joint_node = {}
-        for j in mq.JOINTS:
-            parent = root if mq.PARENT[j] is None else joint_node[mq.PARENT[j]]
-            node = {"name": f"{tl.character}/{j}",
-                    "mesh": b.mesh(man.parts[j], f"mannequin/{j}", share=True)}
-            node["translation"] = [float(v) for v in (p0.pelvis if j == "pelvis" else mq.OFFSET[j])]
-            node["rotation"] = [float(v) for v in mq.quat_xyzw(p0.local_rotations()[j])]
-            joint_node[j] = add_node(node, parent)
-        times = sample_times(tl, fps)
-        values = channels(tl, times)
-        t_all = None
-        inputs: dict[bytes, int] = {}
-        for key, arr in values.items():
-            part, path = key.split(".")
-            target = root if part == "root" else joint_node[part]
-            keep = linear_keys(times, arr)
-            if keep.all():
-                if t_all is None:
-                    t_all = b.accessor(times.astype(np.float32), "SCALAR", minmax=True)
-                t_acc = t_all
-            else:
-                tk = times[keep].astype(np.float32)
-                if tk.tobytes() not in inputs:
-                    inputs[tk.tobytes()] = b.accessor(tk, "SCALAR", minmax=True)
-                t_acc = inputs[tk.tobytes()]
-            out = b.accessor(arr[keep], "VEC3" if path == "translation" else "VEC4")
-            samplers.append({"input": t_acc, "output": out, "interpolation": "LINEAR"})
-            channels_json.append({"sampler": len(samplers) - 1, "target": {"node": target, "path": path}})
+                         "extras": {"role": tl.role, "colour": list(man.colour), "clips": clips, "rig": rig}})
+        joint_node = _joints(b, add_node, tl.character, man, p0, root, rig)
+        if rig == "skinned":
+            roots.append(_skinned_body(b, add_node, nodes, tl.character, man, joint_node))
+        _animate(b, tl, fps, root, joint_node, samplers, channels_json)
 
     doc = {
         "asset": {"version": "2.0", "generator": f"vgact {__version__}", "extras": {"up": "y"}},
         "scene": 0,
-        "scenes": [{"name": scene.data.get("name", "scene"), "nodes": [0]}],
+        "scenes": [{"name": scene.data.get("name", "scene"), "nodes": roots}],
         "nodes": nodes,
         "meshes": b.meshes,
         "materials": b.materials,
+        **({"skins": b.skins} if b.skins else {}),
         "accessors": b.accessors,
         "bufferViews": b.views,
         "buffers": [{"byteLength": len(b.bin)}],

@@ -1,25 +1,27 @@
-"""A simple articulated mannequin: 14 rigid parts on a joint tree, posed by a few angles.
+"""A simple articulated mannequin: 17 rigid parts on a humanoid joint tree, posed by a few angles.
 
 One kinematic model serves the pictures (pyrender) and the glTF export, so what a user sees in
-preview.mp4 is what Blender or three.js plays from animation.glb.
+preview.mp4 is what Blender, three.js or Unity plays from animation.glb.
 
 Frames (all right-handed, metres): the character's ROOT sits at its anchor point with +x
 along ``body_yaw`` (the way the body faces), +y to its left, +z up. The anchor is what
 placement.json calls ``position``: the feet for a standing character, the sitting point for a
-sitter, the pelvis for a lying one. The PELVIS joint (the hip joints' midpoint) hangs below the
-root by a pose-dependent offset (0.90 m up when standing) and carries the rest of the tree::
+sitter, the pelvis for a lying one. The HIPS joint (the hip joints' midpoint) hangs below the
+root by a pose-dependent offset (0.90 m up when standing) and carries the rest of the tree,
+named as game engines' humanoid rigs name it (Unity's Humanoid avatar, Mixamo, VRM)::
 
-    pelvis ─┬─ spine ─┬─ head
-            │         ├─ shoulder_l ── elbow_l
-            │         └─ shoulder_r ── elbow_r
-            ├─ hip_l ── knee_l
-            └─ hip_r ── knee_r
+    hips ─┬─ spine ── chest ─┬─ neck ── head
+          │                  ├─ upper_arm_l ── lower_arm_l ── hand_l
+          │                  └─ upper_arm_r ── lower_arm_r ── hand_r
+          ├─ upper_leg_l ── lower_leg_l ── foot_l
+          └─ upper_leg_r ── lower_leg_r ── foot_r
 
-Every joint's rest frame equals its parent's (a T-less "attention" pose: arms hang, legs
-straight); a pose is a rotation per joint: flexion about the joint's y axis (arms and legs
-swing forward for positive flexion, knees bend backward), abduction about x for the shoulders,
-yaw about z for the head. Lying is a pelvis rotation that lays the body on its back with the
-head along +x, so a lying character's ``body_yaw`` is the direction from its pelvis to its head.
+Every joint's rest frame equals its parent's (an "attention" pose: arms hang, legs straight);
+a pose is a rotation per joint: flexion about the joint's y axis (arms and legs swing forward
+for positive flexion, knees bend backward), abduction about x for shoulders and hips, yaw about
+z for the head. The feet stay level with the hips unless a pose sets the ankles. Lying is a
+hips rotation that lays the body on its back (or side) with the head along +x, so a lying
+character's ``body_yaw`` is the direction from its pelvis to its head.
 """
 
 from __future__ import annotations
@@ -41,18 +43,34 @@ UPPER_ARM = 0.29
 SEAT_LIFT = 0.08  # hip joints above the seat surface when sitting
 LIE_LIFT = 0.11  # pelvis above the mattress when lying (half the torso's depth)
 
-JOINTS = ("pelvis", "spine", "head", "shoulder_l", "elbow_l", "shoulder_r", "elbow_r",
-          "hip_l", "knee_l", "hip_r", "knee_r")
-PARENT = {"pelvis": None, "spine": "pelvis", "head": "spine", "shoulder_l": "spine", "elbow_l": "shoulder_l",
-          "shoulder_r": "spine", "elbow_r": "shoulder_r", "hip_l": "pelvis", "knee_l": "hip_l",
-          "hip_r": "pelvis", "knee_r": "hip_r"}
+FOREARM = 0.24  # elbow to wrist
+CHEST = 0.25  # spine joint to the chest joint
+NECK_BASE = 0.45  # spine joint to the neck joint
+
+JOINTS = ("hips", "spine", "chest", "neck", "head",
+          "upper_arm_l", "lower_arm_l", "hand_l", "upper_arm_r", "lower_arm_r", "hand_r",
+          "upper_leg_l", "lower_leg_l", "foot_l", "upper_leg_r", "lower_leg_r", "foot_r")
+PARENT = {"hips": None, "spine": "hips", "chest": "spine", "neck": "chest", "head": "neck",
+          "upper_arm_l": "chest", "lower_arm_l": "upper_arm_l", "hand_l": "lower_arm_l",
+          "upper_arm_r": "chest", "lower_arm_r": "upper_arm_r", "hand_r": "lower_arm_r",
+          "upper_leg_l": "hips", "lower_leg_l": "upper_leg_l", "foot_l": "lower_leg_l",
+          "upper_leg_r": "hips", "lower_leg_r": "upper_leg_r", "foot_r": "lower_leg_r"}
 OFFSET = {  # joint origin in its parent's frame
-    "pelvis": (0.0, 0.0, 0.0), "spine": (0.0, 0.0, 0.05), "head": (0.0, 0.0, NECK),
-    "shoulder_l": SHOULDER, "elbow_l": (0.0, 0.0, -UPPER_ARM),
-    "shoulder_r": (SHOULDER[0], -SHOULDER[1], SHOULDER[2]), "elbow_r": (0.0, 0.0, -UPPER_ARM),
-    "hip_l": (0.0, 0.095, 0.0), "knee_l": (0.0, 0.0, -THIGH),
-    "hip_r": (0.0, -0.095, 0.0), "knee_r": (0.0, 0.0, -THIGH),
+    "hips": (0.0, 0.0, 0.0), "spine": (0.0, 0.0, 0.05), "chest": (0.0, 0.0, CHEST),
+    "neck": (0.0, 0.0, NECK_BASE - CHEST), "head": (0.0, 0.0, NECK - NECK_BASE),
+    "upper_arm_l": (SHOULDER[0], SHOULDER[1], SHOULDER[2] - CHEST), "lower_arm_l": (0.0, 0.0, -UPPER_ARM),
+    "hand_l": (0.0, 0.0, -FOREARM),
+    "upper_arm_r": (SHOULDER[0], -SHOULDER[1], SHOULDER[2] - CHEST), "lower_arm_r": (0.0, 0.0, -UPPER_ARM),
+    "hand_r": (0.0, 0.0, -FOREARM),
+    "upper_leg_l": (0.0, 0.095, 0.0), "lower_leg_l": (0.0, 0.0, -THIGH), "foot_l": (0.0, 0.0, -SHIN),
+    "upper_leg_r": (0.0, -0.095, 0.0), "lower_leg_r": (0.0, 0.0, -THIGH), "foot_r": (0.0, 0.0, -SHIN),
 }
+# glTF node names: Unity's HumanBodyBones (its Humanoid importer maps these by name)
+HUMANOID = {"hips": "Hips", "spine": "Spine", "chest": "Chest", "neck": "Neck", "head": "Head",
+            "upper_arm_l": "LeftUpperArm", "lower_arm_l": "LeftLowerArm", "hand_l": "LeftHand",
+            "upper_arm_r": "RightUpperArm", "lower_arm_r": "RightLowerArm", "hand_r": "RightHand",
+            "upper_leg_l": "LeftUpperLeg", "lower_leg_l": "LeftLowerLeg", "foot_l": "LeftFoot",
+            "upper_leg_r": "RightUpperLeg", "lower_leg_r": "RightLowerLeg", "foot_r": "RightFoot"}
 
 SKIN = (224, 180, 148)
 TROUSERS = (52, 58, 78)
@@ -135,11 +153,12 @@ def slerp(q0, q1, u: float):
 # --- poses --------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Arms:
-    """Shoulder flexion, shoulder abduction and elbow flexion (radians), left then right."""
+    """Shoulder flexion, shoulder abduction, elbow and wrist flexion (radians), left then right."""
 
     shoulder: tuple[float, float] = (0.05, 0.05)
     abduct: tuple[float, float] = (0.08, 0.08)
     elbow: tuple[float, float] = (0.15, 0.15)
+    wrist: tuple[float, float] = (0.0, 0.0)
 
 
 ARM_POSES: dict[str, Arms] = {
@@ -173,19 +192,31 @@ class Pose:
     hips: tuple[float, float] = (0.0, 0.0)
     knees: tuple[float, float] = (0.0, 0.0)
     arms: Arms = field(default_factory=Arms)
+    chest: float = 0.0  # chest flexion over the spine (breathing, hunching over a desk)
+    spread: tuple[float, float] = (0.0, 0.0)  # hip abduction (knees apart)
+    ankles: tuple[float, float] | None = None  # None: the feet level with the hips
+
+    def ankle_angles(self) -> tuple[float, float]:
+        if self.ankles is not None:
+            return self.ankles
+        return (self.hips[0] - self.knees[0], self.hips[1] - self.knees[1])
 
     def local_rotations(self) -> dict[str, np.ndarray]:
         """Each joint's rotation relative to its parent."""
         a = self.arms
+        ank = self.ankle_angles()
         return {
-            "pelvis": quat_matrix(self.tilt),
-            "spine": rot_y(self.lean),
-            "head": rot_z(self.head_yaw) @ rot_y(self.head_pitch),
-            "shoulder_l": rot_x(a.abduct[0]) @ rot_y(-a.shoulder[0]),
-            "shoulder_r": rot_x(-a.abduct[1]) @ rot_y(-a.shoulder[1]),
-            "elbow_l": rot_y(-a.elbow[0]), "elbow_r": rot_y(-a.elbow[1]),
-            "hip_l": rot_y(-self.hips[0]), "hip_r": rot_y(-self.hips[1]),
-            "knee_l": rot_y(self.knees[0]), "knee_r": rot_y(self.knees[1]),
+            "hips": quat_matrix(self.tilt),
+            "spine": rot_y(self.lean), "chest": rot_y(self.chest), "neck": rot_z(self.head_yaw / 3),
+            "head": rot_z(self.head_yaw * 2 / 3) @ rot_y(self.head_pitch),
+            "upper_arm_l": rot_x(a.abduct[0]) @ rot_y(-a.shoulder[0]),
+            "upper_arm_r": rot_x(-a.abduct[1]) @ rot_y(-a.shoulder[1]),
+            "lower_arm_l": rot_y(-a.elbow[0]), "lower_arm_r": rot_y(-a.elbow[1]),
+            "hand_l": rot_y(-a.wrist[0]), "hand_r": rot_y(-a.wrist[1]),
+            "upper_leg_l": rot_x(self.spread[0]) @ rot_y(-self.hips[0]),
+            "upper_leg_r": rot_x(-self.spread[1]) @ rot_y(-self.hips[1]),
+            "lower_leg_l": rot_y(self.knees[0]), "lower_leg_r": rot_y(self.knees[1]),
+            "foot_l": rot_y(ank[0]), "foot_r": rot_y(ank[1]),
         }
 
     def world_transforms(self) -> dict[str, np.ndarray]:
@@ -198,7 +229,7 @@ class Pose:
         for j in JOINTS:
             local = np.eye(4)
             local[:3, :3] = rots[j]
-            local[:3, 3] = self.pelvis if j == "pelvis" else OFFSET[j]
+            local[:3, 3] = self.pelvis if j == "hips" else OFFSET[j]
             parent = root if PARENT[j] is None else out[PARENT[j]]
             out[j] = parent @ local
         return out
@@ -237,16 +268,21 @@ def local_quats(poses: list[Pose]) -> dict[str, np.ndarray]:
     g = lambda f: np.array([f(p) for p in poses], float)  # noqa: E731
     yaw, lean, hy, hp = g(lambda p: p.yaw), g(lambda p: p.lean), g(lambda p: p.head_yaw), g(lambda p: p.head_pitch)
     sh, ab, el = g(lambda p: p.arms.shoulder), g(lambda p: p.arms.abduct), g(lambda p: p.arms.elbow)
-    hips, knees = g(lambda p: p.hips), g(lambda p: p.knees)
+    wr, chest, spread = g(lambda p: p.arms.wrist), g(lambda p: p.chest), g(lambda p: p.spread)
+    hips, knees, ank = g(lambda p: p.hips), g(lambda p: p.knees), g(lambda p: p.ankle_angles())
     tilt = g(lambda p: p.tilt)
     return {
-        "root": _q_axis(2, yaw), "pelvis": tilt / np.linalg.norm(tilt, axis=1, keepdims=True),
-        "spine": _q_axis(1, lean), "head": quat_mul(_q_axis(2, hy), _q_axis(1, hp)),
-        "shoulder_l": quat_mul(_q_axis(0, ab[:, 0]), _q_axis(1, -sh[:, 0])),
-        "shoulder_r": quat_mul(_q_axis(0, -ab[:, 1]), _q_axis(1, -sh[:, 1])),
-        "elbow_l": _q_axis(1, -el[:, 0]), "elbow_r": _q_axis(1, -el[:, 1]),
-        "hip_l": _q_axis(1, -hips[:, 0]), "hip_r": _q_axis(1, -hips[:, 1]),
-        "knee_l": _q_axis(1, knees[:, 0]), "knee_r": _q_axis(1, knees[:, 1]),
+        "root": _q_axis(2, yaw), "hips": tilt / np.linalg.norm(tilt, axis=1, keepdims=True),
+        "spine": _q_axis(1, lean), "chest": _q_axis(1, chest), "neck": _q_axis(2, hy / 3),
+        "head": quat_mul(_q_axis(2, hy * 2 / 3), _q_axis(1, hp)),
+        "upper_arm_l": quat_mul(_q_axis(0, ab[:, 0]), _q_axis(1, -sh[:, 0])),
+        "upper_arm_r": quat_mul(_q_axis(0, -ab[:, 1]), _q_axis(1, -sh[:, 1])),
+        "lower_arm_l": _q_axis(1, -el[:, 0]), "lower_arm_r": _q_axis(1, -el[:, 1]),
+        "hand_l": _q_axis(1, -wr[:, 0]), "hand_r": _q_axis(1, -wr[:, 1]),
+        "upper_leg_l": quat_mul(_q_axis(0, spread[:, 0]), _q_axis(1, -hips[:, 0])),
+        "upper_leg_r": quat_mul(_q_axis(0, -spread[:, 1]), _q_axis(1, -hips[:, 1])),
+        "lower_leg_l": _q_axis(1, knees[:, 0]), "lower_leg_r": _q_axis(1, knees[:, 1]),
+        "foot_l": _q_axis(1, ank[:, 0]), "foot_r": _q_axis(1, ank[:, 1]),
     }
 
 
@@ -260,7 +296,7 @@ def world_transforms_many(poses: list[Pose]) -> dict[str, np.ndarray]:
     out_t = {"root": anchor}
     for j in JOINTS:
         parent = PARENT[j] or "root"
-        off = pelvis if j == "pelvis" else np.broadcast_to(np.asarray(OFFSET[j], float), anchor.shape)
+        off = pelvis if j == "hips" else np.broadcast_to(np.asarray(OFFSET[j], float), anchor.shape)
         out_r[j] = out_r[parent] @ rot[j]
         out_t[j] = out_t[parent] + np.einsum("nab,nb->na", out_r[parent], off)
     return {j: np.concatenate([out_r[j], out_t[j][:, :, None]], axis=2) for j in JOINTS}
@@ -332,7 +368,9 @@ def blend(p: Pose, q: Pose, u: float) -> Pose:
         head_pitch=p.head_pitch + (q.head_pitch - p.head_pitch) * u,
         hips=_lerp(p.hips, q.hips, u), knees=_lerp(p.knees, q.knees, u),
         arms=Arms(_lerp(p.arms.shoulder, q.arms.shoulder, u), _lerp(p.arms.abduct, q.arms.abduct, u),
-                  _lerp(p.arms.elbow, q.arms.elbow, u)))
+                  _lerp(p.arms.elbow, q.arms.elbow, u), _lerp(p.arms.wrist, q.arms.wrist, u)),
+        chest=p.chest + (q.chest - p.chest) * u, spread=_lerp(p.spread, q.spread, u),
+        ankles=None if p.ankles is None and q.ankles is None else _lerp(p.ankle_angles(), q.ankle_angles(), u))
 
 
 def with_anchor(p: Pose, anchor, yaw: float | None = None) -> Pose:
@@ -379,16 +417,16 @@ def _join(parts) -> trimesh.Trimesh:
 def part_meshes(shirt, hair) -> dict[str, trimesh.Trimesh]:
     """The mesh of each joint's part, in that joint's frame, coloured for one character."""
     arm = lambda: [_cyl(0.05, 0.042, 0.02, -UPPER_ARM, shirt)]  # noqa: E731
-    fore = lambda: [_cyl(0.04, 0.033, 0.0, -0.24, SKIN), _ellipsoid((0.0, 0.0, -0.29), (0.03, 0.045, 0.055), SKIN)]  # noqa: E731
+    fore = lambda: [_cyl(0.04, 0.033, 0.0, -FOREARM, SKIN)]  # noqa: E731
+    hand = lambda: [_ellipsoid((0.0, 0.0, -0.05), (0.03, 0.045, 0.055), SKIN)]  # noqa: E731
     thigh = lambda: [_cyl(0.078, 0.06, 0.04, -THIGH, TROUSERS)]  # noqa: E731
-    shin = lambda: [_cyl(0.057, 0.045, 0.0, -SHIN, TROUSERS), _box(-0.06, 0.17, -0.05, 0.05, -SHIN - SOLE, -SHIN + 0.02, SHOES)]  # noqa: E731
+    shin = lambda: [_cyl(0.057, 0.045, 0.0, -SHIN, TROUSERS)]  # noqa: E731
+    foot = lambda: [_box(-0.06, 0.17, -0.05, 0.05, -SOLE, 0.02, SHOES)]  # noqa: E731
     return {
-        "pelvis": _join([_box(-0.1, 0.1, -0.165, 0.165, -0.08, 0.1, TROUSERS)]),
-        "spine": _join([
-            _cyl(0.105, 0.12, 0.0, 0.28, shirt, sx=1.0, sy=1.55, sections=12),  # waist to chest
-            _cyl(0.12, 0.1, 0.28, 0.47, shirt, sx=1.0, sy=1.8, sections=12),  # chest to shoulders
-            _cyl(0.048, 0.045, 0.44, NECK + 0.03, SKIN, sections=8),
-        ]),
+        "hips": _join([_box(-0.1, 0.1, -0.165, 0.165, -0.08, 0.1, TROUSERS)]),
+        "spine": _join([_cyl(0.105, 0.118, 0.0, CHEST + 0.01, shirt, sx=1.0, sy=1.55, sections=12)]),  # waist to chest
+        "chest": _join([_cyl(0.118, 0.1, 0.0, 0.47 - CHEST, shirt, sx=1.0, sy=1.8, sections=12)]),  # chest to shoulders
+        "neck": _join([_cyl(0.048, 0.045, -0.01, NECK + 0.03 - NECK_BASE, SKIN, sections=8)]),
         "head": _join([
             _ellipsoid((0.012, 0.0, 0.13), (0.1, 0.085, 0.115), SKIN),
             _ellipsoid((-0.018, 0.0, 0.155), (0.1, 0.092, 0.108), hair),  # hair: the back and top
@@ -396,10 +434,12 @@ def part_meshes(shirt, hair) -> dict[str, trimesh.Trimesh]:
             _box(0.085, 0.11, 0.028, 0.05, 0.14, 0.158, EYES),
             _box(0.085, 0.11, -0.05, -0.028, 0.14, 0.158, EYES),
         ]),
-        "shoulder_l": _join(arm()), "shoulder_r": _join(arm()),
-        "elbow_l": _join(fore()), "elbow_r": _join(fore()),
-        "hip_l": _join(thigh()), "hip_r": _join(thigh()),
-        "knee_l": _join(shin()), "knee_r": _join(shin()),
+        "upper_arm_l": _join(arm()), "upper_arm_r": _join(arm()),
+        "lower_arm_l": _join(fore()), "lower_arm_r": _join(fore()),
+        "hand_l": _join(hand()), "hand_r": _join(hand()),
+        "upper_leg_l": _join(thigh()), "upper_leg_r": _join(thigh()),
+        "lower_leg_l": _join(shin()), "lower_leg_r": _join(shin()),
+        "foot_l": _join(foot()), "foot_r": _join(foot()),
     }
 
 
@@ -420,7 +460,7 @@ def posed_triangles(bodies: list[tuple[Mannequin, Pose]]) -> tuple[np.ndarray, n
     """All posed bodies' triangles (F, 3, 3) in world coordinates and their colours (F, 3).
 
     Every mannequin has the same geometry, so each joint's part is posed for all characters in
-    one product: eleven array operations per frame, however many characters there are.
+    one product: one array operation per joint and frame, however many characters there are.
     """
     if not bodies:
         return np.zeros((0, 3, 3)), np.zeros((0, 3))

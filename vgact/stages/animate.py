@@ -70,6 +70,7 @@ class AnimateConfig:
     video_max_frames: int = 300  # a longer timeline plays faster
     glb: bool = True  # write animation.glb
     glb_fps: float = 10.0  # animation keys per second during moves
+    glb_rig: str = "skinned"  # "skinned": one skinned humanoid mesh per character; "parts": a rigid mesh per joint
 
     def check(self):
         positive = ("speed", "keyframe_hold", "stand_up_time", "sit_down_time", "lie_down_time", "get_up_time",
@@ -95,6 +96,8 @@ class AnimateConfig:
             raise BadInput("[animate] yfov must be between 0.1 and 3.0 radians")
         if not -1.55 <= self.camera_pitch <= 0.0:
             raise BadInput("[animate] camera_pitch must be between -1.55 (straight down) and 0 radians")
+        if self.glb_rig not in ("skinned", "parts"):
+            raise BadInput(f"[animate] glb_rig must be 'skinned' or 'parts', got {self.glb_rig!r}")
         if self.video_max_frames < 2:
             raise BadInput("[animate] video_max_frames must be at least 2")
 
@@ -359,7 +362,7 @@ def run(work_dir: Path, cfg: AnimateConfig, force: bool = False, timings: dict |
         if cfg.glb:
             from ..animation.gltf import write_glb
 
-            glb = write_glb(scene, timelines, mannequins, duration, cfg.glb_fps)
+            glb = write_glb(scene, timelines, mannequins, duration, cfg.glb_fps, cfg.glb_rig)
         t4 = time.perf_counter()
         doc = animation_json(timelines, keyframes, duration, cfg, table, mannequins, video)
         doc["frames"] = shots
