@@ -5,9 +5,9 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.vgact-setup
 export PYOPENGL_PLATFORM ?= osmesa
 
-.PHONY: setup test test-quick demo bench fixtures viewer-assets clean
+.PHONY: setup test test-quick demo bench fixtures viewer-assets gltf-validator clean
 
-setup: $(STAMP)
+setup: $(STAMP) gltf-validator
 	@dpkg -s libosmesa6 >/dev/null 2>&1 || $(MAKE) --no-print-directory apt
 
 .PHONY: apt
@@ -55,6 +55,11 @@ fixtures: setup
 # vgact/static/viewer/assets-src/); the result is committed, so users need no npm.
 viewer-assets:
 	vgact/static/viewer/assets-src/build.sh
+
+# The Khronos glTF validator (npm gltf-validator, pinned in tools/gltf-validator/) for the tests
+# that check animation.glb; installed into build/gltf-validator/, skipped with a message without npm.
+gltf-validator:
+	@tools/gltf-validator/install.sh
 
 clean:
 	rm -rf out .pytest_cache

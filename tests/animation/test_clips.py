@@ -24,7 +24,7 @@ def table():
     ("watching tv", "sitting", "sit_watch"),
     ("use the computer", "sitting", "sit_type"),
     ("get water", "standing", "stand_wash"),  # an alias of the interaction table's [verbs.wash]
-    ("drink coffee", "sitting", "sit_eat"),
+    ("drink coffee", "sitting", "sit_drink"),
     ("read the newspaper", "sitting", "sit_read"),
     ("phone", "lying", "lie_phone"),
 ])
@@ -81,3 +81,27 @@ def test_renamed_clips_are_used(tmp_path):
     p = tmp_path / "clips.toml"
     p.write_text(_base().replace('"sit_talk"', '"Sitting Talking"').replace("[clips.sit_talk]", '[clips."Sitting Talking"]'))
     assert clips.load(p).clip_for("talk", "sitting") == ("Sitting Talking", "table")
+
+
+def test_poses_per_verb_are_varied():
+    """No seated or lying pose is shared by more than a third of the verbs that use that posture."""
+    from collections import Counter
+
+    table = clips.load()
+    for posture in ("sitting", "lying", "standing"):
+        verbs = {e: table.pose(m[posture]).key() for e, m in table.verbs.items() if posture in m}
+        top = Counter(verbs.values()).most_common(1)[0][1]
+        assert top <= len(verbs) / 3, (posture, top, len(verbs))
+    for verb in ("eat", "drink", "use_computer", "phone", "read", "write", "cook", "wash", "talk", "listen",
+                 "serve", "present", "sleep", "use_toilet", "wait", "cut_hair"):
+        assert verb in table.verbs, verb
+    assert table.pose("lie_sleep").side != "back" and table.pose("lie_idle").side == "back"
+    assert table.pose("sit_type").reach and not table.pose("sit_toilet").reach
+
+
+def test_bad_pose_values_are_one_line():
+    text = clips.TABLE.read_text()
+    for bad, expect in (('side = "right"', 'side = "up"'), ("lean = 25", "lean = [25]")):
+        broken = text.replace(bad, expect, 1)
+        with pytest.raises(BadInput, match=r"\[clips\.\w+\]\.(side|lean)"):
+            clips.parse(tomllib.loads(broken))

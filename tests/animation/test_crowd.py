@@ -20,7 +20,7 @@ from test_paths import two_rooms
 
 def _key(k, xy, yaw=0.0):
     return KeyState(k, "standing", np.array([xy[0], xy[1], 0.0]), yaw, 0.0, "object_0-table", "wait", None,
-                    "stand_idle", "table", "rest")
+                    "stand_idle", "table")
 
 
 def _timelines(tmp_path, door, moves, separation=0.5):

@@ -13,6 +13,7 @@ from pathlib import Path
 from ..errors import BadInput
 from ..io import load_toml
 from ..verbs import match_leading, normalise
+from . import poses as posemod
 from .mannequin import ARM_POSES
 
 TABLE = Path(__file__).resolve().parents[1] / "knowledge" / "clips.toml"
@@ -29,6 +30,7 @@ class Clip:
     loop: bool
     arms: str
     search: str = ""
+    pose: posemod.PoseSpec = posemod.PoseSpec()
 
 
 @dataclass
@@ -69,6 +71,10 @@ class ClipTable:
     def arms(self, clip: str) -> str:
         return self.clips[clip].arms
 
+    def pose(self, clip: str) -> posemod.PoseSpec:
+        """The pose the mannequins hold while ``clip`` plays."""
+        return self.clips[clip].pose
+
 
 def _interaction_entry(verb: str) -> str | None:
     """The interaction table's entry for ``verb`` (its many aliases also name clips)."""
@@ -90,15 +96,21 @@ def parse(data: dict, path: Path = TABLE) -> ClipTable:
         w = f"{where}: [clips.{name}]"
         if not isinstance(c, dict):
             raise BadInput(f"{w}: must be a table with description, loop, arms")
-        extra = sorted(set(c) - {"description", "loop", "arms", "search"})
+        known_keys = {"description", "loop", "search"} | posemod.KEYS
+        extra = sorted(set(c) - known_keys)
         if extra:
-            raise BadInput(f"{w}: unknown key {extra[0]!r} — known: arms, description, loop, search")
+            raise BadInput(f"{w}: unknown key {extra[0]!r} — known: {', '.join(sorted(known_keys))}")
         if not isinstance(c.get("loop", True), bool):
             raise BadInput(f"{w}.loop: must be true or false")
         arms = c.get("arms", "rest")
         if arms not in ARM_POSES:
             raise BadInput(f"{w}.arms: {arms!r} is not an arm pose — use one of {', '.join(ARM_POSES)}")
-        clips[name] = Clip(name, str(c.get("description", "")), bool(c.get("loop", True)), arms, str(c.get("search", "")))
+        try:
+            spec = posemod.parse(c, w)
+        except ValueError as e:
+            raise BadInput(str(e)) from None
+        clips[name] = Clip(name, str(c.get("description", "")), bool(c.get("loop", True)), arms,
+                           str(c.get("search", "")), spec)
 
     def known(clip, w: str) -> str:
         if not isinstance(clip, str) or not clip.strip():

@@ -157,11 +157,13 @@ def _plain(mesh: trimesh.Trimesh) -> bool:
 
 
 def sample_times(tl: Timeline, fps: float) -> np.ndarray:
-    """Key times of a timeline: its events, plus ``fps`` per second during its moves."""
+    """Key times of a timeline: its events, plus ``fps`` per second during its moves and half
+    that during its holds (idle motion)."""
     times = list(tl.event_times())
     for s in tl.segments:
-        if s.kind == "move" and s.duration > 0:
-            n = int(np.ceil(s.duration * fps))
+        rate = fps if s.kind == "move" else fps / 2  # a hold's idle motion is slow
+        if s.duration > 0:
+            n = int(np.ceil(s.duration * rate))
             times += list(np.linspace(s.start, s.end, n + 1)[1:-1])
     t = np.unique(np.round(np.asarray(times, float), 3))  # 1 ms apart at least: distinct in float32
     return t

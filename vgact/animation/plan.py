@@ -111,7 +111,7 @@ class Planner:
         pa, pb = a.mannequin(), b.mannequin()
         dist = float(np.linalg.norm(b.position[:2] - a.position[:2]))
         if a.pose == b.pose and dist < t.min_move and abs(b.position[2] - a.position[2]) < t.min_move:
-            if _angle(a.body_yaw, b.body_yaw) > 0.03 or _angle(a.head_yaw, b.head_yaw) > 0.03 or a.arms != b.arms:
+            if _angle(a.body_yaw, b.body_yaw) > 0.03 or _angle(a.head_yaw, b.head_yaw) > 0.03 or a.spec != b.spec:
                 name = "turn" if a.pose == "standing" else "settle"
                 return [Move(name, t.turn, pa, pb, endpoint(a.pose, a.position, a.body_yaw),
                              endpoint(b.pose, b.position, b.body_yaw))]

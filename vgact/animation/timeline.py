@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import mannequin as mq
+from . import poses
 
 
 def wrap(a: float) -> float:
@@ -48,10 +49,12 @@ class KeyState:
     target: str | None
     clip: str
     clip_source: str
-    arms: str
+    spec: poses.PoseSpec = poses.PoseSpec()
+    hands: np.ndarray | None = None  # where the hands rest on the prop (world), for a reaching clip
+    phase: float = 0.0  # of the idle motion, so that characters do not breathe in step
 
     def mannequin(self) -> mq.Pose:
-        return mq.for_pose(self.pose, self.position, self.body_yaw, self.head_yaw, mq.ARM_POSES[self.arms])
+        return poses.build(self.spec, self.pose, self.position, self.body_yaw, self.head_yaw, self.hands)
 
 
 @dataclass
@@ -111,8 +114,13 @@ class Segment:
         return min(max(u, 0.0), 1.0) * self.length
 
     def pose_at(self, t: float) -> mq.Pose:
-        if self.kind == "hold" or self.end <= self.start:
-            return self.begin if t < self.end or self.kind == "hold" else self.finish
+        if self.kind == "hold":
+            s = self.state
+            if s is None or self.duration <= 2 * poses.FADE:
+                return self.begin
+            return poses.idle(self.begin, s.spec, min(max(t - self.start, 0.0), self.duration), self.duration, s.phase)
+        if self.end <= self.start:
+            return self.begin if t < self.end else self.finish
         u = min(max((t - self.start) / self.duration, 0.0), 1.0)
         if self.move != "walk":
             return mq.blend(self.begin, self.finish, smoothstep(u))
@@ -123,14 +131,17 @@ class Segment:
         # turn from the facing before the walk into its heading over the first ``turn`` metres,
         # and into the facing after it over the last (against fixed headings, so that the
         # shorter way round cannot flip mid-turn)
-        turn = min(0.5, length / 3) if length > 0 else 0.0
+        turn = min(0.9, length / 3) if length > 0 else 0.0
         if turn > 0 and s < turn:
             yaw = mq._lerp_angle(self.begin.yaw, self.heading_at(turn), s / turn)
         elif turn > 0 and s > length - turn:
             yaw = mq._lerp_angle(self.heading_at(length - turn), self.finish.yaw, (s - (length - turn)) / turn)
         else:
             yaw = self.heading_at(s)
-        ramp = max(min(1.0, s / 0.4, (length - s) / 0.4), 0.0) if length > 0 else 0.0
+        # into the gait and out of it over up to 0.9 m: a character leaning over a sink or a desk
+        # straightens up as it sets off, not at once
+        r = min(0.9, length / 2)
+        ramp = max(min(1.0, s / r, (length - s) / r), 0.0) if length > 0 else 0.0
         gait = mq.walking((0, 0, 0), 0.0, s)
         body = gait if ramp >= 1.0 else mq.blend(mq.blend(self.begin, self.finish, u), gait, ramp)
         return mq.with_anchor(body, (x, y, z), yaw)

@@ -121,6 +121,9 @@ def key_states(work: Workdir, scene: Scene, activity: dict, placement: dict, tab
     Checks that placement.json and activity.json agree: the same keyframes, every character in
     every keyframe once, the same poses and references, and objects that exist.
     """
+    import zlib
+
+    from ..animation.poses import prop_point
     from ..animation.timeline import KeyState
 
     pj, aj = work.placement_json, work.activity_json
@@ -167,8 +170,11 @@ def key_states(work: Workdir, scene: Scene, activity: dict, placement: dict, tab
             clip, source = table.clip_for(verb, e["pose"])
             yaw = float(e["body_yaw"])
             head = 0.0 if e["pose"] == "lying" else float(e["head_yaw"])
-            per[c].append(KeyState(k, e["pose"], pos, yaw, head, e["reference"], verb,
-                                   s["interaction"]["target"], clip, source, table.arms(clip)))
+            spec, target = table.pose(clip), s["interaction"]["target"]
+            hands = prop_point(scene, e["pose"], pos, yaw, target, e["reference"]) if spec.reach else None
+            phase = zlib.crc32(c.encode("utf-8")) % 628 / 100  # idle motion out of step between characters
+            per[c].append(KeyState(k, e["pose"], pos, yaw, head, e["reference"], verb, target, clip, source,
+                                   spec, hands, phase))
         missing = [c for c in ids if c not in got]
         if missing:
             raise BadInput(f"{where}: {missing[0]} is not placed (every keyframe places every character) — "

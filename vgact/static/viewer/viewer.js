@@ -758,6 +758,8 @@
         characters.push(c);
       });
       root.traverse((n) => {
+        // a skinned body's bounds are its bind pose at the origin: never cull it by them
+        if (n.isSkinnedMesh) n.frustumCulled = false;
         if (/ceiling/i.test(n.name)) n.visible = false;
         else if (/^wall/i.test(n.name) || (n.userData && n.userData.kind === 'wall')) wallNodes.push(n);
       });
