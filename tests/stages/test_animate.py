@@ -12,7 +12,9 @@ import numpy as np
 import pytest
 
 from vgact import io
+from vgact.animation import clips as clipmod
 from vgact.animation import mannequin as mq
+from vgact.animation import poses
 from vgact.animation.frames import ActivityRenderer
 from vgact.animation.gltf import accessor_array, read_glb
 from vgact.animation.paths import WalkGrid
@@ -26,7 +28,7 @@ frame_width = 320
 frame_height = 240
 video_width = 160
 video_height = 120
-video_max_frames = 40
+video_fps = 2.0
 labels = false
 """
 
@@ -107,7 +109,7 @@ def test_walking_paths_avoid_furniture_and_walls(animated):
         for a, b in zip(pts, pts[1:]):
             assert grid.clear_line(a, b, grid.floor)
         assert w["length"] == pytest.approx(float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()), abs=1e-3)
-        assert w["speed"] == pytest.approx(doc["walking_speed"], rel=0.01)
+        assert w["speed"] == pytest.approx(doc["walking_speed"], rel=0.09)  # each walks a little faster or slower
         assert pts[0] == pytest.approx(w["from"]["position"][:2]) and pts[-1] == pytest.approx(w["to"]["position"][:2])
 
 
@@ -148,11 +150,28 @@ def test_preview_video_plays(animated):
         if not ok:
             break
         frames.append(f)
-    assert len(frames) == doc["video"]["frames"] == 40
+    # real time: the video lasts as long as the activity
+    assert len(frames) == doc["video"]["frames"] == math.floor(doc["duration"] * 2.0 + 1e-9) + 1
+    assert cap.get(cv2.CAP_PROP_FPS) == pytest.approx(2.0)
+    assert doc["video"]["speedup"] == 1.0 and doc["video"]["covers"] > doc["duration"] - 0.5
     assert frames[0].shape == (120, 160, 3)
-    assert doc["video"]["speedup"] > 1  # 21 s of activity in 40 frames at 10 fps
     moving = [np.abs(a.astype(int) - b.astype(int)).mean() for a, b in zip(frames, frames[1:])]
     assert max(moving) > 0.5
+
+
+def test_a_capped_video_says_where_it_stops(animated, tmp_path):
+    from typer.testing import CliRunner
+
+    from vgact.cli import app
+
+    work, cfg = _fresh(animated, "capped")
+    capped = tmp_path / "capped.toml"
+    capped.write_text(cfg.read_text() + "video_max_frames = 5\nglb = false\n")
+    r = CliRunner().invoke(app, ["animate", str(work), "--config", str(capped), "--force"])
+    assert r.exit_code == 0, r.output
+    doc = io.read_json(work / "animation.json", "animation")
+    assert doc["video"]["frames"] == 5 and doc["video"]["covers"] == 2.0
+    assert "preview.mp4 stops at 2.0 s" in (r.stderr if hasattr(r, "stderr") else r.output)
 
 
 def _sample(doc, binary, sampler, t):
@@ -187,11 +206,11 @@ def _check_glb(work):
     assert all(s["interpolation"] == "LINEAR" for s in a["samplers"])
     for ch in anim["characters"]:
         root = names.index(ch["character"])
-        head = names.index(f"{ch['character']}/head")
+        head = names.index(f"{ch['character']}:Head")
         extras = doc["nodes"][root]["extras"]
         assert [c["clip"] for c in extras["clips"]] == [e["clip"] for e in ch["timeline"]]
         assert a["extras"]["clips"][ch["character"]] == [e["clip"] for e in ch["timeline"]]
-        assert set(doc["nodes"][root]["children"]) == {names.index(f"{ch['character']}/pelvis")}
+        assert set(doc["nodes"][root]["children"]) == {names.index(f"{ch['character']}:Hips")}
         trans, rot = by_target[(root, "translation")], by_target[(root, "rotation")]
         head_rot = by_target[(head, "rotation")]
         for s in (trans, rot, head_rot):
@@ -204,8 +223,9 @@ def _check_glb(work):
                     q = _sample(doc, binary, rot, t)
                     assert q == pytest.approx(mq.quat_xyzw(mq.rot_z(e["body_yaw"])), abs=2e-3) or \
                         q == pytest.approx(-mq.quat_xyzw(mq.rot_z(e["body_yaw"])), abs=2e-3)
+                for t in (e["start"], e["end"]):  # in between, the head's idle motion plays
                     hq = _sample(doc, binary, head_rot, t)
-                    rest = mq.for_pose(e["pose"], e["position"], e["body_yaw"], e["head_yaw"])
+                    rest = poses.build(clipmod.load().pose(e["clip"]), e["pose"], e["position"], e["body_yaw"], e["head_yaw"])
                     want = mq.quat_xyzw(rest.local_rotations()["head"])
                     assert min(np.abs(hq - want).max(), np.abs(hq + want).max()) < 2e-3
             elif e["move"] == "walk":
@@ -224,8 +244,8 @@ def test_glb_opens_in_trimesh(animated):
     s = trimesh.load(work / "animation.glb")
     assert isinstance(s, trimesh.Scene)
     nodes = set(s.graph.nodes)
-    assert {"character_0", "character_1", "character_0/head", "object_0-sofa"} <= nodes
-    assert len(s.geometry) > 10
+    assert {"character_0", "character_1", "character_0:Head", "character_0:body", "object_0-sofa"} <= nodes
+    assert len(s.geometry) > 5
     # y-up: the scene's height (2.7 m walls) is along y
     assert s.bounds[1][1] == pytest.approx(2.7, abs=0.05)
 

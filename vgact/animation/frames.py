@@ -165,17 +165,21 @@ class _Geometry:
             g.colours = np.concatenate([p.colours for p in parts])
         return g
 
-    def shaded(self, key: np.ndarray):
-        """A pyrender mesh of the triangles, Lambert lighting from ``key`` baked into vertex colours."""
-        if not len(self.tris):
-            return None
+    def arrays(self, key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Vertex positions (3F, 3) and RGBA (3F, 4), Lambert lighting from ``key`` baked in."""
         n = np.cross(self.tris[:, 1] - self.tris[:, 0], self.tris[:, 2] - self.tris[:, 0])
         n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
         light = AMBIENT + SKY * n[:, 2] + KEY * np.clip(n @ -key, 0, None) + FILL * np.clip(n @ -FILL_DIR, 0, None)
         rgb = np.clip(self.colours * light[:, None], 0, 1)
         rgba = np.c_[np.repeat(rgb, 3, axis=0), np.ones(3 * len(rgb))].astype(np.float32)
-        prim = pyrender.Primitive(positions=self.tris.reshape(-1, 3).astype(np.float32), color_0=rgba,
-                                  mode=pyrender.constants.GLTF.TRIANGLES)
+        return self.tris.reshape(-1, 3).astype(np.float32), rgba
+
+    def shaded(self, key: np.ndarray):
+        """A pyrender mesh of the triangles, Lambert lighting from ``key`` baked into vertex colours."""
+        if not len(self.tris):
+            return None
+        pos, rgba = self.arrays(key)
+        prim = pyrender.Primitive(positions=pos, color_0=rgba, mode=pyrender.constants.GLTF.TRIANGLES)
         return pyrender.Mesh([prim])
 
 
@@ -225,6 +229,7 @@ class ActivityRenderer:
         self.camera = self.pr.add(pyrender.PerspectiveCamera(yfov=intr.yfov, znear=0.05, zfar=80.0))
         self._scene_node = None
         self._bodies: dict[str, object] = {}
+        self._body_prim = None
         self._key = None
         self.renderer = None
         self.resize(intr.width, intr.height)
@@ -281,6 +286,28 @@ class ActivityRenderer:
         geo = _Geometry()
         geo.tris, geo.colours = mq.posed_triangles(bodies)
         self._bodies[layer] = self._swap(self._bodies.get(layer), geo.shaded(self._key))
+        self._body_prim = None
+
+    def pose_bodies(self, bodies: list[tuple[mq.Mannequin, mq.Pose]]) -> None:
+        """Pose every mannequin of a video frame in place: the first call builds the body mesh,
+        later ones overwrite its vertex buffer (positions and baked colours) on the GPU, so
+        nothing is rebuilt per frame."""
+        from OpenGL import GL
+
+        geo = _Geometry()
+        geo.tris, geo.colours = mq.posed_triangles(bodies)
+        prim = self._body_prim
+        if prim is None or prim._vaid is None or len(prim.positions) != 3 * len(geo.tris):
+            self.set_bodies([], layer="still")
+            self.set_bodies(bodies)
+            node = self._bodies.get("moving")
+            self._body_prim = node.mesh.primitives[0] if node is not None else None
+            return
+        pos, rgba = geo.arrays(self._key)
+        data = np.ascontiguousarray(np.hstack([pos, rgba]).astype(np.float32))
+        self.renderer._platform.make_current()
+        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, prim._buffers[0])
+        GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, data.nbytes, data)
 
     def render(self) -> np.ndarray:
         colour, _ = self.renderer.render(self.pr, flags=pyrender.RenderFlags.FLAT)
@@ -335,29 +362,51 @@ def frame_points(poses: list[mq.Pose], pad: float = 0.5, rough: bool = False) ->
     return np.array(out).reshape(-1, 3)
 
 
+class Labels:
+    """Tags above the heads, each drawn once (text, colour) and pasted where the head is after."""
+
+    def __init__(self):
+        self._sprites: dict[tuple, np.ndarray] = {}
+
+    def sprite(self, text: str, colour, scale: float) -> np.ndarray:
+        import cv2
+
+        key = (text, tuple(int(c) for c in colour[:3]), scale)
+        if key not in self._sprites:
+            (tw, th), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)
+            img = np.empty((th + base + 3, tw + 7, 3), np.uint8)
+            img[:] = key[1]
+            lum = 0.299 * colour[0] + 0.587 * colour[1] + 0.114 * colour[2]
+            ink = (0, 0, 0) if lum > 150 else (255, 255, 255)
+            cv2.putText(img, text, (3, th + 2), cv2.FONT_HERSHEY_SIMPLEX, scale, ink, 1, cv2.LINE_AA)
+            self._sprites[key] = img
+        return self._sprites[key]
+
+    def draw(self, img: np.ndarray, intr: Intrinsics, cam_pose: np.ndarray, labels, caption: str | None = None) -> np.ndarray:
+        """Small tags above the heads (in the characters' colours) and a caption in the corner."""
+        import cv2
+
+        out = np.ascontiguousarray(img.copy())
+        h, w = out.shape[:2]
+        scale = 0.38 if w < 800 else 0.45
+        for head, text, colour in labels:
+            uv, depth = intr.project(cam_pose, np.asarray(head, float)[None])
+            if depth[0] <= 0:
+                continue
+            sp = self.sprite(text, colour, scale)
+            u, v = int(round(uv[0, 0])), int(round(uv[0, 1])) - 6
+            x0, y0 = u - sp.shape[1] // 2, v - sp.shape[0]
+            if x0 < 0 or y0 < 0 or x0 + sp.shape[1] >= w or v >= h:
+                continue
+            out[y0:v, x0:x0 + sp.shape[1]] = sp
+        if caption:
+            (tw, th), base = cv2.getTextSize(caption, cv2.FONT_HERSHEY_SIMPLEX, 0.5, 1)
+            cv2.rectangle(out, (0, 0), (tw + 12, th + base + 10), (32, 32, 36), -1)
+            cv2.putText(out, caption, (6, th + 5), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (240, 240, 240), 1, cv2.LINE_AA)
+        return out
+
+
 def draw_labels(img: np.ndarray, intr: Intrinsics, cam_pose: np.ndarray, labels: list[tuple[np.ndarray, str, tuple]],
                 caption: str | None = None) -> np.ndarray:
     """Small tags above the heads (in the characters' colours) and a caption in the corner."""
-    import cv2
-
-    out = np.ascontiguousarray(img.copy())
-    h, w = out.shape[:2]
-    scale = 0.38 if w < 800 else 0.45
-    for head, text, colour in labels:
-        uv, depth = intr.project(cam_pose, np.asarray(head, float)[None])
-        if depth[0] <= 0:
-            continue
-        u, v = int(round(uv[0, 0])), int(round(uv[0, 1])) - 6
-        (tw, th), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)
-        x0, y0 = u - tw // 2 - 3, v - th - base - 3
-        if x0 < 0 or y0 < 0 or x0 + tw + 6 >= w or v >= h:
-            continue
-        cv2.rectangle(out, (x0, y0), (x0 + tw + 6, v), tuple(int(c) for c in colour), -1)
-        lum = 0.299 * colour[0] + 0.587 * colour[1] + 0.114 * colour[2]
-        ink = (0, 0, 0) if lum > 150 else (255, 255, 255)
-        cv2.putText(out, text, (x0 + 3, v - base - 1), cv2.FONT_HERSHEY_SIMPLEX, scale, ink, 1, cv2.LINE_AA)
-    if caption:
-        (tw, th), base = cv2.getTextSize(caption, cv2.FONT_HERSHEY_SIMPLEX, 0.5, 1)
-        cv2.rectangle(out, (0, 0), (tw + 12, th + base + 10), (32, 32, 36), -1)
-        cv2.putText(out, caption, (6, th + 5), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (240, 240, 240), 1, cv2.LINE_AA)
-    return out
+    return Labels().draw(img, intr, cam_pose, labels, caption)

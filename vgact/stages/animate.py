@@ -7,7 +7,9 @@ Reads scene.json, activity.json and placement.json. Writes
   moves between them (stand_up, walk with its collision-free waypoints and length, sit_down,
   ...), and the total duration;
 * frames/keyframe_NN.png: each keyframe rendered with the characters as mannequins;
-* preview.mp4: the whole timeline at ``video_fps`` (sped up to at most ``video_max_frames``);
+* preview.mp4: the whole timeline in real time (``video_speed`` 1) at ``video_fps``, the bodies
+  posed in place in one vertex buffer and the labels drawn once per character and clip
+  (``video_max_frames``, when set, cuts it and says so on stderr);
 * animation.glb: the scene and the animated mannequins (glTF 2.0, see vgact.animation.gltf).
 
 The algorithms are in vgact.animation (paths, plan, timeline, mannequin, frames, gltf); this
@@ -67,7 +69,8 @@ class AnimateConfig:
     video_width: int = 640
     video_height: int = 480
     video_fps: float = 10.0
-    video_max_frames: int = 300  # a longer timeline plays faster
+    video_speed: float = 1.0  # playback speed of preview.mp4: 1 = real time, 2 = twice as fast
+    video_max_frames: int = 0  # 0: no cap; else the video stops there (and says so on stderr)
     glb: bool = True  # write animation.glb
     glb_fps: float = 10.0  # animation keys per second during moves
     glb_rig: str = "skinned"  # "skinned": one skinned humanoid mesh per character; "parts": a rigid mesh per joint
@@ -98,8 +101,10 @@ class AnimateConfig:
             raise BadInput("[animate] camera_pitch must be between -1.55 (straight down) and 0 radians")
         if self.glb_rig not in ("skinned", "parts"):
             raise BadInput(f"[animate] glb_rig must be 'skinned' or 'parts', got {self.glb_rig!r}")
-        if self.video_max_frames < 2:
-            raise BadInput("[animate] video_max_frames must be at least 2")
+        if self.video_max_frames < 0 or self.video_max_frames == 1:
+            raise BadInput("[animate] video_max_frames must be 0 (no cap) or at least 2")
+        if not (math.isfinite(self.video_speed) and 0.05 <= self.video_speed <= 100):
+            raise BadInput(f"[animate] video_speed must be between 0.05 and 100, got {self.video_speed}")
 
 
 def _log(msg: str) -> None:
@@ -226,21 +231,24 @@ def render_keyframes(r, timelines, mannequins, keyframes, cfg: AnimateConfig, ou
     return paths, shots
 
 
-def video_times(duration: float, fps: float, max_frames: int) -> np.ndarray:
-    """Frame times: real time at ``fps``, or evenly spread over ``max_frames`` when that is more."""
-    n = int(math.floor(duration * fps)) + 1
-    if n <= max_frames:
-        return np.arange(n) / fps
-    return np.linspace(0.0, duration, max_frames)
+def video_times(duration: float, fps: float, max_frames: int, speed: float = 1.0) -> np.ndarray:
+    """Frame times: ``speed`` times real time at ``fps``, cut after ``max_frames`` (0: no cap)."""
+    n = int(math.floor(duration * fps / speed + 1e-9)) + 1
+    if max_frames and n > max_frames:
+        n = max_frames
+    return np.arange(n) * (speed / fps)
 
 
 def render_video(r, timelines, mannequins, keyframes, duration: float, cfg: AnimateConfig, path: Path,
                  progress=None) -> dict:
     import cv2
 
-    from ..animation.frames import draw_labels, frame_points, frame_shot, sight_targets
+    from ..animation.frames import Labels, frame_points, frame_shot, sight_targets
 
-    times = video_times(duration, cfg.video_fps, cfg.video_max_frames)
+    times = video_times(duration, cfg.video_fps, cfg.video_max_frames, cfg.video_speed)
+    if times[-1] < duration - cfg.video_speed / cfg.video_fps:
+        _log(f"animate: preview.mp4 stops at {times[-1]:.1f} s of {duration:.1f} s ([animate] video_max_frames = "
+             f"{cfg.video_max_frames}; set it to 0 for the whole activity, or raise video_speed)")
     r.resize(cfg.video_width, cfg.video_height)
     # one camera and one set of cut walls for the whole video: every body at every event
     # (each character at its own segment boundaries and waypoints)
@@ -257,30 +265,24 @@ def render_video(r, timelines, mannequins, keyframes, duration: float, cfg: Anim
     if not writer.isOpened():
         raise RenderError(f"{path}: OpenCV cannot write MPEG-4 video here — set [animate] video = false")
     kf_times = [k["time"] for k in keyframes]
+    labels = Labels()
     try:
-        still_key = None
         for t in times:
             segs = [tl.segment_at(float(t)) for tl in timelines]
             poses = [seg.pose_at(float(t)) for seg in segs]
-            # characters in a hold stay put: pose them again only when that set changes
-            still = [i for i, seg in enumerate(segs) if seg.kind == "hold"]
-            key = tuple((i, id(segs[i])) for i in still)
-            if key != still_key:
-                r.set_bodies([(mannequins[i], poses[i]) for i in still], layer="still")
-                still_key = key
-            r.set_bodies([(mannequins[i], poses[i]) for i, seg in enumerate(segs) if seg.kind != "hold"])
+            r.pose_bodies(list(zip(mannequins, poses)))  # in place: one vertex buffer, rewritten
             img = r.render()
             if cfg.labels:
                 k = max(i for i, kt in enumerate(kf_times) if kt <= t + 1e-9)
-                img = draw_labels(img, r.intr, shot.pose, _labels(timelines, mannequins, poses, [sg.clip for sg in segs]),
+                img = labels.draw(img, r.intr, shot.pose, _labels(timelines, mannequins, poses, [sg.clip for sg in segs]),
                                   caption=f"t = {t:5.1f} s   keyframe {keyframes[k]['index']}")
             writer.write(cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
             if progress:
                 progress()
     finally:
         writer.release()
-    speedup = 1.0 if len(times) < 2 else (times[1] - times[0]) * cfg.video_fps
-    return {"frames": int(len(times)), "fps": cfg.video_fps, "speedup": round(float(speedup), 3),
+    return {"frames": int(len(times)), "fps": cfg.video_fps, "speedup": round(float(cfg.video_speed), 3),
+            "seconds": round(float(len(times) / cfg.video_fps), 3), "covers": round(float(times[-1]), 3),
             "size": [cfg.video_width, cfg.video_height], "yfov": cfg.yfov,
             "camera": [[round(float(v), 6) for v in row] for row in shot.pose]}
 
@@ -358,7 +360,7 @@ def run(work_dir: Path, cfg: AnimateConfig, force: bool = False, timings: dict |
             frame_paths, shots = render_keyframes(r, timelines, mannequins, keyframes, cfg, tmp_dir)
             t2 = time.perf_counter()
             if cfg.video:
-                n = len(video_times(duration, cfg.video_fps, cfg.video_max_frames))
+                n = len(video_times(duration, cfg.video_fps, cfg.video_max_frames, cfg.video_speed))
                 with _progress() as prog:
                     task = prog.add_task("animate: preview.mp4", total=n)
                     video = render_video(r, timelines, mannequins, keyframes, duration, cfg, tmp_video,
