@@ -12,6 +12,7 @@ import base64
 import http.client
 import io as _io
 import json
+import math
 import shutil
 import signal
 import subprocess
@@ -367,6 +368,10 @@ def test_served_page_in_chromium(chromium, tiny_run, tmp_path):
             duration = c.execute("return window.vgactViewer.duration()")
             assert duration > 0
 
+            # animation.glb's characters are skinned humanoids: one body each on 17 joints
+            assert c.execute("return window.vgactViewer.skinnedBodies()") == {i: {"bodies": 1, "bones": 17} for i in ids}
+            bodies = {i: c.execute(f"return window.vgactViewer.bodyCentre({json.dumps(i)})") for i in ids}
+
             # dragging the slider moves the characters
             start = c.execute("return window.vgactViewer.characterPositions()")
             assert set(start) == set(ids)
@@ -378,6 +383,12 @@ def test_served_page_in_chromium(chromium, tiny_run, tmp_path):
             assert abs(t - target) < 0.05 * duration, (t, target, duration)
             moved = c.execute("return window.vgactViewer.characterPositions()")
             assert _moved(start, moved), (start, moved)
+            # the skinned bodies go with their roots: the joints' animation plays
+            for i in ids:
+                if math.dist(start[i], moved[i]) > 0.3:
+                    body = c.execute(f"return window.vgactViewer.bodyCentre({json.dumps(i)})")
+                    assert math.dist(bodies[i][:2], body[:2]) > 0.2, (i, bodies[i], body)
+                    assert math.dist(body[:2], moved[i][:2]) < 0.8, (i, body, moved[i])
             k = c.execute("return window.vgactViewer.currentKeyframe()")
             assert k == max(kf["index"] for kf in keyframes if kf["time"] <= t + 1e-6)
             assert c.text(c.find("#ticks button.current")) == str(k)

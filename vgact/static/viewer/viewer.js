@@ -592,8 +592,13 @@
     const r = renderer.domElement.getBoundingClientRect();
     const ndc = new THREE.Vector2(((e.clientX - r.left) / r.width) * 2 - 1, -((e.clientY - r.top) / r.height) * 2 + 1);
     raycaster.setFromCamera(ndc, camera);
-    const hits = raycaster.intersectObjects(characters.filter((c) => c.root.visible).map((c) => c.root), true);
+    const shown = characters.filter((c) => c.root.visible);
+    // a skinned mesh keeps the bounds it was first measured in: measure them in today's pose
+    for (const c of shown) for (const b of c.bodies || []) { b.computeBoundingBox(); b.computeBoundingSphere(); }
+    const hits = raycaster.intersectObjects(shown.flatMap((c) => [c.root, ...(c.bodies || [])]), true);
     if (!hits.length) return;
+    const owner = hits[0].object.userData.vgactCharacter;
+    if (owner) { select(owner); return; }
     for (let n = hits[0].object; n; n = n.parent) {
       const c = characters.find((x) => x.root === n);
       if (c) { select(c.id); return; }
@@ -758,8 +763,15 @@
         characters.push(c);
       });
       root.traverse((n) => {
-        // a skinned body's bounds are its bind pose at the origin: never cull it by them
-        if (n.isSkinnedMesh) n.frustumCulled = false;
+        // a skinned body's bounds are its bind pose at the origin: never cull it by them; it is
+        // a scene root of its own, so find its character through its skeleton's hips
+        if (n.isSkinnedMesh) {
+          n.frustumCulled = false;
+          for (let b = n.skeleton && n.skeleton.bones[0]; b; b = b.parent) {
+            const c = characters.find((x) => x.root === b);
+            if (c) { (c.bodies = c.bodies || []).push(n); n.userData.vgactCharacter = c.id; break; }
+          }
+        }
         if (/ceiling/i.test(n.name)) n.visible = false;
         else if (/^wall/i.test(n.name) || (n.userData && n.userData.kind === 'wall')) wallNodes.push(n);
       });
@@ -893,11 +905,35 @@
       for (const c of characters) out[c.id] = c.root.getWorldPosition(new THREE.Vector3()).toArray().map(round);
       return out;
     },
+    /** {id: {bodies, bones}}: each character's skinned meshes and their joints (animation.glb's rig). */
+    skinnedBodies() {
+      const out = {};
+      for (const c of characters) {
+        const b = c.bodies || [];
+        out[c.id] = { bodies: b.length, bones: b.reduce((n, m) => n + m.skeleton.bones.length, 0) };
+      }
+      return out;
+    },
+    /** The centre [x, y, z] of a character's skinned body as drawn now (vgact's frame), or null. */
+    bodyCentre(id) {
+      const c = byId[id];
+      if (!c || !(c.bodies || []).length) return null;
+      world.updateMatrixWorld(true);
+      const box = new THREE.Box3();
+      for (const b of c.bodies) { b.computeBoundingBox(); box.union(b.boundingBox.clone().applyMatrix4(b.matrixWorld)); }
+      const inv = new THREE.Matrix4().copy(world.matrixWorld).invert();
+      return box.getCenter(new THREE.Vector3()).applyMatrix4(inv).toArray().map(round);
+    },
     /** Client pixel [x, y] of a character's middle (for clicking it in the 3D view). */
     screenPosition(id) {
       const c = byId[id];
       if (!c) return null;
       tmpBox.setFromObject(c.root);
+      for (const b of c.bodies || []) {  // a skinned body: its bounds in the current pose
+        b.updateMatrixWorld(true);
+        b.computeBoundingBox();
+        tmpBox.union(b.boundingBox.clone().applyMatrix4(b.matrixWorld));
+      }
       const v = tmpBox.getCenter(new THREE.Vector3()).project(camera);
       const r = renderer.domElement.getBoundingClientRect();
       return [r.left + ((v.x + 1) / 2) * r.width, r.top + ((1 - v.y) / 2) * r.height];
