@@ -308,9 +308,24 @@ def bench_animate(root: Path, fixtures: list[str], tmp: Path, pairs: int = 40) -
                         "walks": doc["stats"]["walks"], "walked_m": doc["stats"]["walked_m"],
                         "video_frames": (doc["video"] or {}).get("frames"),
                         "glb_mb": round((work / "animation.glb").stat().st_size / 1e6, 2)})
+            row.update(_motion_figures(doc, phases))
         out[name] = row
         _log(f"animate {name}: {row}")
     return out
+
+
+def _motion_figures(doc: dict, phases: dict) -> dict:
+    """The preview's cost and length against the activity, and how near walkers come."""
+    from .evaluation.walking import walker_distances
+
+    video = doc.get("video") or {}
+    frames = video.get("frames") or 0
+    near = walker_distances(doc, 0.6)
+    return {"video_ms_per_frame": round(1000 * phases.get("video", 0.0) / frames, 2) if frames else None,
+            "video_s": video.get("seconds"), "video_covers_s": video.get("covers"),
+            "walker_min_distance_m": None if near["min_distance"] is None else round(near["min_distance"], 3),
+            "close_passes": near["close_passes"],
+            "waits": sum(1 for ch in doc["characters"] for e in ch["timeline"] if e.get("move") == "wait")}
 
 
 def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:

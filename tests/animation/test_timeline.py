@@ -120,3 +120,29 @@ def test_hold_clips_come_from_the_table(built):
     else:
         assert clips[("character_0", 0)] == "lie_sleep" and clips[("character_1", 0)] == "stand_cook"
         assert clips[("character_2", 1)] == "sit_toilet"
+
+
+def test_getting_up_and_sitting_down_go_clear_of_table_tops(built):
+    """Stand-up, sit-down, get-up and lie-down go through a risen (or bed-edge) pose: no foot,
+    pelvis or head passes through the top of a piece of furniture other than the seat or bed
+    itself (feet may rest under a table; they do not sweep through its top)."""
+    _, (scene, grid, tls, _, _, _) = built
+    moves = 0
+    for tl in tls:
+        for i, s in enumerate(tl.segments):
+            if s.move not in ("stand_up", "sit_down", "get_up", "lie_down"):
+                continue
+            moves += 1
+            assert s.extra.get("via"), s.move
+            holds = [x for x in tl.segments if x.kind == "hold"]
+            own = {n for h in holds for n in grid.seat_objects(h.state.position[:2], h.state.reference)
+                   if h.state.pose != "standing"}
+            for t in np.linspace(s.start, s.end, 25):
+                pts = body_points(s.pose_at(float(t)))
+                for o in scene.objects:
+                    if o.name in own or o.box.top < 0.3:
+                        continue
+                    inside = o.box.contains_xy(pts[:, :2], margin=-0.03) & (pts[:, 2] < o.box.top - 0.01) \
+                        & (pts[:, 2] > o.box.top - 0.06)
+                    assert not inside.any(), (tl.character, s.move, t, o.name)
+    assert moves > 0

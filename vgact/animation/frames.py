@@ -171,8 +171,9 @@ class _Geometry:
         n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
         light = AMBIENT + SKY * n[:, 2] + KEY * np.clip(n @ -key, 0, None) + FILL * np.clip(n @ -FILL_DIR, 0, None)
         rgb = np.clip(self.colours * light[:, None], 0, 1)
-        rgba = np.c_[np.repeat(rgb, 3, axis=0), np.ones(3 * len(rgb))].astype(np.float32)
-        return self.tris.reshape(-1, 3).astype(np.float32), rgba
+        rgba = np.ones((len(rgb), 3, 4), np.float32)
+        rgba[:, :, :3] = rgb[:, None, :]
+        return self.tris.reshape(-1, 3).astype(np.float32), rgba.reshape(-1, 4)
 
     def shaded(self, key: np.ndarray):
         """A pyrender mesh of the triangles, Lambert lighting from ``key`` baked into vertex colours."""
@@ -304,7 +305,9 @@ class ActivityRenderer:
             self._body_prim = node.mesh.primitives[0] if node is not None else None
             return
         pos, rgba = geo.arrays(self._key)
-        data = np.ascontiguousarray(np.hstack([pos, rgba]).astype(np.float32))
+        data = np.empty((len(pos), 7), np.float32)  # pyrender's interleaved layout: position, colour
+        data[:, :3] = pos
+        data[:, 3:] = rgba
         self.renderer._platform.make_current()
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, prim._buffers[0])
         GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, data.nbytes, data)

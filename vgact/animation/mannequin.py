@@ -469,7 +469,7 @@ def posed_triangles(bodies: list[tuple[Mannequin, Pose]]) -> tuple[np.ndarray, n
     for j in JOINTS:
         t = tf[j]  # (C, 3, 4)
         local = bodies[0][0].corners[j]  # (n, 4), the same for every mannequin
-        tris.append(np.einsum("cab,nb->cna", t, local).reshape(-1, 3))
+        tris.append(np.matmul(local[None], t.transpose(0, 2, 1)).reshape(-1, 3))  # (C, n, 3)
         cols.append(np.concatenate([m.face_rgb[j] for m, _ in bodies]))
     return np.concatenate(tris).reshape(-1, 3, 3), np.concatenate(cols)
 

@@ -59,9 +59,36 @@ class Move:
     src: dict
     dst: dict
     route: object = None
+    via: tuple = ()  # poses passed through (risen in front of the seat; sitting on the bed's edge)
+    via_at: tuple = ()  # when, as fractions of the move (empty: evenly spaced)
 
 
 SLIDE = 0.8  # metres a seated or lying character shifts along its furniture without getting up
+RISE = 0.15  # metres in front of the sitting point where the feet are when a sitter stands up
+
+
+def seat_via(seated: KeyState, exit_xy: np.ndarray) -> tuple:
+    """The poses between sitting and standing at ``exit_xy``: risen in place (the feet where
+    they were, facing the way the seat faces), then turned towards the step out. The body goes
+    up and forward over its own feet before it steps aside or back, clear of seat and table."""
+    f = np.array([math.cos(seated.body_yaw), math.sin(seated.body_yaw)])
+    rise = seated.position[:2] + RISE * f
+    risen = mq.standing((float(rise[0]), float(rise[1]), 0.0), seated.body_yaw)
+    return (risen,)
+
+
+def bed_via(lying: KeyState, exit_xy: np.ndarray) -> tuple:
+    """The pose between lying and standing at ``exit_xy``: sitting on the edge of the bed (or
+    sofa) nearest the exit, facing out, so the legs swing over the edge instead of through it."""
+    p = lying.position
+    d = np.asarray(exit_xy, float) - p[:2]
+    n = float(np.linalg.norm(d))
+    if n < 1e-6:
+        return ()
+    edge = p[:2] + d / n * max(0.0, min(0.45, n - 0.35))
+    seat_z = float(p[2]) - mq.LIE_LIFT
+    yaw = math.atan2(d[1], d[0])
+    return (mq.sitting((float(edge[0]), float(edge[1]), seat_z), yaw),)
 
 
 def _ms(seconds: float) -> int:
@@ -131,8 +158,10 @@ class Planner:
             yaw = math.atan2(d[1], d[0]) if np.linalg.norm(d) > 0.1 else a.body_yaw
             stand = mq.standing((e[0], e[1], 0.0), yaw)
             name = "stand_up" if a.pose == "sitting" else "get_up"
+            via = seat_via(a, e) if a.pose == "sitting" else bed_via(a, e)
             out.append(Move(name, t.stand_up if a.pose == "sitting" else t.get_up, cur, stand,
-                            endpoint(a.pose, a.position, a.body_yaw), endpoint("standing", stand.anchor, yaw)))
+                            endpoint(a.pose, a.position, a.body_yaw), endpoint("standing", stand.anchor, yaw),
+                            via=via, via_at=(0.6,) if a.pose == "sitting" else (0.7,)))
             start, cur = e, stand
         else:
             start = a.position[:2]
@@ -154,9 +183,11 @@ class Planner:
                             endpoint("standing", goal_pose.anchor, goal_pose.yaw)))
         if b.pose != "standing":
             name = "sit_down" if b.pose == "sitting" else "lie_down"
+            via = seat_via(b, goal) if b.pose == "sitting" else bed_via(b, goal)
             out.append(Move(name, t.sit_down if b.pose == "sitting" else t.lie_down, goal_pose, pb,
                             endpoint("standing", goal_pose.anchor, goal_pose.yaw),
-                            endpoint(b.pose, b.position, b.body_yaw)))
+                            endpoint(b.pose, b.position, b.body_yaw), via=via[::-1],
+                            via_at=(0.4,) if b.pose == "sitting" else (0.3,)))
         return out
 
 
@@ -200,7 +231,8 @@ def build(characters: list[tuple[str, str]], keys: dict[str, list[KeyState]], pl
             for m, d in zip(moves, durs):
                 nxt = keys[c][k + 1].keyframe
                 seg = Segment(planner.table.move(m.move), "move", nxt, clock / 1000, (clock + d) / 1000,
-                              m.begin, m.finish, move=m.move, extra={"from": m.src, "to": m.dst})
+                              m.begin, m.finish, move=m.move, extra={"from": m.src, "to": m.dst, "via": m.via,
+                                                                        "via_at": m.via_at})
                 if m.route is not None:
                     seg.waypoints = np.round(m.route.waypoints, 4)
                     seg.length = float(np.linalg.norm(np.diff(seg.waypoints, axis=0), axis=1).sum())

@@ -130,8 +130,7 @@ def reach(p: mq.Pose, point) -> mq.Pose:
     l1, l2 = mq.UPPER_ARM, mq.FOREARM + 0.05
     for extra in (0.0, 0.15, 0.3, 0.45):
         q = replace(p, lean=p.lean + extra)
-        tf = q.world_transforms()
-        inv = np.linalg.inv(tf["chest"])
+        inv = np.linalg.inv(_chest(q))
         out, ok = {"shoulder": [], "abduct": [], "elbow": [], "wrist": []}, True
         for side, sign in (("l", 1.0), ("r", -1.0)):
             r = (inv @ np.r_[point + left * 0.11 * sign, 1.0])[:3] - np.asarray(mq.OFFSET[f"upper_arm_{side}"])
@@ -152,6 +151,19 @@ def reach(p: mq.Pose, point) -> mq.Pose:
         if ok or extra == 0.45:
             return replace(q, arms=mq.Arms(*(tuple(out[k]) for k in LIMBS)))
     return p
+
+
+def _chest(p: mq.Pose) -> np.ndarray:
+    """The chest joint's world transform (root, hips, spine, chest only)."""
+    rots = [mq.rot_z(p.yaw), mq.quat_matrix(p.tilt), mq.rot_y(p.lean), mq.rot_y(p.chest)]
+    offs = [p.anchor, p.pelvis, mq.OFFSET["spine"], mq.OFFSET["chest"]]
+    m = np.eye(4)
+    for r, o in zip(rots, offs):
+        local = np.eye(4)
+        local[:3, :3] = r
+        local[:3, 3] = o
+        m = m @ local
+    return m
 
 
 def prop_point(scene, posture: str, anchor, yaw: float, target: str | None, reference: str | None):

@@ -54,7 +54,10 @@ class KeyState:
     phase: float = 0.0  # of the idle motion, so that characters do not breathe in step
 
     def mannequin(self) -> mq.Pose:
-        return poses.build(self.spec, self.pose, self.position, self.body_yaw, self.head_yaw, self.hands)
+        """The held pose (built once: hands on a prop take a little inverse kinematics)."""
+        if getattr(self, "_posed", None) is None:
+            self._posed = poses.build(self.spec, self.pose, self.position, self.body_yaw, self.head_yaw, self.hands)
+        return self._posed
 
 
 @dataclass
@@ -123,7 +126,14 @@ class Segment:
             return self.begin if t < self.end else self.finish
         u = min(max((t - self.start) / self.duration, 0.0), 1.0)
         if self.move != "walk":
-            return mq.blend(self.begin, self.finish, smoothstep(u))
+            via = self.extra.get("via") or ()
+            if not via:
+                return mq.blend(self.begin, self.finish, smoothstep(u))
+            # through the via poses at their times (fractions of the move), easing in and out of each
+            chain = (self.begin, *via, self.finish)
+            at = [0.0, *(self.extra.get("via_at") or np.linspace(0, 1, len(chain))[1:-1]), 1.0]
+            i = min(max(bisect.bisect_right(at, u) - 1, 0), len(chain) - 2)
+            return mq.blend(chain[i], chain[i + 1], smoothstep((u - at[i]) / max(at[i + 1] - at[i], 1e-9)))
         length = self.length
         s = u * length
         x, y = self.point_at(s)
