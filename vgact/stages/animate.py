@@ -243,7 +243,8 @@ def render_video(r, timelines, mannequins, keyframes, duration: float, cfg: Anim
                  progress=None) -> dict:
     import cv2
 
-    from ..animation.frames import Labels, frame_points, frame_shot, sight_targets
+    from ..animation.frames import frame_points, frame_shot, sight_targets
+    from ..animation.video import Painter, frames
 
     times = video_times(duration, cfg.video_fps, cfg.video_max_frames, cfg.video_speed)
     if times[-1] < duration - cfg.video_speed / cfg.video_fps:
@@ -264,18 +265,9 @@ def render_video(r, timelines, mannequins, keyframes, duration: float, cfg: Anim
                              (cfg.video_width, cfg.video_height))
     if not writer.isOpened():
         raise RenderError(f"{path}: OpenCV cannot write MPEG-4 video here — set [animate] video = false")
-    kf_times = [k["time"] for k in keyframes]
-    labels = Labels()
+    painter = Painter(timelines, mannequins, keyframes, shot.pose, cfg.labels, _labels)
     try:
-        for t in times:
-            segs = [tl.segment_at(float(t)) for tl in timelines]
-            poses = [seg.pose_at(float(t)) for seg in segs]
-            r.pose_bodies(list(zip(mannequins, poses)))  # in place: one vertex buffer, rewritten
-            img = r.render()
-            if cfg.labels:
-                k = max(i for i, kt in enumerate(kf_times) if kt <= t + 1e-9)
-                img = labels.draw(img, r.intr, shot.pose, _labels(timelines, mannequins, poses, [sg.clip for sg in segs]),
-                                  caption=f"t = {t:5.1f} s   keyframe {keyframes[k]['index']}")
+        for img in frames(r, painter, times):
             writer.write(cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
             if progress:
                 progress()
