@@ -45,7 +45,7 @@ def rendered(tmp_path_factory):
 
     tmp = tmp_path_factory.mktemp("rv")
     src = write_scene(tmp / "scene", two_room_scene())
-    (tmp / "c.toml").write_text("[render]\ncandidates = 40\n")
+    (tmp / "c.toml").write_text("[render_views]\ncandidates = 40\n")
     work = tmp / "work"
     runner = CliRunner()
     r = runner.invoke(app, ["areas", str(src), "-o", str(work)])
@@ -142,7 +142,7 @@ def test_camera_that_sees_nothing_keeps_earlier_views(rendered, cli, tmp_path):
     w = tmp_path / "w"
     shutil.copytree(work, w)
     before = _snapshot(w)
-    (tmp_path / "blind.toml").write_text("[render]\ncandidates = 10\neye_height = 40.0\n")
+    (tmp_path / "blind.toml").write_text("[render_views]\ncandidates = 10\neye_height = 40.0\n")
     r = cli("render-views", w, "--config", tmp_path / "blind.toml")
     assert r.exit_code == 2 and "no candidate view shows any object" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
@@ -169,3 +169,29 @@ def test_empty_scene_in_workdir(cli, tmp_path):
     io.write_json(w / "areas.json", {"schema": "vgact.areas/1", "areas": {}}, "areas")
     r = cli("render-views", w)
     assert r.exit_code == 2 and "no objects" in r.stderr
+
+
+def test_workers_give_the_same_views_as_one_process(tmp_path):
+    """--jobs 2 (two worker processes, a GL context each) writes the bytes --jobs 1 writes."""
+    from typer.testing import CliRunner
+
+    from vgact.cli import app
+    from vgact.views.candidates import workers_for
+
+    assert workers_for(2, 70) == 2 and workers_for(8, 70) == 2 and workers_for(0, 10) == 1
+    src = write_scene(tmp_path / "scene", two_room_scene())
+    (tmp_path / "c.toml").write_text("[render_views]\ncandidates = 70\nwidth = 160\nheight = 120\n")
+    runner = CliRunner()
+    outs = []
+    for jobs in (1, 2):
+        work = tmp_path / f"work{jobs}"
+        r = runner.invoke(app, ["areas", str(src), "-o", str(work)])
+        assert r.exit_code == 0, r.output
+        (tmp_path / f"j{jobs}.toml").write_text((tmp_path / "c.toml").read_text() + f"jobs = {jobs}\n")
+        r = runner.invoke(app, ["render-views", str(work), "--config", str(tmp_path / f"j{jobs}.toml"), "--seed", "4"])
+        assert r.exit_code == 0, r.output
+        assert not [p.name for p in work.rglob(".*") if p.name.startswith((".views.", ".render-scratch."))]  # scratch gone
+        outs.append({p.relative_to(work).as_posix(): p.read_bytes()
+                     for p in [work / "views.json", *sorted((work / "views").glob("*.png"))]})
+    assert outs[0].keys() == outs[1].keys() and len(outs[0]) > 4
+    assert outs[0] == outs[1]

@@ -20,27 +20,24 @@ renamed into place at the end, so a failure leaves the earlier artifacts as they
 from __future__ import annotations
 
 import math
-import os
 import shutil
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .. import config as cfgmod
-from .. import io
+from .. import io, limits
 from ..errors import BadInput, RenderError
 from ..scene import Scene, load_scene
 from ..workdir import Workdir
+from . import Context
 
 STAGE = "animate"
 CROWD = 12  # with more characters, the pictures tag them by number only (the clips are in animation.json)
 
 
-@cfgmod.register("animate")
 @dataclass(frozen=True)
 class AnimateConfig:
     """Settings of animate: timing, the walk grid, the pictures."""
@@ -315,20 +312,23 @@ def animation_json(timelines, keyframes, duration, cfg: AnimateConfig, table, ma
     }
 
 
-def run(work_dir: Path, cfg: AnimateConfig, force: bool = False, timings: dict | None = None) -> list[Path]:
+def run(work_dir: Path, cfg: AnimateConfig, ctx: Context) -> list[Path]:
     """Animate the placed activity; write animation.json, frames/, preview.mp4, animation.glb.
 
-    ``timings``, when given, receives the seconds each phase took (paths, frames, video, glb);
-    they stay out of animation.json so that the same inputs give the same bytes.
+    The seconds each phase took (paths, frames, video, glb) go into the ledger entry's details,
+    not into animation.json, so that the same inputs give the same bytes.
     """
     from ..animation import clips as clipmod
     from ..animation import mannequin as mq
 
+    limits.check_image(cfg.frame_width, cfg.frame_height, "[animate] frame_width x frame_height")
+    if cfg.video:
+        limits.check_image(cfg.video_width, cfg.video_height, "[animate] video_width x video_height")
     work = Workdir(work_dir)
     work.require(work.scene_json)
     activity = work.read(work.activity_json, "activity")
     placement = work.read(work.placement_json, "placement")
-    work.guard_edits(STAGE, force)
+    work.guard_edits(STAGE, ctx.force)
     scene = load_scene(work.scene_json)
     table = clipmod.load(cfg.clips or None)
     chars, per = key_states(work, scene, activity, placement, table)
@@ -340,8 +340,8 @@ def run(work_dir: Path, cfg: AnimateConfig, force: bool = False, timings: dict |
     t_paths = time.perf_counter() - t0
     mannequins = [mq.Mannequin(i) for i in range(len(timelines))]
 
-    tmp_dir = Path(tempfile.mkdtemp(prefix=".frames.", dir=work.root))
-    tmp_video = work.root / ".preview.tmp.mp4"  # OpenCV picks the container by the extension
+    tmp_dir = io.make_temp_dir(work.root, ".frames.")
+    tmp_video = io.make_temp_dir(work.root, ".preview.tmp.") / "preview.mp4"  # OpenCV picks the container by the extension
     try:
         from ..animation.frames import ActivityRenderer
         from ..views.render import Intrinsics
@@ -372,27 +372,27 @@ def run(work_dir: Path, cfg: AnimateConfig, force: bool = False, timings: dict |
         io.replace_dir(tmp_dir, work.frames_dir)
         frame_paths = [work.frames_dir / p.name for p in frame_paths]
         if video is not None:
-            os.replace(tmp_video, work.preview_mp4)
-        elif work.preview_mp4.exists():
-            work.preview_mp4.unlink()  # a stale preview of an earlier run would mislead
+            io.move_file(tmp_video, work.preview_mp4)
+        else:
+            io.remove(work.preview_mp4)  # a stale preview of an earlier run would mislead
         if glb is not None:
             io.atomic_write_bytes(work.animation_glb, glb)
-        elif work.animation_glb.exists():
-            work.animation_glb.unlink()
-        io.write_json(work.animation_json, doc, "animation")
+        else:
+            io.remove(work.animation_glb)
+        io.write_json(work.animation_json, doc, "animation", checked=True)
     finally:
         if tmp_dir.exists():
             shutil.rmtree(tmp_dir, ignore_errors=True)
-        tmp_video.unlink(missing_ok=True)
+        shutil.rmtree(tmp_video.parent, ignore_errors=True)
     written = [work.animation_json] + frame_paths
     if video is not None:
         written.append(work.preview_mp4)
     if glb is not None:
         written.append(work.animation_glb)
-    work.record(STAGE, cfgmod.as_dict(cfg), None, [work.scene_json, work.activity_json, work.placement_json], written)
-    if timings is not None:
-        timings.update({"paths": round(t_paths, 3), "frames": round(t2 - t1, 3), "video": round(t3 - t2, 3),
-                        "glb": round(t4 - t3, 3)})
+    phases = {"paths": round(t_paths, 3), "frames": round(t2 - t1, 3), "video": round(t3 - t2, 3),
+              "glb": round(t4 - t3, 3)}
+    work.ledger.record(STAGE, cfg, ctx, [work.scene_json, work.activity_json, work.placement_json], written,
+                       details={"phases": phases})
     n_walks = sum(1 for tl in timelines for s in tl.segments if s.move == "walk")
     _log(f"animate: {len(timelines)} characters, {len(keyframes)} keyframes, {duration:.1f} s, {n_walks} walks "
          f"(paths {t_paths:.1f} s, frames {t2 - t1:.1f} s, video {t3 - t2:.1f} s, glb {t4 - t3:.1f} s)")
