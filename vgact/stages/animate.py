@@ -233,7 +233,7 @@ def video_times(duration: float, fps: float, max_frames: int, speed: float = 1.0
 
 
 def render_video(r, timelines, mannequins, keyframes, duration: float, cfg: AnimateConfig, path: Path,
-                 progress=None) -> dict:
+                 progress=None, log=None) -> dict:
     import cv2
 
     from ..animation.frames import frame_points, frame_shot, sight_targets
@@ -241,7 +241,7 @@ def render_video(r, timelines, mannequins, keyframes, duration: float, cfg: Anim
 
     times = video_times(duration, cfg.video_fps, cfg.video_max_frames, cfg.video_speed)
     if times[-1] < duration - cfg.video_speed / cfg.video_fps:
-        _log(f"animate: preview.mp4 stops at {times[-1]:.1f} s of {duration:.1f} s ([animate] video_max_frames = "
+        (log or (lambda m: print(m, file=sys.stderr)))(f"animate: preview.mp4 stops at {times[-1]:.1f} s of {duration:.1f} s ([animate] video_max_frames = "
              f"{cfg.video_max_frames}; set it to 0 for the whole activity, or raise video_speed)")
     r.resize(cfg.video_width, cfg.video_height)
     # one camera and one set of cut walls for the whole video: every body at every event
@@ -368,7 +368,7 @@ def run(work_dir: Path, cfg: AnimateConfig, ctx: Context) -> list[Path]:
                 with _progress() as prog:
                     task = prog.add_task("animate: preview.mp4", total=n)
                     video = render_video(r, timelines, mannequins, keyframes, duration, cfg, tmp_video,
-                                         lambda: prog.advance(task))
+                                         lambda: prog.advance(task), ctx.log)
         t3 = time.perf_counter()
         glb = None
         if cfg.glb:
