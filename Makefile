@@ -8,9 +8,9 @@ export PYOPENGL_PLATFORM ?= osmesa
 SHELL := /bin/bash
 .SHELLFLAGS := -o pipefail -c
 
-.PHONY: setup test test-quick demo bench fixtures viewer-assets clean lock
+.PHONY: setup test test-quick demo bench fixtures viewer-assets gltf-validator clean lock
 
-setup: $(STAMP)
+setup: $(STAMP) gltf-validator
 	@dpkg -s libosmesa6 >/dev/null 2>&1 || $(MAKE) --no-print-directory apt
 
 .PHONY: apt
@@ -75,6 +75,11 @@ fixtures: setup
 # vgact/static/viewer/assets-src/); the result is committed, so users need no npm.
 viewer-assets:
 	vgact/static/viewer/assets-src/build.sh
+
+# The Khronos glTF validator (npm gltf-validator, pinned in tools/gltf-validator/) for the tests
+# that check animation.glb; installed into build/gltf-validator/, skipped with a message without npm.
+gltf-validator:
+	@tools/gltf-validator/install.sh
 
 clean:
 	rm -rf out .pytest_cache

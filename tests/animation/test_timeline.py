@@ -9,6 +9,7 @@ import pytest
 
 from vgact import io
 from vgact.animation import clips as clipmod
+from vgact.animation.crowd import speed_factor
 from vgact.animation.frames import body_points
 from vgact.scene import load_scene
 from vgact.stages import animate
@@ -90,7 +91,9 @@ def test_walks_are_clear_and_join_the_moves_around_them(built):
             assert np.allclose(w[0], s.begin.anchor[:2]) and np.allclose(w[-1], s.finish.anchor[:2])
             before, after = tl.segments[i - 1], tl.segments[i + 1]
             assert np.allclose(before.finish.anchor[:2], w[0]) and np.allclose(after.begin.anchor[:2], w[-1])
-            assert abs(s.duration - s.length / cfg.speed) < 0.002
+            v = cfg.speed * speed_factor(tl.character, cfg.speed_spread)
+            assert abs(s.duration - s.length / v) < 0.002
+            assert abs(v / cfg.speed - 1) <= cfg.speed_spread
     assert walks > 0
 
 
@@ -99,8 +102,8 @@ def test_moves_around_seats_and_beds(built):
     moves = {tl.character: [s.move for s in tl.segments if s.kind == "move"] for tl in tls}
     if fixture == "tiny":
         # the husband stays on the sofa (head turn), then walks to a chair; the wife walks from the shelf to a chair
-        assert moves["character_0"] == ["shift", "stand_up", "walk", "sit_down"]
-        assert moves["character_1"] == ["walk", "sit_down", "shift"]
+        assert moves["character_0"] == ["settle", "stand_up", "walk", "sit_down"]
+        assert moves["character_1"] == ["walk", "sit_down", "settle"]
     else:
         assert moves["character_0"][:2] == ["get_up", "walk"]  # out of bed, to the sink
         assert moves["character_1"][0] == "turn"  # stays at the stove, turns to talk
@@ -116,3 +119,29 @@ def test_hold_clips_come_from_the_table(built):
     else:
         assert clips[("character_0", 0)] == "lie_sleep" and clips[("character_1", 0)] == "stand_cook"
         assert clips[("character_2", 1)] == "sit_toilet"
+
+
+def test_getting_up_and_sitting_down_go_clear_of_table_tops(built):
+    """Stand-up, sit-down, get-up and lie-down go through a risen (or bed-edge) pose: no foot,
+    pelvis or head passes through the top of a piece of furniture other than the seat or bed
+    itself (feet may rest under a table; they do not sweep through its top)."""
+    _, (scene, grid, tls, _, _, _) = built
+    moves = 0
+    for tl in tls:
+        for i, s in enumerate(tl.segments):
+            if s.move not in ("stand_up", "sit_down", "get_up", "lie_down"):
+                continue
+            moves += 1
+            assert s.extra.get("via"), s.move
+            holds = [x for x in tl.segments if x.kind == "hold"]
+            own = {n for h in holds for n in grid.seat_objects(h.state.position[:2], h.state.reference)
+                   if h.state.pose != "standing"}
+            for t in np.linspace(s.start, s.end, 25):
+                pts = body_points(s.pose_at(float(t)))
+                for o in scene.objects:
+                    if o.name in own or o.box.top < 0.3:
+                        continue
+                    inside = o.box.contains_xy(pts[:, :2], margin=-0.03) & (pts[:, 2] < o.box.top - 0.01) \
+                        & (pts[:, 2] > o.box.top - 0.06)
+                    assert not inside.any(), (tl.character, s.move, t, o.name)
+    assert moves > 0
