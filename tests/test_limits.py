@@ -128,6 +128,9 @@ def test_validate_checks_a_scene_graph_against_its_areas(tmp_path, cli):
     (work / "scene_graph.json").write_text(json.dumps(g))
     one_line_2(cli("validate", work / "scene_graph.json"), "area_9 is not an area")
     one_line_2(cli("activity", work), "area_9 is not an area")
+    (work / "views" / "som_000.png").unlink()
+    one_line_2(cli("validate", work / "views.json"), "images.som: views/som_000.png is missing")
+    studio.make_work(work)
     v = io.read_json(work / "views.json")
     v["candidates"][0]["marks"][0]["object"] = "object_99-lamp"
     (work / "views.json").write_text(json.dumps(v))

@@ -32,9 +32,11 @@ import os
 import shutil
 import signal
 import sys
+import threading
 import time
 import uuid
 from contextlib import contextmanager
+from contextvars import ContextVar
 from pathlib import Path
 from typing import Iterator
 
@@ -47,8 +49,9 @@ LOGS = ("llm",)  # written directly: a failed stage keeps its model transcript
 # Temporary names vgact has used in a work dir; whatever of them a killed run left is removed.
 _TEMP_PREFIXES = (STAGING_PREFIX, ".views.", ".frames.", ".preview.tmp")
 
-_active: "Transaction | None" = None
-_locks: dict[str, list] = {}  # resolved root -> [fd, depth]
+# the running stage's transaction: per thread (a batch may run stages in threads), not per process
+_active: ContextVar["Transaction | None"] = ContextVar("vgact_txn", default=None)
+_locks: dict[str, list] = {}  # "resolved root@thread" -> [fd, depth]
 _points = 0
 
 
@@ -114,7 +117,7 @@ def _alive(pid) -> bool:
 def locked(root: Path, command: str | None = None) -> Iterator[None]:
     """Hold the work dir's lock (re-entrant within this process); BadInput if another holds it."""
     root = Path(root)
-    key = str(root.resolve())
+    key = f"{root.resolve()}@{threading.get_ident()}"  # re-entrant in one thread; another is refused
     if key in _locks:
         _locks[key][1] += 1
         try:
@@ -165,7 +168,7 @@ def _only_lock_left(root: Path) -> bool:
 
 def holds_lock(root: Path) -> bool:
     """Whether this process holds ``root``'s lock."""
-    return str(Path(root).resolve()) in _locks
+    return f"{Path(root).resolve()}@{threading.get_ident()}" in _locks
 
 
 # --- recovery ------------------------------------------------------------------------------
@@ -329,26 +332,25 @@ def _fsync_dir(path: Path) -> None:
 
 def active() -> Transaction | None:
     """The transaction of the stage running in this process, if any."""
-    return _active
+    return _active.get()
 
 
 @contextmanager
 def stage_transaction(root: Path, stage: str, command: str | None = None) -> Iterator[Transaction]:
     """Run a stage's writes as one commit, holding the work dir's lock (see the module docstring)."""
-    global _active
-    if _active is not None:  # a stage inside a stage (vgact run): one commit for both
-        yield _active
+    if _active.get() is not None:  # a stage inside a stage: one commit for both
+        yield _active.get()
         return
     with locked(root, command):
         tx = Transaction(root, stage)
-        _active = tx
+        token = _active.set(tx)
         try:
             yield tx
         except BaseException:
-            _active = None
+            _active.reset(token)
             tx.abort()
             raise
-        _active = None
+        _active.reset(token)
         try:
             tx.commit()
         except BaseException:

@@ -66,6 +66,11 @@ def _areas(data: dict, path: Path) -> None:
 def _views(data: dict, path: Path) -> None:
     from .scenegraph.layout import Layout
 
+    for c in data["candidates"]:
+        for kind, rel in sorted((c.get("images") or {}).items()):
+            if not (path.parent / rel).is_file():
+                raise BadInput(f"{path}: $.candidates[{c['index']}].images.{kind}: {rel} is missing — rerun "
+                               "'vgact render-views'")
     areas = _beside(path, "areas.json", "areas")
     layout = Layout.from_artifacts(areas or {"areas": {}}, data)
     if areas is not None:
