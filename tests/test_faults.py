@@ -49,10 +49,13 @@ VOLATILE = {"report.json"}
 
 
 def _ledger_digest(path: Path, volatile: set[str]) -> str:
-    """The ledger without what differs between two runs of the same command (wall times)."""
+    """The ledger without what differs between two runs of the same work (wall times, the phase
+    times animate records, which command ran a stage)."""
     data = json.loads(path.read_text())
     for entry in data["stages"].values():
         entry.pop("wall_s", None)
+        entry.pop("run_by", None)
+        (entry.get("details") or {}).pop("phases", None)
         for rel in volatile:
             if rel in entry.get("outputs", {}):
                 entry["outputs"][rel] = "present"
