@@ -249,7 +249,8 @@ def test_a_second_process_on_the_work_dir_is_refused_at_once(tiny_run, tmp_path)
                               "--candidates", "16"], env=e, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 120
-        while not (work / txn.LOCK_FILE).read_text().strip():  # until the first one holds the lock
+        lock = work / txn.LOCK_FILE
+        while not (lock.exists() and lock.read_text().strip()):  # until the first one holds the lock
             assert first.poll() is None and time.monotonic() < deadline, "the first run never took the lock"
             time.sleep(0.05)
         t0 = time.monotonic()

@@ -86,7 +86,7 @@ def test_a_failing_stage_changes_nothing(tmp_path):
             io.replace_dir(io.make_temp_dir(work, ".t."), work / "sub")
             raise RuntimeError("boom")
     assert snapshot(work) == before
-    assert sorted(p.name for p in work.iterdir() if p.name.startswith(".")) == [txn.LOCK_FILE]
+    assert sorted(p.name for p in work.iterdir() if p.name.startswith(".")) == []  # the lock goes with its holder
 
 
 def _kill_sweep(tmp_path, pick) -> set[str]:
@@ -146,7 +146,7 @@ def test_enospc_at_every_write_point_leaves_before(tmp_path):
         r = run_stage(work, VGACT_FAULT_ENOSPC_AT=n)
         assert r.returncode == 1 and "No space left on device" in r.stderr
         assert snapshot(work) == before, n
-        assert [p.name for p in work.iterdir() if p.name.startswith(".")] == [txn.LOCK_FILE]
+        assert [p.name for p in work.iterdir() if p.name.startswith(".")] == []
     assert n_points > journal_at
 
 
@@ -179,7 +179,7 @@ def test_a_second_process_is_refused_and_a_dead_holders_lock_taken_over(tmp_path
         with txn.locked(work):  # re-entrant within one process
             pass
     assert f"taking over the lock of pid {p.pid}" in capsys.readouterr().err
-    assert (work / txn.LOCK_FILE).read_text() == ""
+    assert not (work / txn.LOCK_FILE).exists()
 
 
 def test_leftover_temp_folders_are_cleaned_and_a_broken_swap_restored(tmp_path):
@@ -195,7 +195,7 @@ def test_leftover_temp_folders_are_cleaned_and_a_broken_swap_restored(tmp_path):
     with txn.locked(work):
         pass
     names = sorted(p.relative_to(work).as_posix() for p in work.rglob("*"))
-    assert names == [txn.LOCK_FILE, "frames", "plans", "plans/keyframe_00.png", "scene.json"]
+    assert names == ["frames", "plans", "plans/keyframe_00.png", "scene.json"]
 
 
 def test_created_folders_have_normal_permissions(tmp_path):

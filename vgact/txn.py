@@ -114,9 +114,15 @@ def _alive(pid) -> bool:
 
 
 @contextmanager
-def locked(root: Path, command: str | None = None) -> Iterator[None]:
-    """Hold the work dir's lock (re-entrant within this process); BadInput if another holds it."""
+def locked(root: Path, command: str | None = None, create: bool = True) -> Iterator[None]:
+    """Hold the work dir's lock (re-entrant within a thread); BadInput if another holds it.
+
+    A missing work dir is made (and removed again if the command leaves nothing in it), unless
+    ``create`` is false: then there is nothing to guard, and the caller says what is missing."""
     root = Path(root)
+    if not create and not root.is_dir():
+        yield
+        return
     key = f"{root.resolve()}@{threading.get_ident()}"  # re-entrant in one thread; another is refused
     if key in _locks:
         _locks[key][1] += 1
@@ -127,15 +133,7 @@ def locked(root: Path, command: str | None = None) -> Iterator[None]:
         return
     made = not root.exists()
     root.mkdir(parents=True, exist_ok=True)
-    fd = os.open(root / LOCK_FILE, os.O_RDWR | os.O_CREAT, 0o666)
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        h = _holder(fd)
-        os.close(fd)
-        since = f", since {h['started']}" if h.get("started") else ""
-        raise BadInput(f"{root} is in use by pid {h.get('pid', '?')} ({h.get('command', 'another vgact')}{since}) — "
-                       "wait for it to finish, or use another work dir") from None
+    fd = _acquire(root)
     old = _holder(fd)
     if old.get("pid") and old.get("pid") != os.getpid() and not _alive(old["pid"]):
         print(f"note: {root}: taking over the lock of pid {old['pid']} ({old.get('command', '?')}), which is no "
@@ -150,8 +148,10 @@ def locked(root: Path, command: str | None = None) -> Iterator[None]:
         yield
     finally:
         del _locks[key]
+        # the file goes before the lock does: a waiting process that opened it then finds it
+        # unlinked and opens a new one (see _acquire); a killed holder leaves it, with its pid
         try:
-            os.ftruncate(fd, 0)  # an empty lock file: nobody holds it (a killed holder leaves its pid)
+            (root / LOCK_FILE).unlink()
         except OSError:
             pass
         os.close(fd)
@@ -159,9 +159,31 @@ def locked(root: Path, command: str | None = None) -> Iterator[None]:
             shutil.rmtree(root, ignore_errors=True)
 
 
+def _acquire(root: Path) -> int:
+    """An open, flock-ed descriptor of ``root``'s lock file; BadInput naming the holder if busy."""
+    path = root / LOCK_FILE
+    for _ in range(20):
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            h = _holder(fd)
+            os.close(fd)
+            since = f", since {h['started']}" if h.get("started") else ""
+            raise BadInput(f"{root} is in use by pid {h.get('pid', '?')} ({h.get('command', 'another vgact')}{since}) "
+                           "— wait for it to finish, or use another work dir") from None
+        try:
+            if os.fstat(fd).st_ino == os.stat(path).st_ino:
+                return fd  # the file we locked is still the lock file
+        except FileNotFoundError:
+            pass
+        os.close(fd)  # its holder removed it as we opened it: take the new one
+    raise BadInput(f"{root}: could not take the work dir's lock — rerun the command")
+
+
 def _only_lock_left(root: Path) -> bool:
     try:
-        return [p.name for p in root.iterdir()] == [LOCK_FILE]
+        return [p.name for p in root.iterdir()] in ([LOCK_FILE], [])
     except OSError:
         return False
 
@@ -336,10 +358,15 @@ def active() -> Transaction | None:
 
 
 @contextmanager
-def stage_transaction(root: Path, stage: str, command: str | None = None) -> Iterator[Transaction]:
-    """Run a stage's writes as one commit, holding the work dir's lock (see the module docstring)."""
+def stage_transaction(root: Path, stage: str, command: str | None = None,
+                      create: bool = True) -> Iterator[Transaction | None]:
+    """Run a stage's writes as one commit, holding the work dir's lock (see the module docstring);
+    ``create`` false: a missing work dir is left to the stage to report (nothing is staged)."""
     if _active.get() is not None:  # a stage inside a stage: one commit for both
         yield _active.get()
+        return
+    if not create and not Path(root).is_dir():
+        yield None
         return
     with locked(root, command):
         tx = Transaction(root, stage)

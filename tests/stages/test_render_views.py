@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -156,10 +157,14 @@ def test_mesh_that_fails_to_render(cli, tmp_path):
     (src / "meshes").mkdir()
     (src / "meshes" / "bed.obj").write_text("v 6 2 0\nv 7 2 0\nv nan 3 0.5\nf 1 2 3\n")
     work = tmp_path / "w"
-    assert cli("areas", src, "-o", work).exit_code == 0
+    r = cli("areas", src, "-o", work)  # refused where the scene is read, as validate refuses it
+    assert r.exit_code == 2 and "bed.obj: mesh has vertices that are not finite" in r.stderr and not work.exists()
+    shutil.copytree(src, work)  # a work dir put together by hand: render-views refuses it the same way
+    io.write_json(work / "areas.json", {"schema": "vgact.areas/1", "areas": {"area_0": {"objects": ["object_2-bed"]}}},
+                  "areas")
     before = _snapshot(work)
     r = cli("render-views", work, "--candidates", "5")
-    assert r.exit_code == 2 and "object_2-bed" in r.stderr and "cannot be rendered" in r.stderr
+    assert r.exit_code == 2 and "bed.obj: mesh has vertices that are not finite" in r.stderr
     assert _snapshot(work) == before
 
 

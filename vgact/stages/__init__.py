@@ -124,7 +124,8 @@ class Stage:
         from ..limits import use
         from ..txn import stage_transaction
 
-        with use(ctx.limits), stage_transaction(Path(work), self.name):
+        starts = "scene" in self.needs  # the first stage makes the work dir; the others need it there
+        with use(ctx.limits), stage_transaction(Path(work), self.name, create=starts):
             return list(self.impl.run(Path(work), cfg, ctx))
 
 
