@@ -2,13 +2,18 @@
 
     python -m vgact.bench bench/results.json [--fixtures tiny,apartment,...]
 
-Each section records its own wall times; compare figures only within one run (the machines are
-noisy). Later stages add their sections here.
+Each section is a function of (repo root, fixtures, temp dir) in SECTIONS and records its own
+times; compare figures only within one run (the machines are noisy): the render and schedule
+sections measure their baselines (a bare pyrender render, the full annealing schedule) side by
+side with vgact's own. Every run also appends one line of headline figures to history.jsonl
+beside OUT, so that regressions show.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import platform
 import sys
 import tempfile
@@ -68,14 +73,174 @@ def bench_views(root: Path, fixtures: list[str], tmp: Path) -> dict:
     return out
 
 
+def _bare_pyrender(meshes, intr):
+    """The limit: the renderer's geometry as ONE pyrender node, rendered by pyrender's SEG pass
+    (colour ids + depth), the cheapest pyrender render that returns what a candidate needs."""
+    import numpy as np
+    import trimesh
+
+    from .gl import pyrender
+
+    pr = pyrender.Scene()
+    node = pr.add(pyrender.Mesh.from_trimesh(trimesh.util.concatenate(meshes), smooth=False))
+    cam = pr.add(pyrender.PerspectiveCamera(yfov=intr.yfov, znear=0.05, zfar=60.0))
+    renderer = pyrender.OffscreenRenderer(intr.width, intr.height)
+
+    def render(pose):
+        pr.set_pose(cam, pose)
+        return renderer.render(pr, flags=pyrender.RenderFlags.SEG, seg_node_map={node: np.array([1, 0, 0])})
+
+    return render, renderer
+
+
+def _timed(fn, poses) -> tuple[float, float]:
+    """(CPU ms, wall ms) per call of ``fn(pose)``; CPU counts the GL driver's threads too."""
+    c, w = time.process_time(), time.perf_counter()
+    for pose in poses:
+        fn(pose)
+    n = max(len(poses), 1)
+    return 1000 * (time.process_time() - c) / n, 1000 * (time.perf_counter() - w) / n
+
+
+def bench_render(root: Path, fixtures: list[str], tmp: Path, views: int = 40) -> dict:
+    """Per fixture, one candidate's cost (ids + depth render, then marks) against the limit, a bare
+    pyrender render of the same scene in one node, measured side by side on the same poses; and the
+    lit render of a selected view. CPU and wall milliseconds; the ratios are what to compare."""
+    import numpy as np
+
+    from .floorplan import build
+    from .scene import load_scene
+    from .stages import render_views as rv
+    from .views.marks import surface_samples, view_marks
+    from .views.render import Intrinsics, SceneRenderer, look_pose
+
+    cfg = rv.RenderConfig()
+    intr = Intrinsics(cfg.width, cfg.height, cfg.yfov)
+    out = {}
+    for name in fixtures:
+        path = root / "fixtures" / name / "scene.json"
+        if not path.exists():
+            continue
+        scene = load_scene(path)
+        rng = np.random.default_rng(0)
+        pos = rv.camera_positions(scene, rv.RenderConfig(candidates=views), rng, build(scene))
+        head, pitch = rv.camera_headings(scene, cfg, pos, rng)
+        poses = [look_pose([x, y, cfg.eye_height], float(h), float(q)) for (x, y), h, q in zip(pos, head, pitch)]
+        samples, names, rays = surface_samples(scene), {o.id: o.name for o in scene.objects}, intr.ray_scale()
+        with SceneRenderer(scene, intr) as r:
+            bare, bare_r = _bare_pyrender(r.meshes, intr)
+            for p in poses[:2]:  # warm both contexts up (shader compiles, buffers)
+                r.render_ids(p)
+                bare(p)
+            limit = _timed(bare, poses)
+            ids = _timed(r.render_ids, poses)
+            frames = [r.render_ids(p) for p in poses]
+            c, w = time.process_time(), time.perf_counter()
+            for p, (i, d) in zip(poses, frames):
+                view_marks(i, d, rays, p, intr, samples, names, cfg.filters)
+            marks = (1000 * (time.process_time() - c) / len(poses), 1000 * (time.perf_counter() - w) / len(poses))
+            rgb = _timed(r.render_rgb, poses[:10])
+            faces = r.faces
+        bare_r.delete()
+        cand = (ids[0] + marks[0], ids[1] + marks[1])
+        out[name] = {"faces": faces, "views": len(poses),
+                     "limit_bare_pyrender_ms": {"cpu": round(limit[0], 2), "wall": round(limit[1], 2)},
+                     "ids_ms": {"cpu": round(ids[0], 2), "wall": round(ids[1], 2)},
+                     "marks_ms": {"cpu": round(marks[0], 2), "wall": round(marks[1], 2)},
+                     "candidate_ms": {"cpu": round(cand[0], 2), "wall": round(cand[1], 2)},
+                     "candidate_over_limit": round(cand[0] / max(limit[0], 1e-9), 3),
+                     "ids_over_limit": round(ids[0] / max(limit[0], 1e-9), 3),
+                     "rgb_ms": {"cpu": round(rgb[0], 2), "wall": round(rgb[1], 2)},
+                     "rgb_over_ids": round(rgb[0] / max(ids[0], 1e-9), 2)}
+        _log(f"render {name}: {out[name]}")
+    return out
+
+
+def _overlaps(placed, site) -> tuple[int, int, float]:
+    """(character overlaps, standing characters in furniture, smallest clearance) over placements."""
+    import numpy as np
+
+    overlaps = furniture = 0
+    clearance = float("inf")
+    for p in placed:
+        P, s = p.problem, p.state
+        c = P.discs(s.xy, s.body)
+        for i in range(P.n):
+            for j in range(i + 1, P.n):
+                ri, rj = P.disc_r[i], P.disc_r[j]
+                d = np.linalg.norm(c[i][:, None] - c[j][None], axis=2) - (ri[:, None] + rj[None])
+                gap = float(np.min(np.where((ri[:, None] > 0) & (rj[None] > 0), d, np.inf)))
+                clearance = min(clearance, gap)
+                overlaps += gap < -1e-3
+        stand = np.flatnonzero(P.pose == 0)
+        furniture += int(np.sum(site.floor_penalty(s.xy[stand]) > 0)) if len(stand) else 0
+    return overlaps, furniture, clearance
+
+
+def _reference(site, cons: dict, cfg, da_keyframes: int) -> dict:
+    """scipy's dual_annealing per group against vgact's annealer on the same groups and objective."""
+    import numpy as np
+
+    from .placement import anneal
+    from .placement.problem import compile_keyframe, group_costs
+
+    ours_cost = da_cost = ours_s = da_s = 0.0
+    groups = worse = 0
+    for kf in cons["keyframes"][:da_keyframes]:
+        rng = np.random.default_rng([0, kf["index"]])
+        P = compile_keyframe(site, kf, cons["spots"], cfg)
+        s0 = anneal.initial_state(P, rng)
+        t = time.perf_counter()
+        best, cost, _ = anneal.anneal(P, s0, rng, cfg)
+        ours_s += time.perf_counter() - t
+        for g, gid in enumerate(P.group_ids):
+            Pg = compile_keyframe(site, kf, cons["spots"], cfg, only={gid})
+            base = anneal.initial_state(Pg, np.random.default_rng(g))
+            bounds, _ = anneal.decode_vector(Pg, base)
+            if not bounds:
+                continue
+            ours = float(group_costs(P, best)[g])
+            theirs, secs, _ = anneal.dual_annealing(Pg, base, seed=g)
+            groups += 1
+            ours_cost += ours
+            da_cost += theirs
+            da_s += secs
+            worse += ours > theirs + 1e-3
+    return {"keyframes": min(da_keyframes, len(cons["keyframes"])), "groups": groups,
+            "ours_cost": round(ours_cost, 4), "dual_annealing_cost": round(da_cost, 4),
+            "groups_where_ours_worse": int(worse), "ours_s": round(ours_s, 3), "dual_annealing_s": round(da_s, 3),
+            "time_ratio": round(ours_s / da_s, 4) if da_s else None}
+
+
+def _scaling(site, cons: dict, cfg) -> dict:
+    """How one keyframe's annealing time grows with its number of groups (ms by groups)."""
+    import numpy as np
+
+    from .placement import anneal
+    from .placement.problem import compile_keyframe
+
+    kf = max(cons["keyframes"], key=lambda k: len(k["groups"]))
+    ids = [g["id"] for g in kf["groups"]]
+    out = {}
+    for m in sorted({max(1, len(ids) // 4), max(1, len(ids) // 2), len(ids)}):
+        P = compile_keyframe(site, kf, cons["spots"], cfg, only=set(ids[:m]))
+        rng = np.random.default_rng(0)
+        s0 = anneal.initial_state(P, rng)
+        t = time.perf_counter()
+        anneal.anneal(P, s0, rng, cfg)
+        out[str(m)] = round(1000 * (time.perf_counter() - t), 1)
+    return out
+
+
 def bench_place(root: Path, fixtures: list[str], tmp: Path, da_keyframes: int = 1) -> dict:
     """place per fixture on its scripted activity (vgact.placement.scripted): time per keyframe and
     in total, constraints satisfied, overlaps; and scipy's dual_annealing on the same groups and
     objective (the first ``da_keyframes`` keyframes) as the reference optimiser."""
-    import numpy as np
-
-    from .placement import anneal, scripted, solve
-    from .placement.problem import compile_keyframe, group_costs
+    from .placement import knowledge as kb
+    from .placement import scripted, solve
+    from .placement.sitting import predictor
+    from .placement.site import Site
+    from .scene import load_scene
     from .stages import areas, place
 
     cfg = place.PlaceConfig()
@@ -91,15 +256,9 @@ def bench_place(root: Path, fixtures: list[str], tmp: Path, da_keyframes: int = 
         place.run(work, cfg, Context(seed=0, force=True))
         stage_s = time.perf_counter() - t0
         # the placement alone, keyframe by keyframe, without file writing and plans
-        from .placement import knowledge as kb
-        from .placement.sitting import predictor
-        from .placement.site import Site
-        from .scene import load_scene
-
         sc = load_scene(work / "scene.json", check_meshes=False)
-        knowledge = kb.load()
         t1 = time.perf_counter()
-        site = Site(sc, predictor(cfg.seat_predictor, knowledge), cfg.body_radius, cfg.grid_resolution)
+        site = Site(sc, predictor(cfg.seat_predictor, kb.load()), cfg.body_radius, cfg.grid_resolution)
         site_s = time.perf_counter() - t1
         cons = io.read_json(work / "constraints.json", "constraints")
         placed, prev, per_kf = [], None, []
@@ -109,54 +268,7 @@ def bench_place(root: Path, fixtures: list[str], tmp: Path, da_keyframes: int = 
             per_kf.append(time.perf_counter() - t)
             placed.append(prev)
         rows = [v for p in placed for v in p.scores["rows"].values()]
-        overlaps = furniture = 0
-        clearance = float("inf")
-        for p in placed:
-            P, s = p.problem, p.state
-            c = P.discs(s.xy, s.body)
-            for i in range(P.n):
-                for j in range(i + 1, P.n):
-                    ri, rj = P.disc_r[i], P.disc_r[j]
-                    d = np.linalg.norm(c[i][:, None] - c[j][None], axis=2) - (ri[:, None] + rj[None])
-                    gap = float(np.min(np.where((ri[:, None] > 0) & (rj[None] > 0), d, np.inf)))
-                    clearance = min(clearance, gap)
-                    overlaps += gap < -1e-3
-            stand = np.flatnonzero(P.pose == 0)
-            furniture += int(np.sum(site.floor_penalty(s.xy[stand]) > 0)) if len(stand) else 0
-        # the reference: dual_annealing per group, against our batch on the same groups
-        ours_cost = da_cost = ours_s = da_s = 0.0
-        groups = worse = 0
-        for kf in cons["keyframes"][:da_keyframes]:
-            rng = np.random.default_rng([0, kf["index"]])
-            P = compile_keyframe(site, kf, cons["spots"], cfg)
-            s0 = anneal.initial_state(P, rng)
-            t = time.perf_counter()
-            best, cost, _ = anneal.anneal(P, s0, rng, cfg)
-            ours_s += time.perf_counter() - t
-            for g, gid in enumerate(P.group_ids):
-                Pg = compile_keyframe(site, kf, cons["spots"], cfg, only={gid})
-                base = anneal.initial_state(Pg, np.random.default_rng(g))
-                bounds, _ = anneal.decode_vector(Pg, base)
-                if not bounds:
-                    continue
-                ours = float(group_costs(P, best)[g])
-                theirs, secs, _ = anneal.dual_annealing(Pg, base, seed=g)
-                groups += 1
-                ours_cost += ours
-                da_cost += theirs
-                da_s += secs
-                worse += ours > theirs + 1e-3
-        # how one keyframe's annealing time grows with its number of groups
-        kf = max(cons["keyframes"], key=lambda k: len(k["groups"]))
-        scaling = {}
-        ids = [g["id"] for g in kf["groups"]]
-        for m in sorted({max(1, len(ids) // 4), max(1, len(ids) // 2), len(ids)}):
-            P = compile_keyframe(site, kf, cons["spots"], cfg, only=set(ids[:m]))
-            rng = np.random.default_rng(0)
-            s0 = anneal.initial_state(P, rng)
-            t = time.perf_counter()
-            anneal.anneal(P, s0, rng, cfg)
-            scaling[str(m)] = round(1000 * (time.perf_counter() - t), 1)
+        overlaps, furniture, clearance = _overlaps(placed, site)
         kfs = len(placed)
         out[name] = {
             "characters": len(cons["keyframes"][0]["characters"]),
@@ -173,14 +285,73 @@ def bench_place(root: Path, fixtures: list[str], tmp: Path, da_keyframes: int = 
             "standing_in_furniture": int(furniture),
             "min_clearance_m": round(clearance, 3) if clearance != float("inf") else None,
             "warnings": sum(len(p.warnings) for p in placed),
-            "anneal_ms_by_groups": scaling,
-            "reference": {"keyframes": min(da_keyframes, kfs), "groups": groups,
-                          "ours_cost": round(ours_cost, 4), "dual_annealing_cost": round(da_cost, 4),
-                          "groups_where_ours_worse": int(worse),
-                          "ours_s": round(ours_s, 3), "dual_annealing_s": round(da_s, 3),
-                          "time_ratio": round(ours_s / da_s, 4) if da_s else None},
+            "anneal_ms_by_groups": _scaling(site, cons, cfg),
+            "reference": _reference(site, cons, cfg, da_keyframes),
         }
         _log(f"place {name}: {out[name]}")
+    return out
+
+
+def _place_all(site, cons: dict, cfg) -> dict:
+    """Every keyframe of ``cons`` placed with ``cfg``: CPU ms per character-keyframe, cost, constraints met."""
+    from .placement import solve
+
+    prev, ms, n, cost, rows, met, steps = None, 0.0, 0, 0.0, 0, 0, 0
+    for kf in cons["keyframes"]:
+        c = time.process_time()
+        prev = solve.place_keyframe(site, kf, cons["spots"], cfg, 0, None, prev)
+        ms += 1000 * (time.process_time() - c)
+        n += len(kf["characters"])
+        cost += float(prev.scores["cost"].sum())
+        vals = list(prev.scores["rows"].values())
+        rows, met = rows + len(vals), met + sum(v < cfg.satisfied for v in vals)
+        steps += sum(st.steps for st in prev.stats)
+    return {"ms_per_character_keyframe": round(ms / max(n, 1), 2), "cost": round(cost, 4),
+            "constraints": rows, "satisfied": met, "steps": steps}
+
+
+def bench_schedule(root: Path, fixtures: list[str], tmp: Path) -> dict:
+    """Placement with the early-stopping schedule against the full schedule (``early_stop = false``,
+    the schedule every group ran before) on the same constraints in the same run: per fixture's
+    scripted activity and on the peer benchmark room (../shared/bench/synthroom)."""
+    import dataclasses
+    import shutil
+
+    from .placement import knowledge as kb
+    from .placement import scripted
+    from .placement.sitting import predictor
+    from .placement.site import Site
+    from .scene import load_scene
+    from .stages import areas, place
+
+    cfg = place.PlaceConfig()
+    full = dataclasses.replace(cfg, early_stop=False)
+    works = {}
+    for name in fixtures:
+        work = tmp / f"place-{name}"
+        if name in scripted.ACTIVITIES and (root / "fixtures" / name / "scene.json").exists():
+            if not (work / "constraints.json").exists():
+                areas.run(work, areas.AreasConfig(), Context(force=True, options={"scene": root / "fixtures" / name}))
+                io.write_json(work / "activity.json", scripted.activity(name), "activity")
+                place.run(work, cfg, Context(seed=0, force=True))
+            works[name] = work
+    peer = root.parent / "shared" / "bench" / "synthroom"
+    if (peer / "activity.json").exists():
+        work = tmp / "place-synthroom"
+        shutil.copytree(peer, work, dirs_exist_ok=True)
+        place.run(work, cfg, Context(seed=0, force=True))
+        works["synthroom"] = work
+    out = {}
+    for name, work in works.items():
+        scene = load_scene(work / "scene.json", check_meshes=False)
+        site = Site(scene, predictor(cfg.seat_predictor, kb.load()), cfg.body_radius, cfg.grid_resolution)
+        cons = io.read_json(work / "constraints.json", "constraints")
+        new, old = _place_all(site, cons, cfg), _place_all(site, cons, full)
+        out[name] = {"early_stop": new, "full_schedule": old,
+                     "speedup": round(old["ms_per_character_keyframe"] / max(new["ms_per_character_keyframe"], 1e-9), 2),
+                     "cost_no_worse": new["cost"] <= old["cost"] + 1e-3,
+                     "satisfied_no_fewer": new["satisfied"] >= old["satisfied"]}
+        _log(f"schedule {name}: {out[name]}")
     return out
 
 
@@ -311,32 +482,99 @@ def bench_animate(root: Path, fixtures: list[str], tmp: Path, pairs: int = 40) -
     return out
 
 
-def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
-    """`vgact run` end to end per fixture (built-in reasoner), in a fresh process each: wall time,
-    each stage's share of it, and the process's peak resident memory."""
-    import subprocess
+_RUN_CHILD = """
+import json, resource, sys, time
+from pathlib import Path
+from vgact import io, pipeline
+spent = [0.0, 0]
+real = io.validation_errors
+def timed(data, name):
+    t = time.process_time()
+    try:
+        return real(data, name)
+    finally:
+        spent[0] += time.process_time() - t
+        spent[1] += 1
+io.validation_errors = timed
+t = time.perf_counter()
+c = time.process_time()
+pipeline.run(Path(sys.argv[1]), Path(sys.argv[2]), pipeline.Options(seed=0), log=lambda m: None)
+wall, cpu = time.perf_counter() - t, time.process_time() - c
+hwm = [int(l.split()[1]) for l in open("/proc/self/status") if l.startswith("VmHWM:")][0]
+kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+print(json.dumps({"wall": wall, "cpu": cpu, "hwm_kb": hwm, "children_maxrss_kb": kids.ru_maxrss,
+                  "children_cpu": kids.ru_utime + kids.ru_stime, "validation_s": spent[0], "validations": spent[1]}))
+"""
 
-    code = ("import resource, sys, time; from pathlib import Path; from vgact import pipeline; "
-            "t = time.perf_counter(); pipeline.run(Path(sys.argv[1]), Path(sys.argv[2]), pipeline.Options(seed=0), "
-            "log=lambda m: None); print(time.perf_counter() - t, "
-            "resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+
+def _tree_pss_kb(pid: int) -> int:
+    """Proportional set size of a process and all its descendants (shared pages counted once in all)."""
+    total, todo = 0, [pid]
+    while todo:
+        p = todo.pop()
+        try:
+            with open(f"/proc/{p}/smaps_rollup") as f:
+                total += sum(int(line.split()[1]) for line in f if line.startswith("Pss:"))
+            for task in Path(f"/proc/{p}/task").iterdir():
+                todo += [int(c) for c in (task / "children").read_text().split()]
+        except (OSError, ValueError):
+            continue
+    return total
+
+
+def run_in_child(scene: Path, work: Path) -> dict:
+    """`vgact run` in a fresh interpreter: its wall time, its own peak RSS (VmHWM, which an exec'd
+    child does not inherit, unlike ru_maxrss), its workers' peak, and the whole process tree's
+    peak PSS sampled every 50 ms."""
+    import subprocess
+    import threading
+
+    proc = subprocess.Popen([sys.executable, "-c", _RUN_CHILD, str(scene), str(work)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    peak = [0]
+
+    def sample():
+        while proc.poll() is None:
+            peak[0] = max(peak[0], _tree_pss_kb(proc.pid))
+            time.sleep(0.05)
+
+    th = threading.Thread(target=sample, daemon=True)
+    th.start()
+    out, err = proc.communicate()
+    th.join()
+    if proc.returncode != 0:
+        return {"error": err.strip().splitlines()[-1:]}
+    res = json.loads(out.strip().splitlines()[-1])
+    res["tree_pss_peak_kb"] = peak[0]
+    return res
+
+
+def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
+    """`vgact run` end to end per fixture (built-in reasoner), each in its own process: wall time,
+    each stage's share, peak memory (the run's process, its render workers, the whole tree), and
+    the share of schema validation."""
     out = {}
     for name in fixtures:
         scene = root / "fixtures" / name
         if not (scene / "scene.json").exists():
             continue
         work = tmp / f"run-{name}"
-        res = subprocess.run([sys.executable, "-c", code, str(scene), str(work)], capture_output=True, text=True)
-        if res.returncode != 0:
-            out[name] = {"error": res.stderr.strip().splitlines()[-1:]}
+        res = run_in_child(scene, work)
+        if "error" in res:
+            out[name] = res
             continue
-        wall, rss_kb = res.stdout.split()[-2:]
         timings = {s: e["wall_s"] for s, e in Workdir(work).ledger.entries().items()}
         total = sum(timings.values())
         act = io.read_json(work / "activity.json")
         out[name] = {
-            "wall_s": round(float(wall), 2),
-            "peak_rss_mb": round(int(rss_kb) / 1024, 1),
+            "wall_s": round(res["wall"], 2),
+            "cpu_s": round(res["cpu"] + res["children_cpu"], 2),
+            "peak_rss_mb": round(res["hwm_kb"] / 1024, 1),
+            "workers_peak_rss_mb": round(res["children_maxrss_kb"] / 1024, 1),
+            "tree_peak_pss_mb": round(res["tree_pss_peak_kb"] / 1024, 1),
+            "validation_s": round(res["validation_s"], 3),
+            "validations": res["validations"],
+            "validation_share": round(res["validation_s"] / max(res["wall"], 1e-9), 4),
             "characters": len(act["characters"]),
             "keyframes": len(act["keyframes"]),
             "stage_s": timings,
@@ -353,10 +591,11 @@ def bench_large(tmp: Path, counts: tuple[int, ...] = (1000, 5000)) -> dict:
 
     from .synth.large import large_scene
 
-    code = ("import resource, sys, time; from pathlib import Path; from vgact import stages; "
+    code = ("import sys, time; from pathlib import Path; from vgact import stages; "
             "st = stages.get('areas'); t = time.perf_counter(); "
             "st.run(Path(sys.argv[2]), st.load_config(), stages.context(st, options={'scene': Path(sys.argv[1])})); "
-            "print(time.perf_counter() - t, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+            "print(time.perf_counter() - t, [l.split()[1] for l in open('/proc/self/status') if l.startswith('VmHWM:')][0])")
+    # VmHWM, not ru_maxrss: an exec'd child's ru_maxrss starts from the bench process's own size
     out = {}
     for n in counts:
         scene = tmp / f"large-{n}"
@@ -374,31 +613,85 @@ def bench_large(tmp: Path, counts: tuple[int, ...] = (1000, 5000)) -> dict:
     return out
 
 
+# name -> section function(root, fixtures, tmp) -> dict; each section is independent (some reuse
+# the work dirs of earlier ones when they ran in the same invocation)
+SECTIONS = {"views": bench_views, "render": bench_render, "place": bench_place, "schedule": bench_schedule,
+            "activity": bench_activity, "animate": bench_animate, "run": bench_run,
+            "large": lambda root, fixtures, tmp: bench_large(tmp)}
+
+# the acceptance targets these figures are held against (seconds, MB, milliseconds)
+TARGETS = {"office_run_s": 30.0, "office_peak_mb": 600.0, "apartment_run_s": 8.0, "office_render_views_s": 10.0,
+           "candidate_ms_per_core": 12.0, "placement_ms_per_character_keyframe": 20.0, "validation_share": 0.02}
+
+
+def targets(results: dict) -> dict:
+    """Each target with the measured figure and whether it holds (figures of sections that ran)."""
+    run, rend, sched = results.get("run", {}), results.get("render", {}), results.get("schedule", {})
+    got = {}
+    if "wall_s" in run.get("office", {}):
+        got["office_run_s"] = run["office"]["wall_s"]
+        got["office_peak_mb"] = run["office"]["peak_rss_mb"]
+        got["office_render_views_s"] = round(run["office"]["stage_s"].get("render-views", 0.0), 2)
+    if "wall_s" in run.get("apartment", {}):
+        got["apartment_run_s"] = run["apartment"]["wall_s"]
+    if rend:
+        got["candidate_ms_per_core"] = max(r["candidate_ms"]["cpu"] for r in rend.values())
+    if sched:
+        got["placement_ms_per_character_keyframe"] = max(r["early_stop"]["ms_per_character_keyframe"] for r in sched.values())
+    shares = [r["validation_share"] for r in run.values() if "validation_share" in r]
+    if shares:
+        got["validation_share"] = max(shares)
+    return {k: {"target": TARGETS[k], "measured": v, "met": v <= TARGETS[k]} for k, v in got.items()}
+
+
+def _history_line(results: dict, root: Path) -> dict:
+    """One line of bench/history.jsonl: when, which commit, and the headline figures."""
+    import datetime
+    import subprocess
+
+    try:
+        commit = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True, timeout=10).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        commit = None
+    line = {"time": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"), "commit": commit,
+            "vgact_version": results["vgact_version"], "targets": {k: v["measured"] for k, v in results["targets"].items()}}
+    for name, r in results.get("run", {}).items():
+        if "wall_s" in r:
+            line[f"run.{name}.wall_s"] = r["wall_s"]
+            line[f"run.{name}.peak_rss_mb"] = r["peak_rss_mb"]
+    for name, r in results.get("schedule", {}).items():
+        line[f"schedule.{name}.speedup"] = r["speedup"]
+    for name, r in results.get("render", {}).items():
+        line[f"render.{name}.candidate_over_limit"] = r["candidate_over_limit"]
+    return line
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path)
     ap.add_argument("--fixtures", default=",".join(FIXTURES))
-    ap.add_argument("--only", default="", help="comma-separated sections to run (views, place, activity, animate, run, large); default: all")
+    ap.add_argument("--only", default="", help=f"comma-separated sections to run ({', '.join(SECTIONS)}); default: all")
+    ap.add_argument("--history", type=Path, default=None, help="the JSON-lines file to append a line to "
+                    "(default: history.jsonl beside OUT)")
     args = ap.parse_args(argv)
     root = Path(__file__).resolve().parents[1]
     fixtures = [f for f in args.fixtures.split(",") if f]
+    only = [x for x in args.only.split(",") if x]
+    unknown = [x for x in only if x not in SECTIONS]
+    if unknown:
+        ap.error(f"unknown section {unknown[0]!r}; choose from {', '.join(SECTIONS)}")
     results = {"vgact_version": __version__, "machine": {"python": platform.python_version(),
-               "cpu": platform.processor() or platform.machine()}}
+               "cpu": platform.processor() or platform.machine(), "cores": os.cpu_count()}}
     with tempfile.TemporaryDirectory(prefix="vgact-bench-") as tmp:
-        only = {x for x in args.only.split(",") if x}
-        if not only or "views" in only:
-            results["views"] = bench_views(root, fixtures, Path(tmp))
-        if not only or "place" in only:
-            results["place"] = bench_place(root, fixtures, Path(tmp))
-        if not only or "activity" in only:
-            results["activity"] = bench_activity(root, fixtures, Path(tmp))
-        if not only or "animate" in only:
-            results["animate"] = bench_animate(root, fixtures, Path(tmp))
-        if not only or "run" in only:
-            results["run"] = bench_run(root, fixtures, Path(tmp))
-        if not only or "large" in only:
-            results["large"] = bench_large(Path(tmp))
+        for name, section in SECTIONS.items():
+            if not only or name in only:
+                results[name] = section(root, fixtures, Path(tmp))
+    results["targets"] = targets(results)
     io.write_json(args.out, results)
+    history = args.history or args.out.parent / "history.jsonl"
+    with open(history, "a", encoding="utf-8") as f:
+        f.write(json.dumps(_history_line(results, root)) + "\n")
     print(args.out)
     return 0
 

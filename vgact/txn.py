@@ -47,7 +47,7 @@ JOURNAL = ".vgact-journal.json"
 STAGING_PREFIX = ".vgact-txn."
 LOGS = ("llm",)  # written directly: a failed stage keeps its model transcript
 # Temporary names vgact has used in a work dir; whatever of them a killed run left is removed.
-_TEMP_PREFIXES = (STAGING_PREFIX, ".views.", ".frames.", ".preview.tmp")
+_TEMP_PREFIXES = (STAGING_PREFIX, ".views.", ".render-scratch.", ".frames.", ".preview.tmp")
 
 # the running stage's transaction: per thread (a batch may run stages in threads), not per process
 _active: ContextVar["Transaction | None"] = ContextVar("vgact_txn", default=None)

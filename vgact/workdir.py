@@ -31,7 +31,7 @@ INTENT_KEYS = ("vgact_version", "settings", "options", "seed", "model")
 
 @dataclass(frozen=True)
 class Workdir:
-    """Every path of a run's work directory (see DESIGN.md, "Artifacts")."""
+    """Every path of a run's work directory (see DESIGN.md, "The work dir")."""
 
     root: Path
 
@@ -132,11 +132,23 @@ class Workdir:
         return path
 
     def read(self, path: Path, schema: str):
-        """Read and validate an artifact that must exist; warn if its inputs changed since."""
-        data = io.read_json(self.require(path), schema)
+        """Read and validate an artifact that must exist (unless its bytes are what its stage wrote
+        and recorded: they were validated then); warn if its inputs changed since."""
+        data = io.read_json(self.require(path), schema, trusted=self.recorded_digest(path))
         for line in self.ledger.stale_inputs(path):
             print(f"warning: {line}", file=sys.stderr)
         return data
+
+    def recorded_digest(self, artifact: Path) -> str | None:
+        """The sha256 the ledger holds for ``artifact`` as its stage wrote it (this vgact version only)."""
+        try:
+            found = self.ledger.producer_of(artifact)
+        except BadInput:
+            return None
+        if found is None or found[1].get("vgact_version") != __version__:
+            return None
+        sha = found[1].get("outputs", {}).get(self.rel(artifact))
+        return sha if isinstance(sha, str) else None
 
     def rel(self, p: Path) -> str:
         """``p`` relative to the work dir (posix), or absolute when it lies outside."""

@@ -47,7 +47,7 @@ class Run:
             maker = stages.artifacts()[name]  # the schema of WORK/<x>.json is vgact.<x>/1
             if not path.exists():
                 raise Missing(f"{name} not found — run '{maker.command(self.work.root)}'")
-            self._cache[name] = io.read_json(path, Path(name).stem)
+            self._cache[name] = io.read_json(path, Path(name).stem, trusted=self.work.recorded_digest(path))
             self.read_paths.append(path)
             self.warnings += self.work.ledger.stale_inputs(path)
         return self._cache[name]

@@ -92,10 +92,6 @@ class AnimateConfig:
             raise BadInput("[animate] video_max_frames must be at least 2")
 
 
-def _log(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)
-
-
 def _progress():
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
@@ -304,6 +300,22 @@ def animation_json(timelines, keyframes, duration, cfg: AnimateConfig, table, ma
     }
 
 
+def _swap_in(work: Workdir, tmp_dir: Path, frame_paths: list[Path], video: Path | None, glb: bytes | None,
+             doc: dict) -> list[Path]:
+    """Everything is made: move it into place (frames, preview, glTF, animation.json last); the frames' paths."""
+    io.replace_dir(tmp_dir, work.frames_dir)
+    if video is not None:
+        io.move_file(video, work.preview_mp4)
+    else:
+        io.remove(work.preview_mp4)  # a stale preview of an earlier run would mislead
+    if glb is not None:
+        io.atomic_write_bytes(work.animation_glb, glb)
+    else:
+        io.remove(work.animation_glb)
+    io.write_json(work.animation_json, doc, "animation", checked=True)
+    return [work.frames_dir / p.name for p in frame_paths]
+
+
 def run(work_dir: Path, cfg: AnimateConfig, ctx: Context) -> list[Path]:
     """Animate the placed activity; write animation.json, frames/, preview.mp4, animation.glb.
 
@@ -360,32 +372,18 @@ def run(work_dir: Path, cfg: AnimateConfig, ctx: Context) -> list[Path]:
         doc["frames"] = shots
         io.check(io.json_roundtrip(doc), "animation", work.animation_json)
 
-        # everything is made: swap it into place
-        io.replace_dir(tmp_dir, work.frames_dir)
-        frame_paths = [work.frames_dir / p.name for p in frame_paths]
-        if video is not None:
-            io.move_file(tmp_video, work.preview_mp4)
-        else:
-            io.remove(work.preview_mp4)  # a stale preview of an earlier run would mislead
-        if glb is not None:
-            io.atomic_write_bytes(work.animation_glb, glb)
-        else:
-            io.remove(work.animation_glb)
-        io.write_json(work.animation_json, doc, "animation")
+        frame_paths = _swap_in(work, tmp_dir, frame_paths, tmp_video if video is not None else None, glb, doc)
     finally:
         if tmp_dir.exists():
             shutil.rmtree(tmp_dir, ignore_errors=True)
         shutil.rmtree(tmp_video.parent, ignore_errors=True)
-    written = [work.animation_json] + frame_paths
-    if video is not None:
-        written.append(work.preview_mp4)
-    if glb is not None:
-        written.append(work.animation_glb)
+    written = [work.animation_json] + frame_paths + ([work.preview_mp4] if video is not None else []) + (
+        [work.animation_glb] if glb is not None else [])
     phases = {"paths": round(t_paths, 3), "frames": round(t2 - t1, 3), "video": round(t3 - t2, 3),
               "glb": round(t4 - t3, 3)}
     work.ledger.record(STAGE, cfg, ctx, [work.scene_json, work.activity_json, work.placement_json], written,
                        details={"phases": phases})
     n_walks = sum(1 for tl in timelines for s in tl.segments if s.move == "walk")
-    _log(f"animate: {len(timelines)} characters, {len(keyframes)} keyframes, {duration:.1f} s, {n_walks} walks "
-         f"(paths {t_paths:.1f} s, frames {t2 - t1:.1f} s, video {t3 - t2:.1f} s, glb {t4 - t3:.1f} s)")
+    ctx.log(f"animate: {len(timelines)} characters, {len(keyframes)} keyframes, {duration:.1f} s, {n_walks} walks "
+            f"({', '.join(f'{k} {v:.1f} s' for k, v in phases.items())})")
     return written
