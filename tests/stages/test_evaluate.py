@@ -107,7 +107,8 @@ def test_cli_writes_report_and_table(cli, work):
 
 def test_missing_work_dir_is_one_line(cli, tmp_path):
     r = cli("evaluate", tmp_path / "nope")
-    assert r.exit_code == 2 and "vgact areas" in r.stderr and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.output
+    assert r.exit_code == 2 and "work dir not found — run 'vgact run SCENE" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.output and not (tmp_path / "nope").exists()
 
 
 # --- views ---------------------------------------------------------------------------------------
