@@ -49,7 +49,8 @@ VOLATILE = {"report.json"}
 
 
 def _ledger_digest(path: Path, volatile: set[str]) -> str:
-    """The ledger without what differs between two runs of the same command (wall times)."""
+    """The ledger without what differs between two runs of the same work (wall times, the phase
+    times animate records, which command ran a stage)."""
     data = json.loads(path.read_text())
     for entry in data["stages"].values():
         entry.pop("wall_s", None)
@@ -251,7 +252,8 @@ def test_a_second_process_on_the_work_dir_is_refused_at_once(tiny_run, tmp_path)
                               "--candidates", "16"], env=e, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 120
-        while not (work / txn.LOCK_FILE).read_text().strip():  # until the first one holds the lock
+        lock = work / txn.LOCK_FILE
+        while not (lock.exists() and lock.read_text().strip()):  # until the first one holds the lock
             assert first.poll() is None and time.monotonic() < deadline, "the first run never took the lock"
             time.sleep(0.05)
         t0 = time.monotonic()
