@@ -153,16 +153,13 @@ def test_every_fixture_meets_the_acceptance_checks(tmp_path, cli, fixture):
     assert not [w for k in placement["keyframes"] for w in k["warnings"] if "overlap" in w or "off free floor" in w]
 
 
-def test_office_forty_people_eight_keyframes_is_fast(tmp_path):
-    import time
-
+@pytest.mark.slow
+def test_office_forty_people_eight_keyframes(tmp_path):
+    """The whole office: every character placed in every keyframe (its speed is `make bench`'s)."""
     from vgact.stages import Context, place
 
     work = make_work(tmp_path, "office")
-    cfg = place.PlaceConfig(plans=False)
-    t = time.perf_counter()
-    place.run(work, cfg, Context())
-    assert time.perf_counter() - t < 20  # 10 s is the benchmark's figure on a quiet machine
+    place.run(work, place.PlaceConfig(plans=False), Context())
     p = io.read_json(work / "placement.json", "placement")
     assert len(p["keyframes"]) == 8 and all(len(k["characters"]) == 40 for k in p["keyframes"])
 
