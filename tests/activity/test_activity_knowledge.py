@@ -139,7 +139,7 @@ def test_scene_type_without_room_types_and_of_an_unknown_mix(tmp_path):
     world = world_of(graph_only_work(tmp_path / "ow", str(tmp_path / "o")))
     assert cast.infer_scene_type(world, knowledge.load()).name == "generic"
     assert cast.infer_scene_type(world, knowledge.load(), "Bar").name == "bar"
-    with pytest.raises(BadInput, match="--scene-type 'castle' is not a scene type"):
+    with pytest.raises(BadInput, match="--scene-type 'castle' is not a venue vgact knows"):
         cast.infer_scene_type(world, knowledge.load(), "castle")
 
 

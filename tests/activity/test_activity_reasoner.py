@@ -16,7 +16,8 @@ from vgact import io
 from vgact.activity import cast as castmod
 from vgact.activity import knowledge
 from vgact.activity.check import check_activity, state_key
-from vgact.activity.reasoner import Ledger, Reasoner, St
+from vgact.activity.reasoner import Reasoner, St
+from vgact.activity.seats import Seats as Ledger
 from vgact.llm import ModelConfig
 from vgact.stages import activity as stage
 

@@ -23,60 +23,125 @@ from dataclasses import dataclass, field, replace
 
 from ..errors import BadInput
 from .knowledge import Count, Knowledge, Role, SceneType
+from .seats import Seats
 from .world import World
 
 
 @dataclass(frozen=True)
 class TypeGuess:
-    """The scene type chosen, and why."""
+    """The venue (scene type) chosen, and why; ``also``: venues of some rooms of another kind
+    (a café corner in a shop), each with the rooms (room ids, or areas) it has."""
 
     name: str
     scores: dict[str, float]
     reason: str
     given: bool = False
+    also: tuple[tuple[str, frozenset], ...] = ()
 
 
-def infer_scene_type(world: World, kb: Knowledge, override: str | None = None) -> TypeGuess:
-    """The scene's type from its categories and room types (see the module docstring)."""
-    if override:
-        key = override.strip().lower().replace(" ", "_").replace("-", "_")
-        if key not in kb.scene_types:
-            raise BadInput(f"--scene-type {override!r} is not a scene type vgact knows — use one of "
-                           f"{', '.join(sorted(kb.scene_types))} (or add one to the knowledge base)")
-        return TypeGuess(key, {}, f"given as {key}", True)
+def _counts(world: World) -> tuple[dict[str, int], dict[str, float]]:
     counts: dict[str, int] = {}
     for o in world.objects.values():
         if o.kind:
             counts[o.kind] = counts.get(o.kind, 0) + 1
-    rooms: dict[str, int] = {}
-    for t in world.rooms.values():
-        rooms[t] = rooms.get(t, 0) + 1
-    scores: dict[str, float] = {}
-    why: dict[str, list[str]] = {}
+    rooms: dict[str, float] = {}
+    given = {k for k, t in world.rooms.items() if t}
+    for key, t in room_kinds(world).items():
+        rooms[t] = rooms.get(t, 0) + (1.0 if key in given else INFERRED_ROOM)
+    return counts, rooms
+
+
+INFERRED_ROOM = 0.5
+"""A room whose type is inferred from its objects counts this much towards a venue (a guess,
+and its objects count already)."""
+
+
+def room_kinds(world: World) -> dict[str, str]:
+    """Room id (or area, for objects without a room) -> its type, given or inferred."""
+    out: dict[str, str] = {}
+    for o in world.objects.values():
+        key = o.room if o.room is not None else o.area
+        t = world.rooms.get(o.room) if o.room is not None else None
+        t = t or world.inferred.get(key)
+        if t:
+            out[key] = t
+    return out
+
+
+def venue_scores(world: World, kb: Knowledge) -> dict[str, tuple[float, list[str]]]:
+    """Venue -> (score, what scored) from the scene's categories and room types (roles.toml,
+    venues.toml: ``signs``, ``rooms``; a venue whose ``need`` is not met scores 0)."""
+    counts, rooms = _counts(world)
+    out: dict[str, tuple[float, list[str]]] = {}
     for t in kb.scene_types.values():
         if t.name == "generic":
             continue
-        if any(counts.get(c, 0) < n for c, n in t.need.items()):
-            scores[t.name] = 0.0
+        missing = [c for c, n in t.need.items() if counts.get(c, 0) < n]
+        if missing:
+            out[t.name] = (0.0, [f"no {missing[0]}"])
             continue
-        s, parts = 0.0, []
+        sc, parts = 0.0, []
         for c, w in t.signs.items():
             n = min(counts.get(c, 0), t.sign_cap)
             if n:
-                s += w * n
+                sc += w * n
                 parts.append(f"{counts[c]} {c}")
         for r, w in t.rooms.items():
             if rooms.get(r):
-                s += w * rooms[r]
-                parts.append(f"{rooms[r]} {r} room{'s' if rooms[r] > 1 else ''}")
-        scores[t.name] = round(s, 2)
-        why[t.name] = parts
-    best = max(scores, key=lambda k: (scores[k], k)) if scores else "generic"
-    if not scores or scores[best] < kb.scene_types[best].min_score:
-        return TypeGuess("generic", scores, "no known kind of scene fits its objects; people use what is there")
-    ranked = sorted(scores.items(), key=lambda kv: -kv[1])
-    runner = f"; next: {ranked[1][0]} {ranked[1][1]:g}" if len(ranked) > 1 else ""
-    return TypeGuess(best, scores, f"{best} (score {scores[best]:g}: {', '.join(why[best][:6])}{runner})")
+                sc += w * rooms[r]
+                parts.append(f"{rooms[r]:g} {r} room{'s' if rooms[r] > 1 else ''}")
+        out[t.name] = (round(sc, 2), parts)
+    return out
+
+
+def infer_scene_type(world: World, kb: Knowledge, override: str | None = None) -> TypeGuess:
+    """The scene's venue: the best score if it reaches that venue's ``min_score``, else the
+    affordance-only ``generic`` venue; the reason names the scores (see the module docstring)."""
+    if override:
+        key = override.strip().lower().replace(" ", "_").replace("-", "_")
+        if key not in kb.scene_types:
+            raise BadInput(f"--scene-type {override!r} is not a venue vgact knows — use one of "
+                           f"{', '.join(sorted(kb.scene_types))} ('vgact knowledge' lists them; --knowledge FILE adds one)")
+        return TypeGuess(key, {}, f"given as {key}", True, secondary_venues(world, kb, key))
+    table = venue_scores(world, kb)
+    scores = {k: v[0] for k, v in table.items()}
+    ranked = sorted(scores.items(), key=lambda kv: (-kv[1], kv[0]))
+    if not ranked:
+        return TypeGuess("generic", scores, "no venue is known; people use what the objects afford")
+    best, top = ranked[0]
+    need = kb.scene_types[best].min_score
+    others = "; ".join(f"{k} {v:g}" for k, v in ranked[1:4])
+    if top < need:
+        fits = ", ".join(f"{k} {v:g} (needs {kb.scene_types[k].min_score:g})" for k, v in ranked[:3])
+        return TypeGuess("generic", scores, f"no venue fits well (best: {fits}); planned from what the objects "
+                                            "afford, with generic visitors and staff")
+    reason = f"{best} (score {top:g} of at least {need:g}: {', '.join(table[best][1][:6])}; next: {others})"
+    also = secondary_venues(world, kb, best)
+    if also:
+        reason += "; also " + ", ".join(f"{v} in {len(r)} room{'s' if len(r) > 1 else ''}" for v, r in also)
+    return TypeGuess(best, scores, reason, False, also)
+
+
+def secondary_venues(world: World, kb: Knowledge, main: str) -> tuple[tuple[str, frozenset], ...]:
+    """Venues of rooms that ``main`` has no use for (a café room in a shop): each venue with a room
+    weight of 5 or more for such a room type, whose needs and min_score its rooms alone meet.
+    Never a home (a family lives in a home only)."""
+    m = kb.scene_types[main]
+    by_venue: dict[str, set[str]] = {}
+    for key, t in sorted(room_kinds(world).items()):
+        if m.rooms.get(t, 0) >= 1:
+            continue
+        for v in kb.scene_types.values():
+            if v.name in (main, "home", "generic") or v.rooms.get(t, 0) < 5:
+                continue
+            by_venue.setdefault(v.name, set()).add(key)
+    out = []
+    for name in sorted(by_venue):
+        sub = world.only(by_venue[name])
+        sc, _ = venue_scores(sub, kb).get(name, (0.0, []))
+        if sc >= kb.scene_types[name].min_score:
+            out.append((name, frozenset(by_venue[name])))
+    return tuple(out)
 
 
 # --- the brief ------------------------------------------------------------------------------------
@@ -243,6 +308,8 @@ class Member:
     party: str | None = None
     home: str | None = None
     user: bool = False
+    zone: frozenset[str] | None = None
+    """Rooms (ids, or areas) a character of a secondary venue stays in (a barista in the café corner)."""
 
     def as_json(self) -> dict:
         d: dict = {"id": self.id, "role": self.role_name}
@@ -250,6 +317,8 @@ class Member:
             d["party"] = self.party
         if self.home:
             d["home"] = self.home
+        if self.zone:
+            d["zone"] = sorted(self.zone)
         if self.user:
             d["user"] = True
         return d
@@ -330,57 +399,55 @@ def _norm(s: str) -> str:
     return " ".join(s.lower().replace("_", " ").split())
 
 
-class Places:
-    """Who holds which place: (object, pose) -> the characters there (used for own places)."""
-
-    def __init__(self, world: World):
-        self.world = world
-        self.held: dict[tuple[str, str], list[str]] = {}
-
-    def free(self, name: str, pose: str) -> int:
-        cap = self.world.objects[name].capacity(pose)
-        return cap - len(self.held.get((name, pose), []))
-
-    def take(self, name: str, pose: str, who: str) -> None:
-        self.held.setdefault((name, pose), []).append(who)
-
-
 def build_cast(world: World, kb: Knowledge, stype: SceneType, brief: BriefInfo, n: int | None,
                roles_opt: list[tuple[str, int | None]], rng: random.Random,
-               user_role: str | None = None, user_places: list[tuple[str, str]] = ()) -> Cast:
+               user_role: str | None = None, user_places: list[tuple[str, str]] = (),
+               also: tuple[tuple[str, frozenset], ...] = ()) -> Cast:
     """The characters of a new activity: roles, parties, own places (see the module docstring).
 
     With ``user_role`` the user's avatar is character_0 (not counted in ``n``); ``user_places``
     (reference, pose) are where the avatar sits or lies at some point: nobody gets them as own place.
+    ``also``: secondary venues with their rooms (TypeGuess.also), whose roles join the cast for
+    those rooms, counted over those rooms alone (not when --roles or --characters fix the cast).
     """
     rows, notes = plan_counts(world, kb, stype, brief, n, roles_opt)
+    zones: list[frozenset | None] = [None] * len(rows)
+    if not roles_opt and n is None:
+        for venue, keys in also:
+            sub = world.only(keys)
+            more, why = plan_counts(sub, kb, kb.scene_types[venue], BriefInfo(), None, [])
+            more = [r for r in more if r[0].party != "all"]
+            rows += more
+            zones += [frozenset(keys)] * len(more)
+            notes.append(f"{venue} in {', '.join(sorted(keys))}: " + why[0].split(": ", 1)[-1])
     members: list[Member] = []
     next_id = 0
     if user_role is not None:
         role = resolve_role(kb, stype, user_role)
         members.append(Member("character_0", user_role, role, user=True))
         next_id = 1
-    per_role: list[tuple[Role, list[Member]]] = []
-    for role, display, k in rows:
+    per_role: list[tuple[Role, list[Member], frozenset | None]] = []
+    for (role, display, k), zone in zip(rows, zones):
         group = []
         for i in range(k):
             name = display or role.name_for(i, k)
-            group.append(Member(f"character_{next_id}", name, role))
+            group.append(Member(f"character_{next_id}", name, role, zone=zone))
             next_id += 1
         members.extend(group)
-        per_role.append((role, group))
-    places = Places(world)
+        per_role.append((role, group, zone))
+    places = Seats(world)
     for ref, pose in user_places:
-        if pose in ("sitting", "lying") and ref in world.objects and places.free(ref, pose) > 0:
-            places.take(ref, pose, "character_0")
+        if pose in ("sitting", "lying") and ref in world.objects and places.room_left(ref, pose) > 0:
+            places.put(ref, pose, "character_0")
     parties = 0
-    for role, group in per_role:
+    for role, group, zone in per_role:
         if role.party == "all":
             for m in group:
                 m.party = role.key if role.key != "family" else "family"
-        _assign_homes(world, role, group, places, rng, notes)
+        here = world.only(zone) if zone else world
+        _assign_homes(here, role, group, places, rng, notes)
         if role.party == "groups":
-            parties = _seat_parties(world, role, group, places, rng, parties, notes)
+            parties = _seat_parties(here, role, group, places, rng, parties, notes)
     return Cast(members, stype.name, notes)
 
 
@@ -407,7 +474,7 @@ def _home_candidates(world: World, role: Role) -> list[tuple[str, str, str | Non
     return uniq
 
 
-def _assign_homes(world: World, role: Role, group: list[Member], places: Places, rng: random.Random,
+def _assign_homes(world: World, role: Role, group: list[Member], places: Seats, rng: random.Random,
                   notes: list[str]) -> None:
     if not role.home_at or role.party == "groups" or not group:
         return
@@ -417,8 +484,8 @@ def _assign_homes(world: World, role: Role, group: list[Member], places: Places,
     homeless = 0
     for m in group:
         for place, pose, _ in cands:
-            if places.free(place, pose) > 0:
-                places.take(place, pose, m.id)
+            if places.room_left(place, pose) > 0:
+                places.put(place, pose, m.id)
                 m.home = place
                 break
         else:
@@ -429,7 +496,7 @@ def _assign_homes(world: World, role: Role, group: list[Member], places: Places,
                      f"({'no free ' + what if world.of_kind(*role.home_at) else 'the scene has no ' + what})")
 
 
-def _seat_parties(world: World, role: Role, group: list[Member], places: Places, rng: random.Random,
+def _seat_parties(world: World, role: Role, group: list[Member], places: Seats, rng: random.Random,
                   start: int, notes: list[str]) -> int:
     """Split ``group`` into parties and seat each at one table (or the bar) with enough free seats."""
     sizes = role.party_sizes or (1.0,)
@@ -449,18 +516,18 @@ def _seat_parties(world: World, role: Role, group: list[Member], places: Places,
         # from small to large; the bar takes ones and twos)
         options = []
         for h in hosts:
-            free = [s for s in world.seats_of(h.name) if places.free(s, "sitting") > 0]
-            cap = sum(places.free(s, "sitting") for s in free)
+            free = [s for s in world.seats_of(h.name) if places.room_left(s, "sitting") > 0]
+            cap = sum(places.room_left(s, "sitting") for s in free)
             if cap >= len(party):
                 bar = h.kind == "bar_counter"
                 if bar and len(party) > 2:
                     continue
-                empty = all(places.free(s, "sitting") == world.objects[s].sit for s in world.seats_of(h.name))
+                empty = all(places.room_left(s, "sitting") == world.objects[s].sit for s in world.seats_of(h.name))
                 options.append((not empty and not bar, rng.random(), h.name, free))
         if not options:
             for h in hosts:
-                free = [s for s in world.seats_of(h.name) if places.free(s, "sitting") > 0]
-                if sum(places.free(s, "sitting") for s in free) >= len(party):
+                free = [s for s in world.seats_of(h.name) if places.room_left(s, "sitting") > 0]
+                if sum(places.room_left(s, "sitting") for s in free) >= len(party):
                     options.append((True, rng.random(), h.name, free))
         if not options:
             # no table takes them together: seat them wherever seats are left, else they stand
@@ -468,8 +535,8 @@ def _seat_parties(world: World, role: Role, group: list[Member], places: Places,
                 for s in world.seats:
                     if s.kind in ("toilet", "bed", "barber_chair"):
                         continue
-                    if places.free(s.name, "sitting") > 0:
-                        places.take(s.name, "sitting", m.id)
+                    if places.room_left(s.name, "sitting") > 0:
+                        places.put(s.name, "sitting", m.id)
                         m.home = s.name
                         break
             continue
@@ -478,8 +545,8 @@ def _seat_parties(world: World, role: Role, group: list[Member], places: Places,
         seated_at.append((host, len(party)))
         for m in party:
             for s in free:
-                if places.free(s, "sitting") > 0:
-                    places.take(s, "sitting", m.id)
+                if places.room_left(s, "sitting") > 0:
+                    places.put(s, "sitting", m.id)
                     m.home = s
                     break
     if seated_at:
@@ -494,7 +561,10 @@ def cast_from_activity(world: World, kb: Knowledge, stype: SceneType, data: dict
     members = []
     for c in data["characters"]:
         role = resolve_role(kb, stype, c["role"])
-        m = Member(c["id"], c["role"], role, c.get("party"), c.get("home"), bool(c.get("user")))
+        zone = frozenset(c["zone"]) if c.get("zone") else None
+        if zone is not None:  # a secondary venue's role: look it up among all venues
+            role = next(iter(kb.roles_named(c["role"])), role)
+        m = Member(c["id"], c["role"], role, c.get("party"), c.get("home"), bool(c.get("user")), zone)
         if m.home is not None and m.home not in world.objects:
             m.home = None
         if m.home is None and role.home_at and not m.user:

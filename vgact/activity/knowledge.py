@@ -21,9 +21,12 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
+from .. import vocabulary
 from ..errors import BadInput
 
-FILES = ("affordances.toml", "activities.toml", "roles.toml", "social.toml")
+FILES = ("affordances.toml", "activities.toml", "roles.toml", "social.toml", "rooms.toml", "venues.toml")
+# top-level tables of each file, for a user's single --knowledge FILE that adds to any of them
+TABLES = {"categories": 0, "needs": 0, "activities": 1, "scene_types": 5, "brief": 2, "social": 3, "rooms": 4}
 POSES = ("standing", "sitting", "lying")
 KINDS = ("use", "stay", "talk", "serve", "station", "group")
 WHERE = ("nearest", "home", "zone")
@@ -223,6 +226,27 @@ class Brief:
 
 
 @dataclass(frozen=True)
+class Need:
+    """What a verb needs besides its object (see affordances.toml, ``[needs]``)."""
+
+    verb: str
+    near: tuple[str, ...] = ()
+    within: float = 1.0
+    scene: tuple[str, ...] = ()
+    at: tuple[str, ...] = ()
+    rooms: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class RoomKind:
+    """How a room's type is told from its objects (see rooms.toml)."""
+
+    name: str
+    signs: Mapping[str, float]
+    min_score: float = 3.0
+
+
+@dataclass(frozen=True)
 class Knowledge:
     """The whole knowledge base, checked."""
 
@@ -232,13 +256,19 @@ class Knowledge:
     social: Mapping[str, Social]
     brief: Brief
     sources: tuple[str, ...] = ()
+    needs: Mapping[str, Need] = field(default_factory=dict)
+    room_kinds: Mapping[str, RoomKind] = field(default_factory=dict)
     _lookup: dict = field(default_factory=dict, compare=False, repr=False)
 
     def category(self, name: str) -> Category | None:
-        """The entry for a scene category: exact, alias, last word, last word's alias; or None."""
+        """The entry for a scene category: exact, alias, its vocabulary name (vgact/vocabulary.py:
+        case, compounds, plurals, synonyms), last word, last word's alias; or None."""
         if name in self._lookup:
             return self._lookup[name]
         found = self._find(name)
+        if found is None:
+            name = vocabulary.normalize(name, self.categories)
+            found = self._find(name)
         if found is None and "_" in name:
             found = self._find(name.rsplit("_", 1)[1])
         self._lookup[name] = found
@@ -294,6 +324,8 @@ def _flat(names) -> list[str]:
 # --- loading -------------------------------------------------------------------------------------
 
 def _read(folder: Path | None, name: str) -> tuple[dict, str]:
+    if folder is not None and folder.is_file():
+        folder = None  # a single file is merged over the built-in files (see _merge)
     if folder is not None and (Path(folder) / name).is_file():
         p = Path(folder) / name
         try:
@@ -407,7 +439,7 @@ def _activities(data: dict, src: str, cats: Mapping[str, Category]) -> dict[str,
         a = Activity(
             name=name, verb=r.get("verb", str, ""), kind=r.get("kind", str, "use"), at=r.strs("at"),
             pose=r.get("pose", str, None), target=r.get("target", str, None), where=r.get("where", str, "nearest"),
-            rooms=r.strs("rooms"), with_=r.get("with", str, ""), duration=r.ints2("duration", (1, 2)),
+            rooms=tuple(vocabulary.room_type(x) for x in r.strs("rooms")), with_=r.get("with", str, ""), duration=r.ints2("duration", (1, 2)),
             then=r.get("then", str, ""), away=r.get("away", bool, False), thought=r.get("thought", str, ""),
             keywords=tuple(k.lower() for k in r.strs("keywords")), size=r.ints2("size", (2, 4)),
             lead_verb=r.get("lead_verb", str, ""), lead_at=r.strs("lead_at"), client_at=r.strs("client_at"),
@@ -522,7 +554,7 @@ def _scene_types(data: dict, src: str, cats: Mapping[str, Category], acts: Mappi
             responses.append(x)
         ur.done()
         st = SceneType(tname, r.get("description", str, tname), r.weights("signs"), r.get("sign_cap", int, 10),
-                       r.weights("rooms"), {k: int(v) for k, v in r.weights("need").items()},
+                       {vocabulary.room_type(k): w for k, w in r.weights("rooms").items()}, {k: int(v) for k, v in r.weights("need").items()},
                        r.get("min_score", float, 3.0), roles, user_role, tuple(responses))
         r.get("roles", dict, {})
         r.done()
@@ -561,24 +593,83 @@ def _brief(data: dict, src: str) -> Brief:
     return b
 
 
+def _needs(data: dict, src: str, cats: Mapping[str, Category]) -> dict[str, Need]:
+    out = {}
+    for verb, body in (data.get("needs") or {}).items():
+        r = _Reader(body, f"needs.{verb}", src)
+        n = Need(verb, r.strs("near"), r.get("within", float, 1.0), r.strs("scene"), r.strs("at"),
+                 tuple(vocabulary.room_type(x) for x in r.strs("rooms")))
+        r.done()
+        for c in n.near + n.at:
+            if c not in cats:
+                raise r.fail(f"names category {c!r}, which [categories] lacks — add it or fix the name")
+        out[verb] = n
+    return out
+
+
+def _room_kinds(data: dict, src: str, cats: Mapping[str, Category]) -> dict[str, RoomKind]:
+    out = {}
+    for name, body in (data.get("rooms") or {}).items():
+        r = _Reader(body, f"rooms.{name}", src)
+        k = RoomKind(vocabulary.room_type(name), r.weights("signs"), r.get("min_score", float, 3.0))
+        r.done()
+        for c in k.signs:
+            if c not in cats:
+                raise r.fail(f"names category {c!r}, which affordances.toml lacks — add it there or fix the name")
+        out[k.name] = k
+    return out
+
+
+def _merge(base: dict, extra: dict) -> dict:
+    """``base`` with the tables of ``extra`` merged in, table by table (a user's venue beside the built-in ones)."""
+    out = dict(base)
+    for k, v in extra.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def _user_file(path: Path) -> dict:
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as e:
+        raise KnowledgeError(f"{path}: invalid TOML ({e}) — fix the syntax") from None
+    extra = sorted(set(data) - set(TABLES))
+    if extra:
+        raise KnowledgeError(f"{path}: has no table [{extra[0]}] — a knowledge file holds "
+                             f"{', '.join(f'[{t}.*]' for t in TABLES)}")
+    return data
+
+
 def load(folder: Path | str | None = None) -> Knowledge:
-    """The knowledge base: vgact/knowledge/, with files in ``folder`` replacing those of the same name."""
+    """The knowledge base: vgact/knowledge/, with files in ``folder`` replacing those of the same
+    name, or, when ``folder`` is one TOML file, that file's tables merged over the built-in ones."""
     return _load(str(folder) if folder else None)
 
 
 @lru_cache(maxsize=8)
 def _load(folder: str | None) -> Knowledge:
     f = Path(folder) if folder else None
-    if f is not None and not f.is_dir():
-        raise KnowledgeError(f"{f}: knowledge folder not found — check [activity] knowledge")
-    (aff, s1), (act, s2), (rol, s3), (soc, s4) = (_read(f, n) for n in FILES)
+    if f is not None and not f.exists():
+        raise KnowledgeError(f"{f}: knowledge folder not found (nor a TOML file) — check [activity] knowledge or --knowledge")
+    raw = [_read(f, n) for n in FILES]
+    if f is not None and f.is_file():
+        user = _user_file(f)
+        raw = [(_merge(d, {k: v for k, v in user.items() if TABLES[k] == i}),
+                src + (f" + {f}" if any(TABLES[k] == i for k in user) else "")) for i, (d, src) in enumerate(raw)]
+    (aff, s1), (act, s2), (rol, s3), (soc, s4), (rms, s5), (ven, s6) = raw
     cats = _categories(aff, s1)
     acts = _activities(act, s2, cats)
     types = _scene_types(rol, s3, cats, acts)
+    if ven.get("scene_types"):
+        more = _scene_types({**ven, "scene_types": {**ven["scene_types"], "generic": rol["scene_types"]["generic"]}},
+                            s6, cats, acts)
+        # a venue in roles.toml wins (a user's own roles.toml can redefine a built-in venue)
+        types.update({k: v for k, v in more.items() if k not in types})
     for t in types.values():
         for role in t.roles.values():
             for a in role.activities:
                 for pr in acts[a].partner_roles():
                     if not any(pr in tt.roles for tt in types.values()):
                         raise KnowledgeError(f"{s2}: [activities.{a}] with names role {pr!r}, which no scene type has")
-    return Knowledge(cats, acts, types, _social(soc, s4), _brief(rol, s3), (s1, s2, s3, s4))
+    return Knowledge(cats, acts, types, _social(soc, s4), _brief(rol, s3), (s1, s2, s3, s4, s5, s6),
+                     needs=_needs(aff, s1, cats), room_kinds=_room_kinds(rms, s5, cats))

@@ -38,6 +38,7 @@ from typing import Iterable
 from .cast import Cast, Member, TypeGuess
 from .check import CHAR_RE, state_key
 from .knowledge import Activity, Knowledge, SceneType
+from .seats import Seats
 from .world import World
 
 SEAT_KINDS_NOT_FOR_SITTING_AROUND = ("toilet", "bed", "barber_chair")
@@ -108,44 +109,6 @@ _STILL = {"phone": "stays on the phone", "use toilet": "is still on the toilet",
 
 _WITH = {"listen": "to", "present": "to", "cut hair": "of", "take order": "of", "order": "from",
          "get a haircut": "from", "serve food": "to", "serve drinks": "to", "thank": "", "greet": ""}
-
-
-class Ledger:
-    """Who is at which object in which pose in the keyframe being planned, and which places are
-    kept for someone (own places, the seat left for a short trip)."""
-
-    def __init__(self, world: World):
-        self.world = world
-        self.at: dict[tuple[str, str], set[str]] = {}
-        self.kept: dict[tuple[str, str], set[str]] = {}
-
-    def put(self, ref: str, pose: str, who: str) -> None:
-        self.at.setdefault((ref, pose), set()).add(who)
-
-    def drop(self, ref: str, pose: str, who: str) -> None:
-        self.at.get((ref, pose), set()).discard(who)
-
-    def keep(self, ref: str, pose: str, who: str) -> None:
-        self.kept.setdefault((ref, pose), set()).add(who)
-
-    def free(self, ref: str, pose: str, who: str, soft: bool = False) -> bool:
-        """Whether ``who`` can take ``ref`` in ``pose`` (``soft``: standing near it, 2 at least;
-        ``who = "?"``: whether anyone else could)."""
-        o = self.world.objects[ref]
-        cap = o.capacity(pose)
-        if pose == "standing" and soft:
-            cap = max(cap, 2)
-        if cap <= 0:
-            return False
-        here = self.at.get((ref, pose), set()) | self.kept.get((ref, pose), set())
-        if len(here - {who}) >= cap:
-            return False
-        if pose in ("sitting", "lying") and o.sit and o.lie:
-            sit = (self.at.get((ref, "sitting"), set()) | self.kept.get((ref, "sitting"), set())) - {who}
-            lie = (self.at.get((ref, "lying"), set()) | self.kept.get((ref, "lying"), set())) - {who}
-            room = len(sit) + len(lie) * self.world.lie_room(ref) + (1 if pose == "sitting" else self.world.lie_room(ref))
-            return room <= o.sit
-        return True
 
 
 class Reasoner:
@@ -335,8 +298,8 @@ class Reasoner:
             return None
         return St.from_json({**s, "character": c})
 
-    def _ledger(self, keep_resume: bool = True) -> Ledger:
-        led = Ledger(self.world)
+    def _ledger(self, keep_resume: bool = True) -> Seats:
+        led = Seats(self.world)
         for c, st in self.cur.items():
             if st.ref in self.world.objects:
                 led.put(st.ref, st.pose, c)
@@ -490,7 +453,7 @@ class Reasoner:
             tail = f" {'at' if st.pose == 'standing' else 'on'} {st.ref}"
         return f"keeps {gerund(st.verb)}{tail}"
 
-    def _change(self, m: Member, led: Ledger, new: dict[str, St], t: int, released_by: str | None = None) -> None:
+    def _change(self, m: Member, led: Seats, new: dict[str, St], t: int, released_by: str | None = None) -> None:
         """Plan ``m``'s next state into ``new`` (and any partner's)."""
         c = m.id
         st = self.cur[c]
@@ -530,7 +493,7 @@ class Reasoner:
                 return
         new[c] = self._fallback(m, led, new)
 
-    def _fallback(self, m: Member, led: Ledger, new: dict[str, St]) -> St:
+    def _fallback(self, m: Member, led: Seats, new: dict[str, St]) -> St:
         """Nothing else fits: stay put and wait (still a state change)."""
         st = self.cur[m.id]
         verb = "wait" if st.verb != "wait" else ("phone" if st.pose != "lying" else "rest")
@@ -538,7 +501,7 @@ class Reasoner:
         return St(st.pose, st.ref, verb, None, f"{_third(verb)} {'at' if st.pose == 'standing' else 'on'} {st.ref}",
                   None)
 
-    def _idle(self, m: Member, origin: str, led: Ledger, new: dict[str, St], start: bool = False) -> dict[str, St]:
+    def _idle(self, m: Member, origin: str, led: Seats, new: dict[str, St], start: bool = False) -> dict[str, St]:
         """A plain state at ``origin`` or nearby (for the first keyframe when nothing else fits)."""
         o = self.world.objects[origin]
         pose = m.role.home_pose if origin == m.home else "standing"
@@ -551,7 +514,7 @@ class Reasoner:
         return {m.id: St(pose, origin, verb, None, f"{_third(verb.split()[0])}{' by' if verb == 'stand by' else ''} "
                          f"{'at' if pose == 'standing' else 'on'} {origin}")}
 
-    def _go_back(self, m: Member, back: St, led: Ledger, new: dict[str, St]) -> bool:
+    def _go_back(self, m: Member, back: St, led: Seats, new: dict[str, St]) -> bool:
         c = m.id
         if back.ref not in self.world.objects or not led.free(back.ref, back.pose, c, soft=True):
             return False
@@ -577,7 +540,7 @@ class Reasoner:
         return "; " + self.world.path_text(a, b)
 
     # --- realizing an activity -----------------------------------------------------------------
-    def _realize(self, m: Member, a: Activity | None, origin: str | None, led: Ledger, new: dict[str, St], t: int,
+    def _realize(self, m: Member, a: Activity | None, origin: str | None, led: Seats, new: dict[str, St], t: int,
                  start: bool = False, partner: str | None = None) -> bool:
         if a is None:
             return False
@@ -600,7 +563,9 @@ class Reasoner:
     def _candidates(self, m: Member, a: Activity) -> list:
         """Objects of ``a.at`` that fit its rooms and zone, in preference order."""
         objs = self.world.of_kind(*a.at)
-        if a.rooms and self.world.rooms:
+        if m.zone:
+            objs = [o for o in objs if self.world.zone_of(o.name) in m.zone]
+        if a.rooms and self.world.room_types:
             inside = [o for o in objs if o.room_type in a.rooms]
             if inside:
                 objs = inside
@@ -636,13 +601,16 @@ class Reasoner:
             return self.rng.random() * 10
         return self.world.walk(origin, place)
 
-    def _use(self, m, a: Activity, origin, led: Ledger, new, t, start, partner) -> bool:
+    def _use(self, m, a: Activity, origin, led: Seats, new, t, start, partner) -> bool:
         c = m.id
         if a.where == "home":
             home = m.home
             if home is None:
                 return False
             h = self.world.objects[home]
+            if self.world.unmet(a.verb, home, next((x for x in self.world.served_by(home)
+                                                     if self.world.objects[x].kind in a.at), home)):
+                return False  # (a desk chair at a desk without a computer: no "use computer" there)
             if h.kind in a.at:
                 pose, _, tk = self._pose_of(a, h.kind)
                 if h.capacity(pose) == 0:
@@ -673,6 +641,8 @@ class Reasoner:
             else:
                 places = [o.name] if o.capacity(pose) and led.free(o.name, pose, c) else []
             pref = a.at.index(o.kind) if o.kind in a.at else 0
+            tgt = o.name if tk == "object" else None
+            places = [p for p in places if self.world.unmet(a.verb, p, tgt or o.name) is None]
             for p in places:
                 cost = self._cost(origin, p)
                 if not math.isfinite(cost):
@@ -698,7 +668,7 @@ class Reasoner:
         except (KeyError, IndexError, ValueError):
             return text
 
-    def _stay(self, m, a: Activity, origin, led: Ledger, new, t, start, partner) -> bool:
+    def _stay(self, m, a: Activity, origin, led: Seats, new, t, start, partner) -> bool:
         c = m.id
         st = new.get(c) if start else self.cur.get(c)
         if start:
@@ -734,7 +704,7 @@ class Reasoner:
             self._answer(target, c, a.verb, new, led, start)
         return True
 
-    def _answer(self, who: str, to: str, verb: str, new: dict[str, St], led: Ledger, start: bool = False) -> None:
+    def _answer(self, who: str, to: str, verb: str, new: dict[str, St], led: Seats, start: bool = False) -> None:
         """``who`` turns to ``to`` and answers ``verb`` (unless it is the user's avatar)."""
         if self.members[who].user:
             return
@@ -782,7 +752,7 @@ class Reasoner:
         head = options[:k]
         return self.rng.choices(head, weights=list(range(len(head), 0, -1)))[0]
 
-    def _beside(self, c: str, st: St, led: Ledger) -> tuple[str, str] | None:
+    def _beside(self, c: str, st: St, led: Seats) -> tuple[str, str] | None:
         """Where ``c`` goes to be with someone in state ``st``: a free seat beside them, else
         standing at their table, desk or seat."""
         if st.pose == "sitting":
@@ -801,7 +771,7 @@ class Reasoner:
             return st.ref, "standing"
         return None
 
-    def _talk(self, m, a: Activity, origin, led: Ledger, new, t, start, partner) -> bool:
+    def _talk(self, m, a: Activity, origin, led: Seats, new, t, start, partner) -> bool:
         c = m.id
         options = [partner] if partner else self._partners(m, a, origin, new, start)
         if not options:
@@ -821,7 +791,7 @@ class Reasoner:
         self._answer(who, c, a.verb, new, led, start)
         return True
 
-    def _serve(self, m, a: Activity, origin, led: Ledger, new, t, start, partner) -> bool:
+    def _serve(self, m, a: Activity, origin, led: Seats, new, t, start, partner) -> bool:
         c = m.id
         roles = set(a.partner_roles())
         clients = []
@@ -831,7 +801,7 @@ class Reasoner:
             if o.id == c or (roles and o.role.key not in roles and not (o.user and partner == o.id)):
                 continue
             st = new.get(o.id) if (start or o.user) else self.cur.get(o.id)
-            if st is None or st.pose != "sitting" or (o.id in new and not start and not o.user):
+            if st is None or st.pose == "standing" or (o.id in new and not start and not o.user):
                 continue
             if o.id in self.lead or o.id in self.lead.values() or (o.id in self.had_service and not o.user):
                 continue
@@ -872,7 +842,7 @@ class Reasoner:
                     return True
         return False
 
-    def _station(self, m, a: Activity, origin, led: Ledger, new, t, start, partner) -> bool:
+    def _station(self, m, a: Activity, origin, led: Seats, new, t, start, partner) -> bool:
         c = m.id
         roles = set(a.partner_roles())
         if partner is not None:  # the user sits down on a station: go there
@@ -919,15 +889,19 @@ class Reasoner:
         self.had_service.add(who)
         return True
 
-    def _group(self, m, a: Activity, origin, led: Ledger, new, t, start, partner) -> bool:
+    def _group(self, m, a: Activity, origin, led: Seats, new, t, start, partner) -> bool:
         c = m.id
         lo, hi = a.size
         want = hi if a.with_ == "party" else self.rng.randint(lo, hi)  # a party does it together, all who can
         pool = self._partners(m, a, origin, new, start)
+        if not start:  # someone who just settled into something (asleep, mid-shower) is not pulled along
+            pool = [o for o in pool if self._hazard(o) > 0 or self.cur[o].act is None]
         if len(pool) + 1 < lo:
             return False
         for g in sorted(self._candidates(m, a), key=lambda o: self._cost(origin, o.name)):
             if not math.isfinite(self._cost(origin, g.name)) or (a.unoccupied and self._in_use(g.name, new)):
+                continue
+            if self.world.unmet(a.verb, g.name) or (a.lead_verb and self.world.unmet(a.lead_verb, g.name)):
                 continue
             pose, from_seat, tk = self._pose_of(a, g.kind)
             if from_seat:
@@ -988,7 +962,7 @@ class Reasoner:
         return False
 
     # --- the user --------------------------------------------------------------------------------
-    def _respond_to_user(self, u: str, ust: St, led: Ledger, new: dict[str, St], t: int) -> None:
+    def _respond_to_user(self, u: str, ust: St, led: Seats, new: dict[str, St], t: int) -> None:
         """Someone answers what the user's avatar just did."""
         tgt = ust.target
         if tgt and CHAR_RE.match(tgt) and tgt in self.members and tgt not in new and not self.members[tgt].user \

@@ -19,6 +19,7 @@ from functools import cached_property
 import networkx as nx
 import numpy as np
 
+from .. import vocabulary
 from ..errors import BadInput
 from ..scene import Box
 from .knowledge import Category, Knowledge
@@ -113,10 +114,13 @@ class World:
     """Room id -> room type."""
 
     # --- construction ------------------------------------------------------------------------
+    inferred: dict[str, str] = field(default_factory=dict)
+    """Room id (or area, in a scene without rooms) -> the room type inferred from its objects."""
+
     @classmethod
     def from_artifacts(cls, kb: Knowledge, scene: dict, areas_json: dict, graph: dict) -> "World":
         """From scene.json, areas.json and scene_graph.json (as read by the stage)."""
-        rooms = {r["id"]: r["type"] for r in scene.get("rooms", [])}
+        rooms = {r["id"]: vocabulary.room_type(r.get("type")) for r in scene.get("rooms", [])}
         by_name = {f"object_{o['id']}-{o['category']}": o for o in scene["objects"]}
         supports = areas_json.get("supports") or {}
         areas = {a: list(body["objects"]) for a, body in graph["areas"].items()}
@@ -127,8 +131,8 @@ class World:
                 if o is None:
                     raise BadInput(f"scene_graph.json: {a} lists {n}, which is not in scene.json — rerun 'vgact areas' "
                                    "and the stages after it")
-                entry = kb.category(o["category"])
                 box = Box.from_json(o["box"])
+                entry = kb.category(o["category"]) or shape_entry(kb, box)
                 objects[n] = Obj(n, o["category"], entry.name if entry else None, entry, a, box, o.get("room"),
                                  rooms.get(o.get("room")), supports.get(n),
                                  entry.sit_capacity(box.size) if entry else 0,
@@ -145,7 +149,48 @@ class World:
                 area_xy[a] = np.array(cent[a][:2], float)
             else:
                 area_xy[a] = np.mean([objects[n].xy for n in names], axis=0)
-        return cls(kb, objects, areas, adjacent, area_xy, rooms)
+        world = cls(kb, objects, areas, adjacent, area_xy, rooms)
+        world._infer_rooms()
+        return world
+
+    def _infer_rooms(self) -> None:
+        """Give rooms without a type (and, in a scene without rooms, each area) the type their
+        objects score highest for in rooms.toml, where it reaches that type's min_score."""
+        groups: dict[str, list[Obj]] = {}
+        for o in self.objects.values():
+            if o.room is not None and self.rooms.get(o.room):
+                continue
+            key = o.room if o.room is not None else o.area
+            groups.setdefault(key, []).append(o)
+        for key in sorted(groups):
+            counts: dict[str, int] = {}
+            for o in groups[key]:
+                if o.kind:
+                    counts[o.kind] = counts.get(o.kind, 0) + 1
+            best, best_s = None, 0.0
+            for k in sorted(self.kb.room_kinds.values(), key=lambda k: k.name):
+                sc = sum(w * min(counts.get(c, 0), 4) for c, w in k.signs.items())
+                if sc >= k.min_score and sc > best_s:
+                    best, best_s = k.name, sc
+            if best is None:
+                continue
+            self.inferred[key] = best
+            for o in groups[key]:
+                o.room_type = best
+
+    def only(self, keys: set[str] | frozenset[str]) -> "World":
+        """The part of this world in rooms (or, for objects without a room, areas) ``keys``: for
+        counting a venue's roles over the rooms it has (walks still go through the whole scene)."""
+        objs = {n: o for n, o in self.objects.items() if (o.room if o.room is not None else o.area) in keys}
+        areas = {a: [n for n in names if n in objs] for a, names in self.areas.items()}
+        sub = World(self.kb, objs, {a: v for a, v in areas.items() if v}, self.adjacent, self.area_xy, self.rooms,
+                    self.inferred)
+        return sub
+
+    def zone_of(self, name: str) -> str:
+        """The room id of object ``name``, or its area where it has no room."""
+        o = self.objects[name]
+        return o.room if o.room is not None else o.area
 
     # --- the scene graph ---------------------------------------------------------------------
     @cached_property
@@ -296,8 +341,44 @@ class World:
 
     @cached_property
     def room_types(self) -> set[str]:
-        """The room types present."""
-        return set(self.rooms.values())
+        """The room types present (given or inferred)."""
+        return {t for t in self.rooms.values() if t} | set(self.inferred.values())
+
+    @cached_property
+    def _kinds_present(self) -> set[str]:
+        return {o.kind for o in self.objects.values() if o.kind}
+
+    def near(self, name: str, kinds: tuple[str, ...], within: float) -> bool:
+        """Whether an object of ``kinds`` lies within ``within`` m (footprint gap) of ``name``
+        (or stands on it)."""
+        o = self.objects[name]
+        fp = o.box.footprint()
+        for x in self.of_kind(*kinds):
+            if x.name == name or x.support == name:
+                return True
+            if float(np.linalg.norm(x.xy - o.xy)) > within + 0.5 * (math.hypot(*x.box.size[:2]) + math.hypot(*o.box.size[:2])):
+                continue
+            if _rect_gap(fp, x.box.footprint()) <= within:
+                return True
+        return False
+
+    def unmet(self, verb: str, ref: str, target: str | None = None) -> str | None:
+        """Why ``verb`` cannot be done at ``ref`` (and ``target``) here (affordances.toml's
+        ``[needs]``), or None when nothing is missing."""
+        need = self.kb.needs.get(verb)
+        if need is None or ref not in self.objects:
+            return None
+        places = [ref] + ([target] if target in self.objects else [])
+        if need.at and not any(self.objects[p].kind in need.at for p in places):
+            return f"{verb} needs {' or '.join(need.at)}"
+        if need.near and not any(self.near(p, need.near, need.within) for p in places):
+            return f"{verb} needs {' or '.join(need.near)} in reach"
+        if need.scene and not (set(need.scene) & (self._kinds_present | self.room_types)):
+            return f"{verb} needs {' or '.join(need.scene[:4])} in the scene"
+        rt = self.objects[ref].room_type
+        if need.rooms and rt and rt not in need.rooms:
+            return f"{verb} belongs in {' or '.join(need.rooms)}, not in a {rt.replace('_', ' ')}"
+        return None
 
     def same_zone(self, a: str, b: str) -> bool:
         """Whether ``b`` is in the room of ``a`` (without rooms: its area or an adjacent one)."""
@@ -320,6 +401,18 @@ class World:
         if o.lie:
             bits.append(f"lie {o.lie}")
         return f"{name} ({', '.join(bits)})" if bits else name
+
+
+def shape_entry(kb: Knowledge, box: Box) -> Category | None:
+    """What an object of a category nobody knows affords by its shape, where that is safe: a box
+    at seat height (top 0.38–0.55 m) with a flat top at least 0.35 m deep and no taller than it
+    is wide can be sat on (the knowledge base's ``box_seat``); anything else affords nothing."""
+    w, d, h = (float(v) for v in box.size)
+    bottom = float(box.center[2]) - h / 2
+    top = bottom + h
+    if abs(bottom) < 0.05 and 0.38 <= top <= 0.55 and min(w, d) >= 0.35 and max(w, d) <= 3.0:
+        return kb.categories.get("box_seat")
+    return None
 
 
 def _oid(name: str) -> int:

@@ -50,7 +50,7 @@ from typing import Iterator
 
 import numpy as np
 
-from .. import io
+from .. import io, vocabulary
 from ..errors import BadInput
 
 log = logging.getLogger(__name__)
@@ -83,13 +83,10 @@ def snake_case(name: str) -> str:
 def category_of(name: str) -> str | None:
     """The vgact category of a free-form name, without numeric suffixes; None if nothing is left.
 
-    ``sofa.001``, ``Sofa_2``, ``Sofa (2)`` -> sofa; ``office chair`` -> office_chair.
+    ``sofa.001``, ``Sofa_2``, ``Sofa (2)`` -> sofa; ``office chair`` -> office_chair
+    (vgact.vocabulary.category_of: one rule for every importer).
     """
-    s = re.sub(r"\.\d+$", "", str(name).strip())  # Blender's duplicate suffix
-    s = snake_case(s)
-    s = re.sub(r"(_\d+)+$", "", s)
-    s = re.sub(r"^[^a-z]+", "", s)
-    return s or None
+    return vocabulary.category_of(name)
 
 
 def structure_kind(category: str | None) -> str | None:

@@ -52,7 +52,8 @@ class ActivityConfig:
     """Free text for the model ("a busy Friday dinner"); the built-in reasoner reads counts, busy/quiet and
     named activities from it."""
     scene_type: str = ""
-    """home, restaurant, office, barbershop, bar, generic (see vgact/knowledge/roles.toml); empty: inferred."""
+    """A venue of the knowledge base (`vgact knowledge` lists them: home, restaurant, clinic, library, ...);
+    empty: inferred from the objects and rooms."""
     max_change_share: float = 0.5
     """Built-in reasoner: at most this share of the characters changes of its own accord between two keyframes."""
     views: str = "first"
@@ -60,7 +61,8 @@ class ActivityConfig:
     history: int = 0
     """Earlier keyframes sent with each query; 0: all of them."""
     knowledge: str = ""
-    """A folder whose TOML files replace the built-in knowledge base's files of the same name."""
+    """A TOML file whose tables are merged over the built-in knowledge base (a venue of one's own), or a
+    folder whose TOML files replace the built-in files of the same name."""
 
     def check(self) -> None:
         """Raise BadInput for a value out of range."""
@@ -169,7 +171,7 @@ def run(work_dir: Path, cfg: ModelConfig, act: ActivityConfig | None = None, see
         cast = castmod.cast_from_activity(world, kb, stype, existing)
     elif cfg.backend == "builtin":
         seats = sorted({(s["reference"], s["pose"]) for s in plan.states.values()}) if plan is not None else []
-        cast = castmod.build_cast(world, kb, stype, brief, n, roles_opt, rng, user_role, seats)
+        cast = castmod.build_cast(world, kb, stype, brief, n, roles_opt, rng, user_role, seats, guess.also)
     estimate = None
     if cast is None:
         rows, _ = castmod.plan_counts(world, kb, stype, brief, None, [])
@@ -228,6 +230,9 @@ def run(work_dir: Path, cfg: ModelConfig, act: ActivityConfig | None = None, see
     before = {s["character"]: s for s in existing["keyframes"][-1]["states"]} if existing else {}
     keyframes = (list(existing["keyframes"]) if existing else []) + _with_paths(world, new_keyframes, before)
     out = {"schema": "vgact.activity/1", "scene_type": guess.name}
+    if guess.also or (existing and existing.get("venues")):
+        out["venues"] = (existing.get("venues") if existing and existing.get("venues")
+                         else [guess.name] + [v for v, _ in guess.also])
     if brief_text:
         out["brief"] = brief_text
     prior = existing.get("thought", "") if existing else ""

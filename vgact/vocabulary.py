@@ -1,0 +1,102 @@
+"""The category vocabulary: one function that turns any object name (a ProcTHOR asset type, a
+ScanNet/NYU label, a glTF node name, free text) into the category name vgact reasons with.
+
+``normalize("DiningTable|2|1") == "table"``, ``normalize("Office Chairs") == "chair"``,
+``normalize("refrigerator") == "fridge"``, ``normalize("Teddy Bear.002") == "teddy_bear"``.
+The rules and word lists are data (vgact/knowledge/vocabulary.toml, its comments say the order);
+the importers call :func:`category_of` (the form alone, so a scene keeps its own words) and the
+reasoner's knowledge base looks names up through :func:`normalize`.
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from functools import lru_cache
+from importlib import resources
+from typing import Mapping
+
+_SUFFIX = re.compile(r"(\.\d+|\s*\(\d+\)|\|.*)$")
+
+
+@lru_cache(maxsize=1)
+def _tables() -> tuple[dict[str, str], dict[str, str], frozenset[str], dict[str, str]]:
+    text = resources.files("vgact").joinpath("knowledge/vocabulary.toml").read_text(encoding="utf-8")
+    data = tomllib.loads(text)
+    syn: dict[str, str] = {}
+    for canon, names in data.get("synonyms", {}).items():
+        for n in names:
+            syn[n] = canon
+    rooms: dict[str, str] = {}
+    for canon, names in data.get("room_types", {}).items():
+        rooms[canon] = canon
+        for n in names:
+            rooms[n] = canon
+    return syn, dict(data.get("plurals", {})), frozenset(data.get("singular", {}).get("words", [])), rooms
+
+
+def snake_case(name: str) -> str:
+    """``TVStand`` -> tv_stand, ``Sofa Chair`` -> sofa_chair, ``TV-stand.002`` -> tv_stand_002."""
+    s = re.sub(r"([a-z0-9])([A-Z])", r"\1_\2", str(name).strip())
+    s = re.sub(r"([A-Z]+)([A-Z][a-z])", r"\1_\2", s)
+    return re.sub(r"[^A-Za-z0-9]+", "_", s).strip("_").lower()
+
+
+def category_of(name: str) -> str | None:
+    """The form of a free-form name as a category, without instance suffixes; None if nothing is left.
+
+    ``sofa.001``, ``Sofa_2``, ``Sofa (2)``, ``Sofa|3|1`` -> sofa; ``office chair`` -> office_chair.
+    """
+    s = str(name).strip()
+    prev = None
+    while prev != s:  # "Chair|2|3.001"
+        prev, s = s, _SUFFIX.sub("", s)
+    s = snake_case(s)
+    s = re.sub(r"(_\d+)+$", "", s)
+    s = re.sub(r"^[^a-z]+", "", s)
+    return s or None
+
+
+def singular(name: str) -> str:
+    """``kitchen_cabinets`` -> kitchen_cabinet, ``shelves`` -> shelf; singular words stay."""
+    _, plurals, keep, _ = _tables()
+    head, _, last = name.rpartition("_")
+    if last in plurals:
+        last = plurals[last]
+    elif last in keep or len(last) <= 3 or not last.endswith("s") or last.endswith(("ss", "us", "is")):
+        return name
+    elif last.endswith(("ches", "shes", "xes", "sses", "zes")):
+        last = last[:-2]
+    elif last.endswith("ies") and len(last) > 4:
+        last = last[:-3] + "y"
+    else:
+        last = last[:-1]
+    return f"{head}_{last}" if head else last
+
+
+def normalize(name: str, known: Mapping[str, object] | None = None) -> str:
+    """The vocabulary's name for ``name`` (see the module docstring); unknown names keep their form.
+
+    ``known``: names that are already right as they are (a knowledge base's own categories), so
+    that a category spelled like a plural of something else is left alone.
+    """
+    syn, _, _, _ = _tables()
+    form = category_of(name) or str(name).strip().lower()
+    if known is not None and form in known:
+        return form
+    if form in syn:
+        return syn[form]
+    one = singular(form)
+    return syn.get(one, one)
+
+
+def room_type(name: str | None) -> str | None:
+    """The vocabulary's room type for ``name`` (``LivingRoom`` -> living_room, ``Restroom`` -> bathroom)."""
+    if not name:
+        return None
+    _, _, _, rooms = _tables()
+    form = category_of(name) or str(name).lower()
+    if form in rooms:
+        return rooms[form]
+    one = singular(form)
+    return rooms.get(one, one)
