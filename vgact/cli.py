@@ -261,8 +261,10 @@ def activity(
     user: Optional[Path] = typer.Option(None, "--user", help="A JSON file of the user avatar's states "
                                         "(vgact.activity_user/1): kept exactly, the others respond."),
     extend: int = typer.Option(0, "--extend", help="Append N keyframes to the existing activity.json, conditioned on it."),
-    scene_type: Optional[str] = typer.Option(None, "--scene-type", help="home, restaurant, office, barbershop, bar or "
-                                             "generic (default: inferred from the objects)."),
+    scene_type: Optional[str] = typer.Option(None, "--scene-type", help="The venue: home, restaurant, clinic, library, "
+                                             "... ('vgact knowledge' lists them; default: inferred from the objects)."),
+    knowledge: Optional[Path] = typer.Option(None, "--knowledge", help="A TOML file of venues, roles, activities to add "
+                                             "to the built-in knowledge base (or a folder of replacement files)."),
     model: Optional[str] = ModelOpt, config: Optional[Path] = ConfigOpt,
     seed: int = typer.Option(0, help="Seed of the built-in reasoner (and sent to the model)."),
     no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt, force: bool = ForceOpt,
@@ -274,9 +276,21 @@ def activity(
 
     act = load(stage.ActivityConfig, config, {"characters": characters, "roles": roles, "brief": brief,
                                               "keyframes": keyframes, "keyframes_per_query": keyframes_per_query,
-                                              "scene_type": scene_type})
+                                              "scene_type": scene_type,
+                                              "knowledge": str(knowledge) if knowledge else None})
     cfg = model_config(config, model=model, images=False if no_images else None, cache=cache)
     emit(stage.run(work, cfg, act, seed=seed, user=user, extend=extend, force=force))
+
+
+@app.command("knowledge")
+@user_errors
+def knowledge_cmd(venue: Optional[str] = typer.Argument(None, help="A venue to show in full (its roles and activities)."),
+                  knowledge: Optional[Path] = typer.Option(None, "--knowledge", help="A TOML file (or folder) to add "
+                                                           "to the built-in knowledge base, as 'vgact activity' takes it.")):
+    """List what the built-in reasoner knows: venues, their staff and visitors, what each role does."""
+    from .activity import knowledge as kbmod
+
+    typer.echo(kbmod.describe(kbmod.load(knowledge), venue))
 
 
 def run_cli():  # console-script entry point

@@ -66,4 +66,4 @@ def procthor_scene(folder: Path) -> Path | None:
     return out
 
 
-FIXTURES_NAMES = ("tiny", "apartment", "restaurant", "office", "barbershop", "bar")
+FIXTURES_NAMES = ("tiny", "apartment", "restaurant", "office", "barbershop", "bar", "clinic", "library", "classroom", "gym")

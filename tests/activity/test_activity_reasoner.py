@@ -59,7 +59,7 @@ def role_verbs(kb, stype, role_key) -> set[str]:
 
 
 COUNTS = {"tiny": (2, 2), "apartment": (4, 4), "restaurant": (26, 34), "office": (38, 42), "barbershop": (6, 10),
-          "bar": (10, 18)}
+          "bar": (10, 18), "clinic": (8, 16), "library": (6, 14), "classroom": (20, 30), "gym": (8, 18)}
 
 
 @pytest.mark.parametrize("name", FIXTURES_NAMES)

@@ -99,7 +99,7 @@ def test_options_and_errors(tmp_path, cli, tiny):
     r = cli("activity", work)
     assert r.exit_code == 2 and "edited by hand" in r.output and "--force" in r.output
     for args, says in [(("--keyframes", 0), "keyframes must be at least 1"), (("--roles", "chef:x"), "whole number"),
-                       (("--scene-type", "castle"), "not a scene type"), (("--model", "gpt4"), "openai:<model name>"),
+                       (("--scene-type", "castle"), "not a venue vgact knows"), (("--model", "gpt4"), "openai:<model name>"),
                        (("--extend", -1), "--extend -1")]:
         r = cli("activity", work, *args, "--force")
         assert r.exit_code == 2 and says in r.output, (args, r.output)

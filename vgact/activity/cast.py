@@ -319,6 +319,7 @@ class Member:
             d["home"] = self.home
         if self.zone:
             d["zone"] = sorted(self.zone)
+            d["venue"] = self.role.scene_type
         if self.user:
             d["user"] = True
         return d
@@ -562,8 +563,8 @@ def cast_from_activity(world: World, kb: Knowledge, stype: SceneType, data: dict
     for c in data["characters"]:
         role = resolve_role(kb, stype, c["role"])
         zone = frozenset(c["zone"]) if c.get("zone") else None
-        if zone is not None:  # a secondary venue's role: look it up among all venues
-            role = next(iter(kb.roles_named(c["role"])), role)
+        if zone is not None and c.get("venue") in kb.scene_types:  # a secondary venue's role
+            role = next((r for r in kb.roles_named(c["role"], c["venue"]) if r.scene_type == c["venue"]), role)
         m = Member(c["id"], c["role"], role, c.get("party"), c.get("home"), bool(c.get("user")), zone)
         if m.home is not None and m.home not in world.objects:
             m.home = None

@@ -673,3 +673,36 @@ def _load(folder: str | None) -> Knowledge:
                         raise KnowledgeError(f"{s2}: [activities.{a}] with names role {pr!r}, which no scene type has")
     return Knowledge(cats, acts, types, _social(soc, s4), _brief(rol, s3), (s1, s2, s3, s4, s5, s6),
                      needs=_needs(aff, s1, cats), room_kinds=_room_kinds(rms, s5, cats))
+
+
+def describe(kb: Knowledge, venue: str | None = None) -> str:
+    """What the knowledge base knows, for `vgact knowledge`: every venue with its roles (or one
+    venue's roles with their activities, head counts and places)."""
+    if venue is None:
+        lines = [f"{len(kb.scene_types)} venues ({', '.join(kb.sources[2:3] + kb.sources[5:6])}); "
+                 "'vgact knowledge VENUE' shows one:"]
+        for t in sorted(kb.scene_types.values(), key=lambda t: t.name):
+            staff = [r.key for r in t.roles.values() if not r.client and r.party != "all"]
+            visitors = [r.key for r in t.roles.values() if r.client or r.party == "all"]
+            lines.append(f"  {t.name:<18} {t.description}")
+            lines.append(f"  {'':<18} staff: {', '.join(staff) or '-'}; visitors: {', '.join(visitors) or '-'}")
+        return "\n".join(lines)
+    key = venue.strip().lower().replace(" ", "_").replace("-", "_")
+    t = kb.scene_types.get(key)
+    if t is None:
+        raise KnowledgeError(f"venue {venue!r} is not in the knowledge base — 'vgact knowledge' lists the venues")
+    lines = [f"{t.name}: {t.description}",
+             "  recognised by: " + (", ".join(f"{c} x{w:g}" for c, w in t.signs.items()) or "-")
+             + ("; rooms: " + ", ".join(f"{r} x{w:g}" for r, w in t.rooms.items()) if t.rooms else "")
+             + (f"; needs {', '.join(f'{n} {c}' for c, n in t.need.items())}" if t.need else "")
+             + f"; at least {t.min_score:g}"]
+    for r in t.roles.values():
+        kind = "family" if r.party == "all" else ("visitor" if r.client else "staff")
+        home = f", own place at {'/'.join(r.home_at)} ({r.home_pose})" if r.home_at else ""
+        lines.append(f"  role {r.key} ({kind}{home})")
+        acts = sorted(r.activities.items(), key=lambda kv: -kv[1])
+        lines.append("    does: " + ", ".join(f"{a} ({kb.activities[a].verb})" for a, _ in acts)
+                     + (" + the uses of whatever the scene has" if r.auto else ""))
+    if t.user_role:
+        lines.append(f"  a --user avatar is a {t.user_role}")
+    return "\n".join(lines)

@@ -32,75 +32,18 @@ from __future__ import annotations
 
 import math
 import random
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Iterable
 
 from .cast import Cast, Member, TypeGuess
 from .check import CHAR_RE, state_key
 from .knowledge import Activity, Knowledge, SceneType
+from .behaviours import KINDS, Step
 from .seats import Seats
+from .state import St, gerund, third
 from .world import World
 
 SEAT_KINDS_NOT_FOR_SITTING_AROUND = ("toilet", "bed", "barber_chair")
-
-
-@dataclass
-class St:
-    """A character's state while planning; ``act`` is the activity it belongs to."""
-
-    pose: str
-    ref: str
-    verb: str
-    target: str | None
-    thought: str
-    act: str | None = None
-
-    def key(self) -> tuple:
-        return (self.pose, self.ref, self.verb, self.target)
-
-    def as_json(self, cid: str) -> dict:
-        return {"character": cid, "pose": self.pose, "reference": self.ref,
-                "interaction": {"verb": self.verb, "target": self.target}, "thought": self.thought}
-
-    @classmethod
-    def from_json(cls, s: dict) -> "St":
-        i = s.get("interaction") or {}
-        return cls(s["pose"], s["reference"], i.get("verb") or "", i.get("target"), s.get("thought", ""))
-
-
-_DOUBLE = {"sit", "cut", "get", "put", "run", "swim", "set", "chat", "shop", "plan", "stop", "jog", "mop", "nap", "hug"}
-
-
-def gerund(verb: str) -> str:
-    """``read`` -> ``reading``, ``use computer`` -> ``using computer``, ``sit`` -> ``sitting``."""
-    words = verb.split()
-    if not words:
-        return verb
-    w = words[0]
-    if w in _DOUBLE:
-        g = w + w[-1] + "ing"
-    elif w.endswith("ie"):
-        g = w[:-2] + "ying"
-    elif w.endswith("e") and not w.endswith(("ee", "ye", "oe")):
-        g = w[:-1] + "ing"
-    else:
-        g = w + "ing"
-    return " ".join([g] + words[1:])
-
-
-def _third(verb: str) -> str:
-    """``read`` -> ``reads``, ``watch tv`` -> ``watches tv``."""
-    words = verb.split()
-    if not words:
-        return verb
-    w = words[0]
-    if w.endswith(("s", "sh", "ch", "x", "z")):
-        t = w + "es"
-    elif w.endswith("y") and len(w) > 1 and w[-2] not in "aeiou":
-        t = w[:-1] + "ies"
-    else:
-        t = w + "s"
-    return " ".join([t] + words[1:])
 
 
 _STILL = {"phone": "stays on the phone", "use toilet": "is still on the toilet", "take a shower": "is still in the shower",
@@ -333,19 +276,19 @@ class Reasoner:
                 continue
             origin = m.home or self.rng.choice(origin_pool)
             done = False
-            for name in self._draw(self.repertoire(m, start=True)):
+            for name in self.draw(self.repertoire(m, start=True)):
                 got = self._realize(m, self.activity(name), origin, led, new, t, start=True)
                 if got:
                     done = True
                     break
             if not done:
-                new.update(self._idle(m, origin, led, new, start=True))
+                new.update(self.idle(m, origin, led, new, start=True))
         for c in self.ids:
             if c not in new:  # a user without a state for the first keyframe: cannot happen (checked)
                 raise RuntimeError(f"no state planned for {c} at keyframe {t}")
         return new
 
-    def _draw(self, weights: dict[str, float], exclude: set[str] = frozenset()) -> list[str]:
+    def draw(self, weights: dict[str, float], exclude: set[str] = frozenset()) -> list[str]:
         """Activity names in a weighted random order without repetition."""
         items = [(a, w) for a, w in sorted(weights.items()) if a not in exclude and w > 0]
         out = []
@@ -360,7 +303,7 @@ class Reasoner:
                     break
         return out
 
-    def _hazard(self, c: str) -> float:
+    def hazard(self, c: str) -> float:
         a = self.activity(self.cur[c].act)
         lo, hi = a.duration if a else (1, 3)
         d = self.dwell.get(c, 1)
@@ -393,8 +336,8 @@ class Reasoner:
                     bumped += here
         # 1. who wants to change: unlocked characters, by the hazard of their activity
         free = [c for c in self.ids if c not in new and c not in self.lead and c not in bumped]
-        due = [c for c in free if self._hazard(c) >= 1.0]
-        maybe = [c for c in free if c not in due and self.rng.random() < self._hazard(c)]
+        due = [c for c in free if self.hazard(c) >= 1.0]
+        maybe = [c for c in free if c not in due and self.rng.random() < self.hazard(c)]
         self.rng.shuffle(due)
         self.rng.shuffle(maybe)
         n_free = len([c for c in self.ids if c not in user_ids])
@@ -439,7 +382,7 @@ class Reasoner:
             if c is not None:
                 del new[c]
                 self._change(self.members[c], led, new, t)
-                new.setdefault(c, self._fallback(self.members[c], led, new))
+                new.setdefault(c, self.fallback(self.members[c], led, new))
         return new
 
     def _keeps(self, st: St) -> str:
@@ -472,36 +415,36 @@ class Reasoner:
             resume = None  # served and paid: no going back to the meal
         if resume is not None and (released_by or (a is not None and (a.away or a.name in self.then_targets)) or
                                    st.verb in self.answers or self._chatting(st)) and not tries:
-            if self._go_back(m, resume, led, new):
+            if self.go_back(m, resume, led, new):
                 return
         for name in tries:
             if self._realize(m, self.activity(name), origin, led, new, t):
                 return
-        if resume is not None and self._go_back(m, resume, led, new):
+        if resume is not None and self.go_back(m, resume, led, new):
             return
         if resume is None and (released_by or st.verb in self.answers or (a is not None and a.away)):
-            for name, act in ((n, self.activity(n)) for n in self._draw(self.repertoire(m))):
+            for name, act in ((n, self.activity(n)) for n in self.draw(self.repertoire(m))):
                 if act.where == "home" and act.kind == "use" and self._realize(m, act, origin, led, new, t):
                     new[c] = replace(new[c], thought="goes back: " + new[c].thought)
                     return
         exclude = {st.act} if st.act else set()
-        for name in self._draw(self.repertoire(m), exclude):
+        for name in self.draw(self.repertoire(m), exclude):
             act = self.activity(name)
             if act.kind == "station" and self.cur[c].act == name:
                 continue
             if self._realize(m, act, origin, led, new, t):
                 return
-        new[c] = self._fallback(m, led, new)
+        new[c] = self.fallback(m, led, new)
 
-    def _fallback(self, m: Member, led: Seats, new: dict[str, St]) -> St:
+    def fallback(self, m: Member, led: Seats, new: dict[str, St]) -> St:
         """Nothing else fits: stay put and wait (still a state change)."""
         st = self.cur[m.id]
         verb = "wait" if st.verb != "wait" else ("phone" if st.pose != "lying" else "rest")
         led.put(st.ref, st.pose, m.id)
-        return St(st.pose, st.ref, verb, None, f"{_third(verb)} {'at' if st.pose == 'standing' else 'on'} {st.ref}",
+        return St(st.pose, st.ref, verb, None, f"{third(verb)} {'at' if st.pose == 'standing' else 'on'} {st.ref}",
                   None)
 
-    def _idle(self, m: Member, origin: str, led: Seats, new: dict[str, St], start: bool = False) -> dict[str, St]:
+    def idle(self, m: Member, origin: str, led: Seats, new: dict[str, St], start: bool = False) -> dict[str, St]:
         """A plain state at ``origin`` or nearby (for the first keyframe when nothing else fits)."""
         o = self.world.objects[origin]
         pose = m.role.home_pose if origin == m.home else "standing"
@@ -511,10 +454,10 @@ class Reasoner:
             pose = "standing"
         led.put(origin, pose, m.id)
         verb = {"sitting": "sit", "lying": "rest", "standing": "stand by"}[pose]
-        return {m.id: St(pose, origin, verb, None, f"{_third(verb.split()[0])}{' by' if verb == 'stand by' else ''} "
+        return {m.id: St(pose, origin, verb, None, f"{third(verb.split()[0])}{' by' if verb == 'stand by' else ''} "
                          f"{'at' if pose == 'standing' else 'on'} {origin}")}
 
-    def _go_back(self, m: Member, back: St, led: Seats, new: dict[str, St]) -> bool:
+    def go_back(self, m: Member, back: St, led: Seats, new: dict[str, St]) -> bool:
         c = m.id
         if back.ref not in self.world.objects or not led.free(back.ref, back.pose, c, soft=True):
             return False
@@ -525,16 +468,16 @@ class Reasoner:
                     or target in self.lead or target in self.lead.values():
                 return False  # the one to talk to is gone: do something else
         led.put(back.ref, back.pose, c)
-        path = self._path(self.cur[c].ref, back.ref)
+        path = self.path(self.cur[c].ref, back.ref)
         if verb != back.verb:
-            text = f"goes back to {back.ref} and {_third(verb)}" if path else f"{_third(verb)} again"
+            text = f"goes back to {back.ref} and {third(verb)}" if path else f"{third(verb)} again"
             new[c] = St(back.pose, back.ref, verb, target, text + path, None)
             return True
         what = f"{gerund(verb)}" + (f" with {target}" if target and CHAR_RE.match(target) else f" at {target}" if target else "")
         new[c] = St(back.pose, back.ref, verb, target, f"goes back to {what}{path}", back.act)
         return True
 
-    def _path(self, a: str | None, b: str) -> str:
+    def path(self, a: str | None, b: str) -> str:
         if self._starting or not a or a == b or a not in self.world.objects:
             return ""
         return "; " + self.world.path_text(a, b)
@@ -544,11 +487,9 @@ class Reasoner:
                  start: bool = False, partner: str | None = None) -> bool:
         if a is None:
             return False
-        fn = {"use": self._use, "stay": self._stay, "talk": self._talk, "serve": self._serve,
-              "station": self._station, "group": self._group}[a.kind]
-        return fn(m, a, origin, led, new, t, start, partner)
+        return KINDS[a.kind](self, Step(m, a, origin, led, new, t, start, partner))
 
-    def _pose_of(self, a: Activity, kind: str | None) -> tuple[str, bool, str]:
+    def pose_of(self, a: Activity, kind: str | None) -> tuple[str, bool, str]:
         """(pose, from a seat, target kind) of ``a`` at a category."""
         e = self.kb.categories.get(kind) if kind else None
         u = e.use(a.verb) if e else None
@@ -560,7 +501,7 @@ class Reasoner:
         target = a.target or (u.target if u else "object")
         return pose, from_seat, target
 
-    def _candidates(self, m: Member, a: Activity) -> list:
+    def candidates(self, m: Member, a: Activity) -> list:
         """Objects of ``a.at`` that fit its rooms and zone, in preference order."""
         objs = self.world.of_kind(*a.at)
         if m.zone:
@@ -575,7 +516,7 @@ class Reasoner:
             objs = [o for o in objs if self.world.same_zone(m.home, o.name)]
         return objs
 
-    def _party_near(self, m: Member, place: str, new: dict[str, St]) -> bool:
+    def party_near(self, m: Member, place: str, new: dict[str, St]) -> bool:
         if not m.party:
             return False
         anchor = self.world.anchor(place)
@@ -587,7 +528,7 @@ class Reasoner:
                 return True
         return False
 
-    def _in_use(self, name: str, new: dict[str, St]) -> bool:
+    def in_use(self, name: str, new: dict[str, St]) -> bool:
         """Whether someone sits at, stands at or uses ``name`` (a table with guests)."""
         places = {name, *self.world.seats_of(name)}
         for c in self.ids:
@@ -596,115 +537,19 @@ class Reasoner:
                 return True
         return False
 
-    def _cost(self, origin: str | None, place: str) -> float:
+    def cost(self, origin: str | None, place: str) -> float:
         if origin is None or origin not in self.world.objects:
             return self.rng.random() * 10
         return self.world.walk(origin, place)
 
-    def _use(self, m, a: Activity, origin, led: Seats, new, t, start, partner) -> bool:
-        c = m.id
-        if a.where == "home":
-            home = m.home
-            if home is None:
-                return False
-            h = self.world.objects[home]
-            if self.world.unmet(a.verb, home, next((x for x in self.world.served_by(home)
-                                                     if self.world.objects[x].kind in a.at), home)):
-                return False  # (a desk chair at a desk without a computer: no "use computer" there)
-            if h.kind in a.at:
-                pose, _, tk = self._pose_of(a, h.kind)
-                if h.capacity(pose) == 0:
-                    pose = m.role.home_pose
-                target = home if tk == "object" and pose == "standing" else None
-            else:
-                served = [x for x in self.world.served_by(home) if self.world.objects[x].kind in a.at]
-                served.sort(key=lambda x: a.at.index(self.world.objects[x].kind))
-                if not served:
-                    return False
-                pose, _, tk = self._pose_of(a, self.world.objects[served[0]].kind)
-                pose = "sitting"
-                target = served[0] if tk == "object" else None
-            if not led.free(home, pose, c):
-                return False
-            led.put(home, pose, c)
-            new[c] = St(pose, home, a.verb, target, self._say(a, target or home) + self._path(origin, home), a.name)
-            return True
-        best = None
-        for rank, o in enumerate(self._candidates(m, a)):
-            if a.unoccupied and self._in_use(o.name, new):
-                continue
-            pose, from_seat, tk = self._pose_of(a, o.kind)
-            if from_seat:
-                places = [s for s in self.world.seats_of(o.name)
-                          if self.world.objects[s].kind not in ("toilet", "barber_chair") and led.free(s, "sitting", c)]
-                pose = "sitting"
-            else:
-                places = [o.name] if o.capacity(pose) and led.free(o.name, pose, c) else []
-            pref = a.at.index(o.kind) if o.kind in a.at else 0
-            tgt = o.name if tk == "object" else None
-            places = [p for p in places if self.world.unmet(a.verb, p, tgt or o.name) is None]
-            for p in places:
-                cost = self._cost(origin, p)
-                if not math.isfinite(cost):
-                    continue
-                cost += 1.5 * pref + 0.3 * self.rng.random()
-                if self._party_near(m, p, new):
-                    cost -= 4.0
-                if origin == p:
-                    cost += 0.5  # a change of activity at the same spot is fine, but moving on is likelier
-                if best is None or cost < best[0]:
-                    best = (cost, p, pose, o.name if tk == "object" else None)
-        if best is None:
-            return False
-        _, place, pose, target = best
-        led.put(place, pose, c)
-        new[c] = St(pose, place, a.verb, target, self._say(a, target or place) + self._path(origin, place), a.name)
-        return True
-
-    def _say(self, a: Activity, obj: str | None, partner: str | None = None) -> str:
-        text = a.thought or f"{_third(a.verb)}"
+    def say(self, a: Activity, obj: str | None, partner: str | None = None) -> str:
+        text = a.thought or f"{third(a.verb)}"
         try:
             return text.format(object=obj or "", partner=partner or "")
         except (KeyError, IndexError, ValueError):
             return text
 
-    def _stay(self, m, a: Activity, origin, led: Seats, new, t, start, partner) -> bool:
-        c = m.id
-        st = new.get(c) if start else self.cur.get(c)
-        if start:
-            if not m.home:
-                return False
-            pose = m.role.home_pose
-            if not led.free(m.home, pose, c):
-                return False
-            st = St(pose, m.home, "", None, "")
-        if st is None or (a.pose and st.pose != a.pose):
-            return False
-        if a.verb == st.verb and a.target != "party":
-            return False
-        target = None
-        if a.target == "party":
-            mates = [o for o in self.cast.members if o.id != c and o.party and o.party == m.party and not o.user]
-            anchor = self.world.anchor(st.ref)
-            near = []
-            for o in mates:
-                ost = new.get(o.id) or self.cur.get(o.id)
-                if ost is None or o.id in self.lead or (o.id in new and not start and new[o.id].target not in (None, c)):
-                    continue
-                if ost.ref == st.ref or self.world.anchor(ost.ref) == anchor:
-                    near.append(o.id)
-            if not near:
-                return False
-            target = self.rng.choice(sorted(near))
-            if st.target == target and st.verb == a.verb:
-                return False
-        led.put(st.ref, st.pose, c)
-        new[c] = St(st.pose, st.ref, a.verb, target, self._say(a, st.ref, target), a.name)
-        if target:
-            self._answer(target, c, a.verb, new, led, start)
-        return True
-
-    def _answer(self, who: str, to: str, verb: str, new: dict[str, St], led: Seats, start: bool = False) -> None:
+    def answer(self, who: str, to: str, verb: str, new: dict[str, St], led: Seats, start: bool = False) -> None:
         """``who`` turns to ``to`` and answers ``verb`` (unless it is the user's avatar)."""
         if self.members[who].user:
             return
@@ -716,11 +561,11 @@ class Reasoner:
             return
         if who in new and not start:
             return  # already changed this keyframe
-        says = soc.says.format(partner=to) if soc.says else f"{_third(soc.answer)} {to}"
+        says = soc.says.format(partner=to) if soc.says else f"{third(soc.answer)} {to}"
         new[who] = St(st.pose, st.ref, soc.answer, to, says, None)
         led.put(st.ref, st.pose, who)
 
-    def _partners(self, m: Member, a: Activity, origin: str | None, new: dict[str, St], start: bool) -> list[str]:
+    def partners(self, m: Member, a: Activity, origin: str | None, new: dict[str, St], start: bool) -> list[str]:
         """Who ``m`` may do ``a`` with, nearest first."""
         out = []
         roles = a.partner_roles()
@@ -742,17 +587,17 @@ class Reasoner:
             st = new.get(o.id) if start else self.cur.get(o.id)
             if st is None:
                 continue
-            cost = self._cost(origin, st.ref)
+            cost = self.cost(origin, st.ref)
             if math.isfinite(cost):
                 out.append((cost, o.id))
         out.sort()
         return [x for _, x in out]
 
-    def _pick(self, options: list[str], k: int = 3) -> str:
+    def pick(self, options: list[str], k: int = 3) -> str:
         head = options[:k]
         return self.rng.choices(head, weights=list(range(len(head), 0, -1)))[0]
 
-    def _beside(self, c: str, st: St, led: Seats) -> tuple[str, str] | None:
+    def beside(self, c: str, st: St, led: Seats) -> tuple[str, str] | None:
         """Where ``c`` goes to be with someone in state ``st``: a free seat beside them, else
         standing at their table, desk or seat."""
         if st.pose == "sitting":
@@ -771,66 +616,7 @@ class Reasoner:
             return st.ref, "standing"
         return None
 
-    def _talk(self, m, a: Activity, origin, led: Seats, new, t, start, partner) -> bool:
-        c = m.id
-        options = [partner] if partner else self._partners(m, a, origin, new, start)
-        if not options:
-            return False
-        who = partner or self._pick(options)
-        pst = new.get(who) or self.cur.get(who)
-        if pst is None:
-            return False
-        spot = self._beside(c, pst, led)
-        if spot is None:
-            return False
-        place, pose = spot
-        led.put(place, pose, c)
-        moved = self._path(origin, place)
-        text = self._say(a, place, who) + moved if moved or start else f"turns to {who} to {a.verb}"
-        new[c] = St(pose, place, a.verb, who, text, a.name)
-        self._answer(who, c, a.verb, new, led, start)
-        return True
-
-    def _serve(self, m, a: Activity, origin, led: Seats, new, t, start, partner) -> bool:
-        c = m.id
-        roles = set(a.partner_roles())
-        clients = []
-        for o in self.cast.members:
-            if partner is not None and o.id != partner:
-                continue
-            if o.id == c or (roles and o.role.key not in roles and not (o.user and partner == o.id)):
-                continue
-            st = new.get(o.id) if (start or o.user) else self.cur.get(o.id)
-            if st is None or st.pose == "standing" or (o.id in new and not start and not o.user):
-                continue
-            if o.id in self.lead or o.id in self.lead.values() or (o.id in self.had_service and not o.user):
-                continue
-            if start and st.target and CHAR_RE.match(st.target):
-                continue
-            anchor = self.world.anchor(st.ref)
-            if a.client_at and self.world.objects[anchor].kind not in a.client_at:
-                continue
-            if self._served_now(anchor, c, new):
-                continue
-            recent = self.served.get(o.id, -99) >= t - 3
-            cost = self._cost(origin, anchor)
-            if math.isfinite(cost):
-                clients.append((recent, cost, o.id, anchor))
-        clients.sort()
-        if not clients:
-            return False
-        fresh = [x for x in clients if not x[0]] or clients
-        pick = self._pick([x[2] for x in fresh])
-        _, _, who, anchor = next(x for x in fresh if x[2] == pick)
-        if not led.free(anchor, "standing", c, soft=True):
-            return False
-        led.put(anchor, "standing", c)
-        new[c] = St("standing", anchor, a.verb, who, self._say(a, anchor, who) + self._path(origin, anchor), a.name)
-        self.served[who] = t
-        self._answer(who, c, a.verb, new, led, start)
-        return True
-
-    def _served_now(self, anchor: str, me: str, new: dict[str, St]) -> bool:
+    def served_now(self, anchor: str, me: str, new: dict[str, St]) -> bool:
         """Whether someone else is serving at ``anchor`` in this keyframe (one waiter to a table)."""
         for c in self.ids:
             if c == me:
@@ -840,125 +626,6 @@ class Reasoner:
                 a = self.activity(st.act)
                 if a is not None and a.kind == "serve":
                     return True
-        return False
-
-    def _station(self, m, a: Activity, origin, led: Seats, new, t, start, partner) -> bool:
-        c = m.id
-        roles = set(a.partner_roles())
-        if partner is not None:  # the user sits down on a station: go there
-            pst = new.get(partner) or self.cur.get(partner)
-            if pst is None or self.world.objects[pst.ref].kind not in a.at or not led.free(pst.ref, "standing", c):
-                return False
-            led.put(pst.ref, "standing", c)
-            new[c] = St("standing", pst.ref, a.verb, partner, self._say(a, pst.ref, partner) +
-                        self._path(origin, pst.ref), a.name)
-            return True
-        station = m.home
-        if station is None or self.world.objects[station].kind not in a.at or not led.free(station, "standing", c):
-            return False
-        waiting = []
-        for o in self.cast.members:
-            if o.user or o.id == c or (roles and o.role.key not in roles) or o.id in self.had_service:
-                continue
-            if o.id in self.lead or o.id in self.lead.values():
-                continue
-            if not start and o.id in new:
-                continue
-            st = new.get(o.id) if start else self.cur.get(o.id)
-            if st is None or (start and st.target and CHAR_RE.match(st.target)):
-                continue
-            if self.world.objects[st.ref].kind in a.at:
-                continue  # already in a chair
-            cost = self._cost(station, st.ref)
-            if math.isfinite(cost):
-                waiting.append((-self.dwell.get(o.id, 1), cost, o.id))
-        if not waiting or not led.free(station, "sitting", waiting[0][2]):
-            return False
-        waiting.sort()
-        who = waiting[0][2]
-        before = new.get(who) if start else self.cur.get(who)
-        led.drop(before.ref, before.pose, who)
-        led.put(station, "sitting", who)
-        led.put(station, "standing", c)
-        new[c] = St("standing", station, a.verb, who, self._say(a, station, who) + self._path(origin, station), a.name)
-        soc = self.kb.answer_of(a.verb)
-        verb = soc.answer if soc and soc.answer else "sit"
-        says = soc.says.format(partner=c) if soc and soc.says else f"sits down at {station}"
-        new[who] = St("sitting", station, verb, c, f"is called to {station}; {says}" +
-                      ("" if start else self._path(before.ref, station)), None)
-        self.had_service.add(who)
-        return True
-
-    def _group(self, m, a: Activity, origin, led: Seats, new, t, start, partner) -> bool:
-        c = m.id
-        lo, hi = a.size
-        want = hi if a.with_ == "party" else self.rng.randint(lo, hi)  # a party does it together, all who can
-        pool = self._partners(m, a, origin, new, start)
-        if not start:  # someone who just settled into something (asleep, mid-shower) is not pulled along
-            pool = [o for o in pool if self._hazard(o) > 0 or self.cur[o].act is None]
-        if len(pool) + 1 < lo:
-            return False
-        for g in sorted(self._candidates(m, a), key=lambda o: self._cost(origin, o.name)):
-            if not math.isfinite(self._cost(origin, g.name)) or (a.unoccupied and self._in_use(g.name, new)):
-                continue
-            if self.world.unmet(a.verb, g.name) or (a.lead_verb and self.world.unmet(a.lead_verb, g.name)):
-                continue
-            pose, from_seat, tk = self._pose_of(a, g.kind)
-            if from_seat:
-                slots = [s for s in self.world.seats_of(g.name) if self.world.objects[s].kind not in ("toilet",)]
-                pose = "sitting"
-            else:
-                slots = [g.name] * max(g.capacity(pose), 0)
-            lead_obj = None
-            if a.lead_verb:
-                leads = [o for o in self.world.of_kind(*a.lead_at) if self.world.same_zone(g.name, o.name)
-                         and led.free(o.name, "standing", c, soft=True)]
-                if not leads:
-                    continue
-                lead_obj = min(leads, key=lambda o: self.world.walk(g.name, o.name)).name
-            n_members = want - 1
-            free_slots = []
-            for s in slots:
-                if from_seat:
-                    if led.free(s, "sitting", "?"):
-                        free_slots.append(s)
-                else:
-                    free_slots.append(s)
-            if not from_seat:
-                here = len(led.at.get((g.name, pose), set()))
-                free_slots = free_slots[: max(g.capacity(pose) - here, 0)]
-            seats_for_leader = 0 if lead_obj else 1
-            if len(free_slots) < lo - (1 if lead_obj else 0) or len(free_slots) < 1 + (0 if lead_obj else 1):
-                continue
-            n_members = min(n_members, len(pool), len(free_slots) - seats_for_leader)
-            if n_members + 1 < lo:
-                continue
-            members = sorted(pool[: max(n_members * 2, n_members)], key=lambda x: self.rng.random())[:n_members]
-            if lead_obj:
-                led.put(lead_obj, "standing", c)
-                new[c] = St("standing", lead_obj, a.lead_verb, lead_obj,
-                            f"leads the meeting at {g.name} from {lead_obj}" + self._path(origin, lead_obj), a.name)
-            else:
-                seat = free_slots.pop(0)
-                led.put(seat, pose, c)
-                new[c] = St(pose, seat, a.verb, g.name if tk == "object" else None,
-                            self._say(a, g.name) + self._path(origin, seat), a.name)
-            for who in members:  # someone already sitting at it keeps the seat
-                before = new.get(who) if start else self.cur.get(who)
-                if from_seat and before.pose == "sitting" and before.ref in slots and before.ref not in free_slots:
-                    free_slots.append(before.ref)
-            for who in members:
-                before = new.get(who) if start else self.cur.get(who)
-                seat = before.ref if from_seat and before.ref in free_slots else free_slots[0]
-                free_slots.remove(seat)
-                led.drop(before.ref, before.pose, who)
-                led.put(seat, pose, who)
-                tgt = c if lead_obj else (g.name if tk == "object" else None)
-                verb = a.verb
-                text = (f"joins the meeting {c} leads at {g.name}" if lead_obj else
-                        f"joins {c}: " + self._say(a, g.name))
-                new[who] = St(pose, seat, verb, tgt, text + ("" if start else self._path(before.ref, seat)), a.name)
-            return True
         return False
 
     # --- the user --------------------------------------------------------------------------------
@@ -977,10 +644,10 @@ class Reasoner:
                 new[tgt] = St(st.pose, st.ref, verb, u, f"turns to {u} and answers", None)
             else:
                 led.drop(st.ref, st.pose, tgt)
-                spot = self._beside(tgt, ust, led) or (st.ref, st.pose)
+                spot = self.beside(tgt, ust, led) or (st.ref, st.pose)
                 led.put(spot[0], spot[1], tgt)
                 new[tgt] = St(spot[1], spot[0], verb, u, f"goes over to {u}, who wants something" +
-                              self._path(st.ref, spot[0]), None)
+                              self.path(st.ref, spot[0]), None)
             return
         ref_kind = self.world.objects[ust.ref].kind
         for resp in self.stype.responses:
@@ -989,7 +656,7 @@ class Reasoner:
             a = self.activity(resp.activity)
             cands = [o for o in self.cast.members if o.role.key == resp.role and not o.user and o.id not in new
                      and o.id not in self.lead and o.id not in self.lead.values()]
-            cands.sort(key=lambda o: (self._cost(self.cur[o.id].ref, ust.ref), o.id))
+            cands.sort(key=lambda o: (self.cost(self.cur[o.id].ref, ust.ref), o.id))
             for o in cands[:3]:
                 st = self.cur[o.id]
                 led.drop(st.ref, st.pose, o.id)

@@ -35,6 +35,7 @@ SUMMARY: tuple[tuple[str, str], ...] = (
     ("activity.path_share", "high"),
     ("activity.nearest_choice", "high"),
     ("activity.state_changes_per_character", "high"),
+    ("venue.venue_fit", "high"),
     ("placement.satisfied", "high"),
     ("placement.character_overlaps", "low"),
     ("placement.furniture_overlaps", "low"),
@@ -46,7 +47,7 @@ SUMMARY: tuple[tuple[str, str], ...] = (
     ("cost.wall_s", "low"),
     ("cost.total_tokens", "low"),
 )
-SECTIONS = ("views", "scene_graph", "activity", "placement", "animation", "cost")
+SECTIONS = ("views", "scene_graph", "activity", "venue", "placement", "animation", "cost")
 
 
 @cfgmod.register("evaluate")
@@ -111,7 +112,7 @@ def summary(sections: dict) -> dict:
 
 def evaluate(work_dir: Path, cfg: EvaluateConfig | None = None, previous: dict | None = None) -> tuple[dict, list[Path]]:
     """Score the run in ``work_dir``: (report.json's content, the artifacts read)."""
-    from ..evaluation import Run, activity, animation, cost, graph, placement, views
+    from ..evaluation import Run, activity, animation, cost, graph, placement, venue, views
 
     cfg = cfg or EvaluateConfig()
     t0 = time.perf_counter()
@@ -125,6 +126,7 @@ def evaluate(work_dir: Path, cfg: EvaluateConfig | None = None, previous: dict |
         "views": _section(views.score, run, cfg),
         "scene_graph": _section(graph.score, run, cfg),
         "activity": _section(activity.score, run, cfg),
+        "venue": _section(venue.score, run, cfg),
         "placement": _section(placement.score, run, cfg),
         "animation": _section(animation.score, run, cfg),
     }

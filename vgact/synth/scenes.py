@@ -1,4 +1,4 @@
-"""A small floor-plan DSL and the six fixture scenes built with it.
+"""A small floor-plan DSL and the fixture scenes built with it.
 
 A :class:`Layout` holds rectangular rooms, doorways between them and objects placed by their
 box. Rooms are given by their wall centre lines, so neighbouring rooms share an edge and the
@@ -130,6 +130,8 @@ class Layout:
     rooms: list[Room] = field(default_factory=list)
     doors: list[Doorway] = field(default_factory=list)
     items: list[Item] = field(default_factory=list)
+    meshed: bool = True
+    """False: a box-only scene (no meshes/, as imported scans often are)."""
 
     # -- rooms and doors ---------------------------------------------------------------------
 
@@ -238,10 +240,13 @@ class Layout:
         objects, meshes = [], []
         for i, it in enumerate(self.items):
             box = {"center": [_r(v) for v in it.center], "size": [_r(v) for v in it.size], "yaw": _r(it.yaw)}
-            rel = f"meshes/{i}_{it.category}.glb"
-            mesh = furniture.world_mesh(it.category, box["center"], box["size"], box["yaw"])
-            meshes.append((rel, furniture.glb_bytes(mesh)))
-            obj = {"id": i, "category": it.category, "box": box, "mesh": rel, "room": it.room}
+            obj = {"id": i, "category": it.category, "box": box}
+            if self.meshed:
+                rel = f"meshes/{i}_{it.category}.glb"
+                mesh = furniture.world_mesh(it.category, box["center"], box["size"], box["yaw"])
+                meshes.append((rel, furniture.glb_bytes(mesh)))
+                obj["mesh"] = rel
+            obj["room"] = it.room
             if it.tags:
                 obj["tags"] = list(it.tags)
             objects.append(obj)
@@ -270,6 +275,8 @@ class Layout:
         for old in sorted((folder / "meshes").glob("*.glb")):
             if old.name not in keep:
                 old.unlink()
+        if not self.meshed and (folder / "meshes").is_dir():
+            (folder / "meshes").rmdir()
         return io.write_json(folder / "scene.json", data, "scene")
 
 
@@ -800,6 +807,138 @@ def bar() -> Layout:
     return L
 
 
+# ---------------------------------------------------------------------------------------------
+# Venues beyond homes, restaurants, offices, barbershops and bars (box-only ones as scans often are)
+
+
+def clinic() -> Layout:
+    """A box-only clinic: waiting room with a front desk, two exam rooms, a staff room, a doctor's office, a restroom."""
+    L = Layout("clinic", meshed=False)
+    L.room("waiting", "waiting_room", 0, 0, 9, 6)
+    L.room("exam_1", "exam_room", 9, 0, 13, 3.2)
+    L.room("exam_2", "exam_room", 9, 3.2, 13, 6.4)
+    L.room("staff", "staff_room", 0, 6, 3.5, 9)
+    L.room("office", "office", 3.5, 6, 6.5, 9)
+    L.room("restroom", "bathroom", 6.5, 6, 9, 9)
+    L.entrance("waiting", "S", 3.0, 1.2)
+    L.door("waiting", "exam_1", 1.6)
+    L.door("waiting", "exam_2", 4.6)
+    L.door("waiting", "staff", 1.75)
+    L.door("waiting", "office", 5.0)
+    L.door("waiting", "restroom", 7.75)
+    desk = L.put("reception_desk", "waiting", 6.0, 1.6, SOUTH, size=(1.8, 0.7, 1.05))
+    L.seat(desk, "front")
+    L.on("computer", desk, dx=0.4, dy=0.1, size=(0.5, 0.25, 0.4))
+    for y in (1.2, 1.8, 2.4, 3.0, 3.6, 4.2):
+        L.against("chair", "waiting", "W", y)
+    L.put("tea_table", "waiting", 1.75, 2.7, EAST, size=(1.2, 0.5, 0.45))
+    L.against("bench", "waiting", "S", 7.9, size=(1.6, 0.45, 0.45))
+    L.against("plant", "waiting", "E", 5.5)
+    for room in ("exam_1", "exam_2"):
+        r = L.get_room(room)
+        L.against("exam_table", room, "E", (r.y0 + r.y1) / 2, size=(0.7, 1.9, 0.75))
+        desk = L.against("desk", room, "N", r.x0 + 1.2, size=(1.1, 0.6, 0.75))
+        L.seat(desk)
+        L.on("computer", desk, dy=-0.1, size=(0.5, 0.25, 0.4))
+        L.against("sink", room, "S", r.x0 + 2.4)
+        L.against("chair", room, "S", r.x0 + 1.0)
+    table = L.put("table", "staff", 1.6, 7.9, NORTH, size=(1.2, 0.8, 0.75))
+    for side in ("left", "right", "back"):
+        L.seat(table, side)
+    counter = L.against("counter", "staff", "E", 8.45, size=(1.0, 0.6, 0.9))
+    L.on("coffee_machine", counter, dx=0.25)
+    L.against("fridge", "staff", "W", 6.6, size=(0.7, 0.7, 1.8))
+    desk = L.against("desk", "office", "N", 5.0, size=(1.4, 0.7, 0.75))
+    L.seat(desk)
+    L.on("computer", desk, dy=-0.1, size=(0.5, 0.25, 0.4))
+    L.against("bookshelf", "office", "W", 6.9)
+    L.against("toilet", "restroom", "N", 8.4)
+    L.against("sink", "restroom", "W", 8.2)
+    return L
+
+
+def library() -> Layout:
+    """A meshed public library: stacks along the walls and back to back, reading tables, study carrels, a circulation desk."""
+    L = Layout("library")
+    L.room("hall", "library", 0, 0, 14, 10)
+    L.room("restroom", "bathroom", 11.5, 10, 14, 12.2)
+    L.entrance("hall", "S", 2.0, 1.6)
+    L.door("hall", "restroom", 12.2)
+    for x in (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0):
+        L.against("bookshelf", "hall", "N", x)
+    for y in (3.5, 4.5, 5.5, 6.5):
+        L.against("bookshelf", "hall", "W", y)
+    for x in (8.5, 9.5, 10.5):  # a free-standing double row, back to back
+        L.put("bookshelf", "hall", x, 7.1, NORTH)
+        L.put("bookshelf", "hall", x, 6.73, SOUTH)
+    for x, y in ((3.5, 4.2), (6.3, 4.2), (3.5, 1.9)):
+        table = L.put("table", "hall", x, y, NORTH, size=(1.6, 0.9, 0.75))
+        for side in ("back", "front"):
+            for off in (-0.4, 0.4):
+                L.seat(table, side, off)
+    for y in (1.2, 2.3, 3.4, 4.5):  # study carrels; the last one has the catalogue computer
+        desk = L.against("desk", "hall", "E", y, size=(0.9, 0.6, 0.75))
+        L.seat(desk)
+    L.on("computer", desk, dy=-0.1, size=(0.5, 0.25, 0.4))
+    desk = L.put("reception_desk", "hall", 9.0, 1.4, SOUTH, size=(2.0, 0.8, 1.05))
+    L.seat(desk, "front")
+    L.on("computer", desk, dx=-0.5, dy=0.1, size=(0.5, 0.25, 0.4))
+    L.against("armchair", "hall", "S", 6.0)
+    L.against("armchair", "hall", "S", 7.1)
+    L.put("plant", "hall", 13.5, 9.5)
+    L.against("toilet", "restroom", "N", 13.4)
+    L.against("sink", "restroom", "W", 11.2)
+    return L
+
+
+def classroom() -> Layout:
+    """A box-only classroom: 24 student desks in four rows facing a whiteboard, a teacher's desk, a shelf."""
+    L = Layout("classroom", meshed=False)
+    L.room("class", "classroom", 0, 0, 9.6, 10.4)
+    L.entrance("class", "S", 8.6, 1.0)
+    L.against("whiteboard", "class", "N", 4.8, size=(3.0, 0.05, 1.2), z=0.9)
+    desk = L.put("desk", "class", 2.0, 8.4, NORTH, size=(1.3, 0.65, 0.75))
+    L.seat(desk)
+    for k in range(4):
+        y = 6.7 - 1.45 * k
+        for j in range(6):
+            x = 1.1 + 1.45 * j
+            desk = L.put("desk", "class", x, y, SOUTH, size=(0.7, 0.5, 0.72))
+            L.seat(desk, size=(0.42, 0.42, 0.85))
+    L.against("bookshelf", "class", "S", 4.0)
+    L.against("garbage_can", "class", "E", 7.6)
+    return L
+
+
+def gym() -> Layout:
+    """A meshed gym: treadmills, bikes, rowers, weight racks and benches, mats, a front counter, a changing room."""
+    L = Layout("gym")
+    L.room("floor", "gym", 0, 0, 12, 8)
+    L.room("changing", "bathroom", 12, 3.5, 15, 8)
+    L.entrance("floor", "S", 10.5, 1.4)
+    L.door("floor", "changing", 5.0)
+    for x in (1.0, 2.1, 3.2, 4.3):
+        L.against("treadmill", "floor", "N", x, size=(0.8, 1.9, 1.4))
+    for x in (6.2, 7.2, 8.2):
+        L.against("exercise_bike", "floor", "N", x, size=(0.6, 1.1, 1.2))
+    for y in (1.2, 2.6):
+        L.against("rowing_machine", "floor", "W", y, size=(0.6, 2.2, 0.5))
+    L.against("weight_rack", "floor", "S", 5.2, size=(1.6, 0.6, 1.3))
+    L.against("weight_rack", "floor", "S", 7.2, size=(1.6, 0.6, 1.3))
+    for x in (5.2, 7.2):
+        L.put("weight_bench", "floor", x, 2.4, SOUTH, size=(0.5, 1.3, 0.5))
+    for x in (3.4, 4.3):
+        L.put("exercise_mat", "floor", x, 3.0, NORTH, size=(0.7, 1.8, 0.02))
+    desk = L.against("reception_desk", "floor", "E", 1.6, size=(1.6, 0.7, 1.05))
+    L.on("computer", desk, dy=-0.1, size=(0.5, 0.25, 0.4))
+    L.against("water_cooler", "floor", "N", 10.0, size=(0.35, 0.35, 1.1))
+    L.against("bench", "changing", "S", 13.5, size=(1.2, 0.4, 0.45))
+    L.against("shower", "changing", "N", 14.2, size=(0.9, 0.9, 2.1))
+    L.against("toilet", "changing", "E", 4.4)
+    L.against("sink", "changing", "W", 7.3)
+    return L
+
+
 FIXTURES: dict[str, Callable[[], Layout]] = {
     "tiny": tiny,
     "apartment": apartment,
@@ -807,4 +946,8 @@ FIXTURES: dict[str, Callable[[], Layout]] = {
     "office": office,
     "barbershop": barbershop,
     "bar": bar,
+    "clinic": clinic,
+    "library": library,
+    "classroom": classroom,
+    "gym": gym,
 }

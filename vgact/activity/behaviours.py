@@ -1,0 +1,357 @@
+"""The built-in reasoner's behaviours: one function per kind of activity (activities.toml's
+``kind``), each given the reasoner (its planning state and helpers) and a typed :class:`Step`:
+who plans, which activity, from where, the seat ledger, the states planned so far in this
+keyframe. Each returns True when it planned ``step.member``'s state (and any partner's) into
+``step.new``, False when the activity does not fit here and now.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Callable
+
+from .cast import Member
+from .check import CHAR_RE
+from .knowledge import Activity
+from .seats import Seats
+from .state import St, third
+
+if TYPE_CHECKING:
+    from .reasoner import Reasoner
+
+
+@dataclass
+class Step:
+    """One character's next state being planned."""
+
+    member: Member
+    activity: Activity
+    origin: str | None
+    """The object the character comes from (None at the start: anywhere)."""
+    seats: Seats
+    new: dict[str, St]
+    """The states planned so far in this keyframe (the behaviour adds to them)."""
+    t: int
+    """The keyframe index."""
+    start: bool = False
+    """Planning the first keyframe (nobody walks from anywhere)."""
+    partner: str | None = None
+    """A fixed partner or client (the user's avatar someone answers)."""
+
+    def parts(self) -> tuple:
+        """The fields in order, for unpacking."""
+        return (self.member, self.activity, self.origin, self.seats, self.new, self.t, self.start, self.partner)
+
+
+def use(r: "Reasoner", step: Step) -> bool:
+    """Go to the nearest suitable free object of ``a.at`` (or one's own place) and use it."""
+    m, a, origin, led, new, t, start, partner = step.parts()
+    c = m.id
+    if a.where == "home":
+        home = m.home
+        if home is None:
+            return False
+        h = r.world.objects[home]
+        if r.world.unmet(a.verb, home, next((x for x in r.world.served_by(home)
+                                                 if r.world.objects[x].kind in a.at), home)):
+            return False  # (a desk chair at a desk without a computer: no "use computer" there)
+        if h.kind in a.at:
+            pose, _, tk = r.pose_of(a, h.kind)
+            if h.capacity(pose) == 0:
+                pose = m.role.home_pose
+            target = home if tk == "object" and pose == "standing" else None
+        else:
+            served = [x for x in r.world.served_by(home) if r.world.objects[x].kind in a.at]
+            served.sort(key=lambda x: a.at.index(r.world.objects[x].kind))
+            if not served:
+                return False
+            pose, _, tk = r.pose_of(a, r.world.objects[served[0]].kind)
+            pose = "sitting"
+            target = served[0] if tk == "object" else None
+        if not led.free(home, pose, c):
+            return False
+        led.put(home, pose, c)
+        new[c] = St(pose, home, a.verb, target, r.say(a, target or home) + r.path(origin, home), a.name)
+        return True
+    best = None
+    for rank, o in enumerate(r.candidates(m, a)):
+        if a.unoccupied and r.in_use(o.name, new):
+            continue
+        pose, from_seat, tk = r.pose_of(a, o.kind)
+        if from_seat:
+            places = [s for s in r.world.seats_of(o.name)
+                      if r.world.objects[s].kind not in ("toilet", "barber_chair") and led.free(s, "sitting", c)]
+            pose = "sitting"
+        else:
+            places = [o.name] if o.capacity(pose) and led.free(o.name, pose, c) else []
+        pref = a.at.index(o.kind) if o.kind in a.at else 0
+        tgt = o.name if tk == "object" else None
+        places = [p for p in places if r.world.unmet(a.verb, p, tgt or o.name) is None]
+        for p in places:
+            cost = r.cost(origin, p)
+            if not math.isfinite(cost):
+                continue
+            cost += 1.5 * pref + 0.3 * r.rng.random()
+            if r.party_near(m, p, new):
+                cost -= 4.0
+            if origin == p:
+                cost += 0.5  # a change of activity at the same spot is fine, but moving on is likelier
+            if best is None or cost < best[0]:
+                best = (cost, p, pose, o.name if tk == "object" else None)
+    if best is None:
+        return False
+    _, place, pose, target = best
+    led.put(place, pose, c)
+    new[c] = St(pose, place, a.verb, target, r.say(a, target or place) + r.path(origin, place), a.name)
+    return True
+
+
+def stay(r: "Reasoner", step: Step) -> bool:
+    """Keep the place and the pose, do the verb there (a call, the menu, a word with the party)."""
+    m, a, origin, led, new, t, start, partner = step.parts()
+    c = m.id
+    st = new.get(c) if start else r.cur.get(c)
+    if start:
+        if not m.home:
+            return False
+        pose = m.role.home_pose
+        if not led.free(m.home, pose, c):
+            return False
+        st = St(pose, m.home, "", None, "")
+    if st is None or (a.pose and st.pose != a.pose):
+        return False
+    if a.verb == st.verb and a.target != "party":
+        return False
+    target = None
+    if a.target == "party":
+        mates = [o for o in r.cast.members if o.id != c and o.party and o.party == m.party and not o.user]
+        anchor = r.world.anchor(st.ref)
+        near = []
+        for o in mates:
+            ost = new.get(o.id) or r.cur.get(o.id)
+            if ost is None or o.id in r.lead or (o.id in new and not start and new[o.id].target not in (None, c)):
+                continue
+            if ost.ref == st.ref or r.world.anchor(ost.ref) == anchor:
+                near.append(o.id)
+        if not near:
+            return False
+        target = r.rng.choice(sorted(near))
+        if st.target == target and st.verb == a.verb:
+            return False
+    led.put(st.ref, st.pose, c)
+    new[c] = St(st.pose, st.ref, a.verb, target, r.say(a, st.ref, target), a.name)
+    if target:
+        r.answer(target, c, a.verb, new, led, start)
+    return True
+
+
+def talk(r: "Reasoner", step: Step) -> bool:
+    """Walk to a partner and talk; the partner answers."""
+    m, a, origin, led, new, t, start, partner = step.parts()
+    c = m.id
+    options = [partner] if partner else r.partners(m, a, origin, new, start)
+    if not options:
+        return False
+    who = partner or r.pick(options)
+    pst = new.get(who) or r.cur.get(who)
+    if pst is None:
+        return False
+    spot = r.beside(c, pst, led)
+    if spot is None:
+        return False
+    place, pose = spot
+    led.put(place, pose, c)
+    moved = r.path(origin, place)
+    text = r.say(a, place, who) + moved if moved or start else f"turns to {who} to {a.verb}"
+    new[c] = St(pose, place, a.verb, who, text, a.name)
+    r.answer(who, c, a.verb, new, led, start)
+    return True
+
+
+def serve(r: "Reasoner", step: Step) -> bool:
+    """Walk to a seated (or lying) client and serve them; the client answers."""
+    m, a, origin, led, new, t, start, partner = step.parts()
+    c = m.id
+    roles = set(a.partner_roles())
+    clients = []
+    for o in r.cast.members:
+        if partner is not None and o.id != partner:
+            continue
+        if o.id == c or (roles and o.role.key not in roles and not (o.user and partner == o.id)):
+            continue
+        st = new.get(o.id) if (start or o.user) else r.cur.get(o.id)
+        if st is None or st.pose == "standing" or (o.id in new and not start and not o.user):
+            continue
+        if o.id in r.lead or o.id in r.lead.values() or (o.id in r.had_service and not o.user):
+            continue
+        if start and st.target and CHAR_RE.match(st.target):
+            continue
+        anchor = r.world.anchor(st.ref)
+        if a.client_at and r.world.objects[anchor].kind not in a.client_at:
+            continue
+        if r.served_now(anchor, c, new):
+            continue
+        recent = r.served.get(o.id, -99) >= t - 3
+        cost = r.cost(origin, anchor)
+        if math.isfinite(cost):
+            clients.append((recent, cost, o.id, anchor))
+    clients.sort()
+    if not clients:
+        return False
+    fresh = [x for x in clients if not x[0]] or clients
+    pick = r.pick([x[2] for x in fresh])
+    _, _, who, anchor = next(x for x in fresh if x[2] == pick)
+    if not led.free(anchor, "standing", c, soft=True):
+        return False
+    led.put(anchor, "standing", c)
+    new[c] = St("standing", anchor, a.verb, who, r.say(a, anchor, who) + r.path(origin, anchor), a.name)
+    r.served[who] = t
+    r.answer(who, c, a.verb, new, led, start)
+    return True
+
+
+def station(r: "Reasoner", step: Step) -> bool:
+    """Serve the client at one's station, calling the next waiting one over (a barber, a doctor)."""
+    m, a, origin, led, new, t, start, partner = step.parts()
+    c = m.id
+    roles = set(a.partner_roles())
+    if partner is not None:  # the user sits down on a station: go there
+        pst = new.get(partner) or r.cur.get(partner)
+        if pst is None or r.world.objects[pst.ref].kind not in a.at or not led.free(pst.ref, "standing", c):
+            return False
+        led.put(pst.ref, "standing", c)
+        new[c] = St("standing", pst.ref, a.verb, partner, r.say(a, pst.ref, partner) +
+                    r.path(origin, pst.ref), a.name)
+        return True
+    station = m.home
+    if station is None or r.world.objects[station].kind not in a.at or not led.free(station, "standing", c):
+        return False
+    waiting = []
+    for o in r.cast.members:
+        if o.user or o.id == c or (roles and o.role.key not in roles) or o.id in r.had_service:
+            continue
+        if o.id in r.lead or o.id in r.lead.values():
+            continue
+        if not start and o.id in new:
+            continue
+        st = new.get(o.id) if start else r.cur.get(o.id)
+        if st is None or (start and st.target and CHAR_RE.match(st.target)):
+            continue
+        if r.world.objects[st.ref].kind in a.at:
+            continue  # already in a chair
+        cost = r.cost(station, st.ref)
+        if math.isfinite(cost):
+            waiting.append((-r.dwell.get(o.id, 1), cost, o.id))
+    if not waiting or not led.free(station, "sitting", waiting[0][2]):
+        return False
+    waiting.sort()
+    who = waiting[0][2]
+    before = new.get(who) if start else r.cur.get(who)
+    led.drop(before.ref, before.pose, who)
+    led.put(station, "sitting", who)
+    led.put(station, "standing", c)
+    new[c] = St("standing", station, a.verb, who, r.say(a, station, who) + r.path(origin, station), a.name)
+    soc = r.kb.answer_of(a.verb)
+    verb = soc.answer if soc and soc.answer else "sit"
+    says = soc.says.format(partner=c) if soc and soc.says else f"sits down at {station}"
+    new[who] = St("sitting", station, verb, c, f"is called to {station}; {says}" +
+                  ("" if start else r.path(before.ref, station)), None)
+    r.had_service.add(who)
+    return True
+
+
+
+def group(r: "Reasoner", step: Step) -> bool:
+    """Gather people at one object of ``a.at`` (a family at the table, a class at the board, a
+    meeting around its table); a ``lead_verb`` leader stands at ``lead_at`` and the others turn to
+    the leader. Those already sitting at it keep their seats."""
+    m, a, origin, led, new, t, start, partner = step.parts()
+    lo, hi = a.size
+    want = hi if a.with_ == "party" else r.rng.randint(lo, hi)  # a party does it together, all who can
+    pool = r.partners(m, a, origin, new, start)
+    if not start:  # someone who just settled into something (asleep, mid-shower) is not pulled along
+        pool = [o for o in pool if r.hazard(o) > 0 or r.cur[o].act is None]
+    if len(pool) + 1 < lo:
+        return False
+    for g in sorted(r.candidates(m, a), key=lambda o: r.cost(origin, o.name)):
+        if not math.isfinite(r.cost(origin, g.name)) or (a.unoccupied and r.in_use(g.name, new)):
+            continue
+        if r.world.unmet(a.verb, g.name) or (a.lead_verb and r.world.unmet(a.lead_verb, g.name)):
+            continue
+        plan = _group_plan(r, step, g, pool, want)
+        if plan is not None:
+            _group_place(r, step, g, *plan)
+            return True
+    return False
+
+
+def _group_plan(r: "Reasoner", step: Step, g, pool: list[str], want: int):
+    """(pose, target kind, lead object, members, their seats) for a group at ``g``, or None."""
+    m, a, led, new, start = step.member, step.activity, step.seats, step.new, step.start
+    lo = a.size[0]
+    pose, from_seat, tk = r.pose_of(a, g.kind)
+    lead_obj = None
+    if a.lead_verb:
+        leads = [o for o in r.world.of_kind(*a.lead_at) if r.world.same_zone(g.name, o.name)
+                 and led.free(o.name, "standing", m.id, soft=True)]
+        if not leads:
+            return None
+        lead_obj = min(leads, key=lambda o: r.world.walk(g.name, o.name)).name
+    before = {who: (new.get(who) if start else r.cur.get(who)) for who in pool}
+    if from_seat:
+        pose = "sitting"
+        slots = [s for s in r.world.seats_of(g.name) if r.world.objects[s].kind not in ("toilet",)]
+        keepers = [w for w in pool if before[w] is not None and before[w].pose == "sitting" and before[w].ref in slots]
+        free = [s for s in slots if led.free(s, "sitting", "?")]
+    else:
+        keepers = []
+        free = [g.name] * max(g.capacity(pose) - len(led.at.get((g.name, pose), set())), 0)
+    leader_seat = 0 if lead_obj else 1
+    room = len(free) + len(keepers) - leader_seat
+    n = min(want - 1, len(pool), room)
+    if n + 1 < lo or (not lead_obj and not free):
+        return None
+    others = [w for w in pool if w not in keepers]
+    others = sorted(others[: max(2 * n, n)], key=lambda x: r.rng.random())
+    members = (keepers + others)[:n]
+    seats: dict[str, str] = {}
+    spare = list(free[leader_seat:]) if not lead_obj else list(free)
+    for w in members:
+        if w in keepers:
+            seats[w] = before[w].ref
+        elif spare:
+            seats[w] = spare.pop(0)
+    members = [w for w in members if w in seats]
+    if len(members) + 1 < lo:
+        return None
+    return pose, tk, lead_obj, members, seats, (free[0] if not lead_obj else None), before
+
+
+def _group_place(r: "Reasoner", step: Step, g, pose, tk, lead_obj, members, seats, own, before) -> None:
+    """Write the group's states (leader, then members) into ``step.new``."""
+    m, a, origin, led, new, start = step.member, step.activity, step.origin, step.seats, step.new, step.start
+    c = m.id
+    if lead_obj:
+        led.put(lead_obj, "standing", c)
+        new[c] = St("standing", lead_obj, a.lead_verb, lead_obj, r.say(a, g.name) + r.path(origin, lead_obj), a.name)
+    else:
+        led.put(own, pose, c)
+        new[c] = St(pose, own, a.verb, g.name if tk == "object" else None, r.say(a, g.name) + r.path(origin, own), a.name)
+    for who in members:
+        seat, b = seats[who], before[who]
+        led.drop(b.ref, b.pose, who)
+        led.put(seat, pose, who)
+        tgt = c if lead_obj else (g.name if tk == "object" else None)
+        if lead_obj and a.name == "meeting":
+            text = f"joins the meeting {c} leads at {g.name}"
+        elif lead_obj:
+            text = f"{third(a.verb)} to {c} at {g.name}"
+        else:
+            text = f"joins {c}: " + r.say(a, g.name)
+        new[who] = St(pose, seat, a.verb, tgt, text + ("" if start else r.path(b.ref, seat)), a.name)
+
+
+KINDS: dict[str, Callable[["Reasoner", Step], bool]] = {
+    "use": use, "stay": stay, "talk": talk, "serve": serve, "station": station, "group": group}
+"""activities.toml ``kind`` -> its behaviour."""
