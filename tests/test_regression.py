@@ -37,6 +37,10 @@ FLOORS: dict[str, dict[str, tuple[str, float]]] = {
         "activity.validity": (">=", 1.0),
         "activity.path_share": (">=", 1.0),
         "activity.state_changes_per_character": (">=", 5.0),
+        "venue.venue_fit": (">=", 1.0),
+        "story.precondition_violations": ("<=", 0),
+        "story.interplay": (">=", 0.3),
+        "story.keeps_share": ("<=", 0.2),
         "placement.satisfied": (">=", 1.0),
         "placement.character_overlaps": ("<=", 0),
         "placement.furniture_overlaps": ("<=", 0),
@@ -56,6 +60,10 @@ FLOORS: dict[str, dict[str, tuple[str, float]]] = {
         "activity.path_share": (">=", 1.0),
         "activity.nearest_choice": (">=", 1.0),
         "activity.state_changes_per_character": (">=", 2.75),
+        "venue.venue_fit": (">=", 1.0),
+        "story.precondition_violations": ("<=", 0),
+        "story.interplay": (">=", 0.3),
+        "story.keeps_share": ("<=", 0.2),
         "placement.satisfied": (">=", 1.0),
         "placement.character_overlaps": ("<=", 0),
         "placement.furniture_overlaps": ("<=", 0),
@@ -67,7 +75,7 @@ FLOORS: dict[str, dict[str, tuple[str, float]]] = {
     },
 }
 # report section -> the stage whose artifact it scores
-PRODUCER = {"views": "render-views", "scene_graph": "scene-graph", "activity": "activity", "placement": "place",
+PRODUCER = {"views": "render-views", "scene_graph": "scene-graph", "activity": "activity", "venue": "activity", "story": "activity", "placement": "place",
             "animation": "animate", "cost": "evaluate"}
 LATER = ("activity", "place", "animate")  # stages that may not have joined `vgact run` yet, in order
 FAST = "[animate]\nvideo = false\nglb = false\n"

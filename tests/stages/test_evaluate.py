@@ -92,7 +92,7 @@ def test_cli_writes_report_and_table(cli, work):
     assert "views.coverage" in r.stderr and "missing" in r.stderr
     report = io.read_json(work / "report.json", "report")
     assert report["schema"] == "vgact.report/1" and report["scene"] == "apartment"
-    assert set(report["sections"]) == {"views", "scene_graph", "activity", "venue", "placement", "animation", "cost"}
+    assert set(report["sections"]) == {"views", "scene_graph", "activity", "venue", "story", "placement", "animation", "cost"}
     for later, cmd in (("activity", "vgact activity"), ("placement", "vgact place"), ("animation", "vgact animate")):
         assert _sec(report, later)["status"] == "missing" and cmd in _sec(report, later)["reason"]
         assert all(v is None for k, v in report["summary"].items() if k.startswith(later + "."))

@@ -185,6 +185,8 @@ def serve(r: "Reasoner", step: Step) -> bool:
             continue
         if o.id in r.lead or o.id in r.lead.values() or (o.id in r.had_service and not o.user):
             continue
+        if not o.user and not r.answer_allowed(o.id, a.verb):
+            continue  # (no order taken twice, no food before the order)
         if start and st.target and CHAR_RE.match(st.target):
             continue
         anchor = r.world.anchor(st.ref)
@@ -240,6 +242,8 @@ def station(r: "Reasoner", step: Step) -> bool:
             continue
         if r.world.objects[st.ref].kind in a.at:
             continue  # already in a chair
+        if not r.answer_allowed(o.id, a.verb):
+            continue  # (examined once, after checking in)
         cost = r.cost(station, st.ref)
         if math.isfinite(cost):
             waiting.append((-r.dwell.get(o.id, 1), cost, o.id))

@@ -24,9 +24,10 @@ from typing import Any, Mapping
 from .. import vocabulary
 from ..errors import BadInput
 
-FILES = ("affordances.toml", "activities.toml", "roles.toml", "social.toml", "rooms.toml", "venues.toml")
+FILES = ("affordances.toml", "activities.toml", "roles.toml", "social.toml", "rooms.toml", "venues.toml",
+         "scripts.toml")
 # top-level tables of each file, for a user's single --knowledge FILE that adds to any of them
-TABLES = {"categories": 0, "needs": 0, "activities": 1, "scene_types": 5, "brief": 2, "social": 3, "rooms": 4}
+TABLES = {"categories": 0, "needs": 0, "activities": 1, "scene_types": 5, "brief": 2, "social": 3, "rooms": 4, "scripts": 6}
 POSES = ("standing", "sitting", "lying")
 KINDS = ("use", "stay", "talk", "serve", "station", "group")
 WHERE = ("nearest", "home", "zone")
@@ -247,6 +248,44 @@ class RoomKind:
 
 
 @dataclass(frozen=True)
+class Step:
+    """One step of a script: the verbs that are it, the steps it comes after, at most once or not."""
+
+    name: str
+    verbs: tuple[str, ...]
+    after: tuple[str, ...] = ()
+    once: bool = False
+
+
+@dataclass(frozen=True)
+class Script:
+    """What must come first for a role in a venue (see scripts.toml)."""
+
+    name: str
+    venues: tuple[str, ...]
+    roles: tuple[str, ...]
+    steps: tuple[Step, ...]
+
+    def step_of(self, verb: str) -> Step | None:
+        """The step ``verb`` is, or None."""
+        for st in self.steps:
+            if verb in st.verbs:
+                return st
+        return None
+
+    def implied(self, step: Step) -> set[str]:
+        """``step`` and every step it comes after, transitively."""
+        by = {x.name: x for x in self.steps}
+        out, todo = set(), [step.name]
+        while todo:
+            n = todo.pop()
+            if n not in out:
+                out.add(n)
+                todo += list(by[n].after)
+        return out
+
+
+@dataclass(frozen=True)
 class Knowledge:
     """The whole knowledge base, checked."""
 
@@ -258,6 +297,14 @@ class Knowledge:
     sources: tuple[str, ...] = ()
     needs: Mapping[str, Need] = field(default_factory=dict)
     room_kinds: Mapping[str, RoomKind] = field(default_factory=dict)
+    scripts: Mapping[str, Script] = field(default_factory=dict)
+
+    def script_for(self, venue: str, role: str) -> Script | None:
+        """The script a character of ``role`` follows in ``venue``, or None."""
+        for sc in self.scripts.values():
+            if venue in sc.venues and role in sc.roles:
+                return sc
+        return None
     _lookup: dict = field(default_factory=dict, compare=False, repr=False)
 
     def category(self, name: str) -> Category | None:
@@ -620,6 +667,30 @@ def _room_kinds(data: dict, src: str, cats: Mapping[str, Category]) -> dict[str,
     return out
 
 
+def _scripts(data: dict, src: str, types: Mapping[str, SceneType]) -> dict[str, Script]:
+    out = {}
+    for name, body in (data.get("scripts") or {}).items():
+        r = _Reader(body, f"scripts.{name}", src)
+        steps = []
+        for i, sb in enumerate(r.get("steps", list, [])):
+            sr = _Reader(sb, f"scripts.{name}.steps[{i}]", src)
+            st = Step(sr.get("name", str, ""), sr.strs("verbs"), sr.strs("after"), sr.get("once", bool, False))
+            sr.done()
+            if not st.name or not st.verbs:
+                raise sr.fail("needs a name and verbs")
+            unknown = [a for a in st.after if a not in {x.name for x in steps}]
+            if unknown:
+                raise sr.fail(f"comes after {unknown[0]!r}, which is no earlier step — list steps in order")
+            steps.append(st)
+        sc = Script(name, r.strs("venues"), r.strs("roles"), tuple(steps))
+        r.done()
+        for v in sc.venues:
+            if v not in types:
+                raise r.fail(f"names venue {v!r}, which no roles.toml or venues.toml has")
+        out[name] = sc
+    return out
+
+
 def _merge(base: dict, extra: dict) -> dict:
     """``base`` with the tables of ``extra`` merged in, table by table (a user's venue beside the built-in ones)."""
     out = dict(base)
@@ -656,7 +727,7 @@ def _load(folder: str | None) -> Knowledge:
         user = _user_file(f)
         raw = [(_merge(d, {k: v for k, v in user.items() if TABLES[k] == i}),
                 src + (f" + {f}" if any(TABLES[k] == i for k in user) else "")) for i, (d, src) in enumerate(raw)]
-    (aff, s1), (act, s2), (rol, s3), (soc, s4), (rms, s5), (ven, s6) = raw
+    (aff, s1), (act, s2), (rol, s3), (soc, s4), (rms, s5), (ven, s6), (scr, s7) = raw
     cats = _categories(aff, s1)
     acts = _activities(act, s2, cats)
     types = _scene_types(rol, s3, cats, acts)
@@ -671,8 +742,9 @@ def _load(folder: str | None) -> Knowledge:
                 for pr in acts[a].partner_roles():
                     if not any(pr in tt.roles for tt in types.values()):
                         raise KnowledgeError(f"{s2}: [activities.{a}] with names role {pr!r}, which no scene type has")
-    return Knowledge(cats, acts, types, _social(soc, s4), _brief(rol, s3), (s1, s2, s3, s4, s5, s6),
-                     needs=_needs(aff, s1, cats), room_kinds=_room_kinds(rms, s5, cats))
+    return Knowledge(cats, acts, types, _social(soc, s4), _brief(rol, s3), (s1, s2, s3, s4, s5, s6, s7),
+                     needs=_needs(aff, s1, cats), room_kinds=_room_kinds(rms, s5, cats),
+                     scripts=_scripts(scr, s7, types))
 
 
 def describe(kb: Knowledge, venue: str | None = None) -> str:

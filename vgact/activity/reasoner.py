@@ -40,6 +40,7 @@ from .check import CHAR_RE, state_key
 from .knowledge import Activity, Knowledge, SceneType
 from .behaviours import KINDS, Step
 from .seats import Seats
+from . import story
 from .state import St, gerund, third
 from .world import World
 
@@ -47,7 +48,7 @@ SEAT_KINDS_NOT_FOR_SITTING_AROUND = ("toilet", "bed", "barber_chair")
 
 
 _STILL = {"phone": "stays on the phone", "use toilet": "is still on the toilet", "take a shower": "is still in the shower",
-          "sleep": "keeps sleeping", "wait": "keeps waiting", "stand by": "keeps waiting", "rest": "keeps resting"}
+          "sleep": "sleeps on", "wait": "is still waiting", "stand by": "is still waiting", "rest": "rests a little longer"}
 
 
 _WITH = {"listen": "to", "present": "to", "cut hair": "of", "take order": "of", "order": "from",
@@ -178,8 +179,15 @@ class Reasoner:
                     o = self.world.objects.get(st.ref)
                     if o is not None and o.kind == "barber_chair":
                         self.had_service.add(c)
+        self.progress = {c: story.progress(self.kb.script_for(self.members[c].role.scene_type, self.members[c].role.key),
+                                           story.runs_of(history, c)) for c in self.ids}
         self.stayed: set[str] = set()
+        self.recent: dict[str, set[str]] = {}
         for c in self.ids:
+            # what one did lately is not what one does next (no tidying the table every third keyframe)
+            # (seeing people again is fine: talks, service and group activities are not counted)
+            self.recent[c] = {n for n in (self.match(self.members[c], x) for x, _ in runs[c][-4:-1])
+                              if n and self.activity(n).kind in ("use", "stay") and self.activity(n).target != "party"}
             if runs[c]:
                 st, n = runs[c][-1]
                 st.act = self.match(self.members[c], st)
@@ -207,6 +215,16 @@ class Reasoner:
                     if not self._temporary(m, prev) and not (prev.target and CHAR_RE.match(prev.target)):
                         self.resume[c] = prev  # (a conversation is not something to go back to)
                         break
+
+    def allowed(self, c: str, verb: str) -> bool:
+        """Whether ``c`` may begin a state with ``verb`` now (its script, scripts.toml)."""
+        p = getattr(self, "progress", {}).get(c)
+        return p is None or p.allows(verb)
+
+    def answer_allowed(self, c: str, verb: str) -> bool:
+        """Whether ``c`` may answer ``verb`` (a guest orders only once, after reading the menu)."""
+        soc = self.kb.answer_of(verb)
+        return soc is None or not soc.answer or self.allowed(c, soc.answer)
 
     def _chatting(self, st: St) -> bool:
         """A conversation (talk, greet) with someone: when it ends, one goes back to what one was doing."""
@@ -258,6 +276,7 @@ class Reasoner:
     def _start(self, t: int) -> dict[str, St]:
         """Keyframe ``t`` of a new activity: everyone at something of their role, near home."""
         self.cur, self.dwell, self.resume, self.lead, self.served = {}, {}, {}, {}, {}
+        self.progress = {}
         self.had_service = set()
         self._starting = True
         led = self._ledger()
@@ -320,7 +339,7 @@ class Reasoner:
         user_ids = [m.id for m in self.cast.members if m.user]
         user_moved = []
         for u in user_ids:
-            st = self._user_state(u, t) or replace(self.cur[u], thought=self._keeps(self.cur[u]))
+            st = self._user_state(u, t) or replace(self.cur[u], thought=self._keeps(self.cur[u], u))
             if st.key() != self.cur[u].key():
                 user_moved.append(u)
                 led.drop(self.cur[u].ref, self.cur[u].pose, u)
@@ -367,6 +386,7 @@ class Reasoner:
                 if not still:
                     self._change(self.members[c], led, new, t, released_by=leader)
         # 5. the rest carry on
+        self._planned = new
         for c in self.ids:
             if c not in new:
                 st = self.cur[c]
@@ -376,25 +396,54 @@ class Reasoner:
                         # the one they were with walked off: this ends too
                         self._change(self.members[c], led, new, t)
                         continue
-                new[c] = replace(st, thought=self._keeps(st))
+                new[c] = replace(st, thought=self._keeps(st, c))
         if all(new[c].key() == self.cur[c].key() for c in self.ids):
             c = max((c for c in self.ids if c not in user_ids), key=lambda c: (self.dwell.get(c, 1), c), default=None)
             if c is not None:
                 del new[c]
                 self._change(self.members[c], led, new, t)
                 new.setdefault(c, self.fallback(self.members[c], led, new))
+        for c in self.ids:
+            if c not in user_ids and new[c].key() != self.cur[c].key():
+                new[c] = self._after(c, new[c])
         return new
 
-    def _keeps(self, st: St) -> str:
-        if st.verb in _STILL:
-            return _STILL[st.verb]
+    def _after(self, c: str, st: St) -> St:
+        """``st`` with what came before in its thought, where it names nothing of it yet (the
+        walk names the place left; a reply names who asked)."""
+        prev = self.cur[c]
+        named = set(story.AREA_OR_NAME.findall(st.thought))
+        if named & {prev.ref, prev.target} or (st.target and CHAR_RE.match(st.target)):
+            return st
+        what = prev.target if prev.target else prev.ref
+        return replace(st, thought=f"{st.thought}, done {gerund(prev.verb)} {'with' if CHAR_RE.match(what) else 'at'} {what}")
+
+    def _keeps(self, st: St, c: str | None = None) -> str:
+        """Why ``c`` holds its state one more keyframe, from the situation: the partner who is
+        still at it, the party around, how long it has been going on."""
         if st.target and CHAR_RE.match(st.target):
-            tail = f" {_WITH.get(st.verb, 'with')} {st.target}".replace("  ", " ")
-        elif st.target:
-            tail = f" at {st.target}"
-        else:
-            tail = f" {'at' if st.pose == 'standing' else 'on'} {st.ref}"
-        return f"keeps {gerund(st.verb)}{tail}"
+            other = self.cur.get(st.target)
+            prep = _WITH.get(st.verb, "with")
+            who = f"{prep} {st.target}".strip() if prep else st.target
+            if other is not None and other.target == c:
+                return f"goes on {gerund(st.verb)} {who}, who {third(other.verb)} back"
+            if other is not None:
+                return f"goes on {gerund(st.verb)} {who}, who is {gerund(other.verb)}"
+        place = st.target or st.ref
+        d = self.dwell.get(c, 1) + 1 if c else 2
+        m = self.members.get(c) if c else None
+        if m is not None and m.party:
+            anchor = self.world.anchor(st.ref)
+            now = {**self.cur, **getattr(self, "_planned", {})}
+            mates = sorted(o.id for o in self.cast.members if o.id != c and o.party == m.party and o.id in now
+                           and self.world.anchor(now[o.id].ref) == anchor)
+            if mates:
+                return f"stays with {', '.join(mates[:3])} at {anchor}, {gerund(st.verb)}"
+        if st.verb in _STILL and d <= 2:
+            return _STILL[st.verb]
+        if m is not None and m.home in (st.ref, place):
+            return f"is at {'their own ' + self.world.objects[place].category.replace('_', ' ')} for keyframe {d}, {gerund(st.verb)}"
+        return f"has been {gerund(st.verb)} at {place} for {d} keyframes"
 
     def _change(self, m: Member, led: Seats, new: dict[str, St], t: int, released_by: str | None = None) -> None:
         """Plan ``m``'s next state into ``new`` (and any partner's)."""
@@ -428,7 +477,10 @@ class Reasoner:
                     new[c] = replace(new[c], thought="goes back: " + new[c].thought)
                     return
         exclude = {st.act} if st.act else set()
-        for name in self.draw(self.repertoire(m), exclude):
+        rep = self.repertoire(m)
+        fresh = exclude | self.recent.get(c, set())
+        order = self.draw(rep, fresh) if any(a not in fresh for a in rep) else []
+        for name in order + [n for n in self.draw(rep, exclude) if n not in order]:
             act = self.activity(name)
             if act.kind == "station" and self.cur[c].act == name:
                 continue
@@ -459,6 +511,8 @@ class Reasoner:
 
     def go_back(self, m: Member, back: St, led: Seats, new: dict[str, St]) -> bool:
         c = m.id
+        if not self.allowed(c, back.verb):
+            return False
         if back.ref not in self.world.objects or not led.free(back.ref, back.pose, c, soft=True):
             return False
         target, verb = back.target, back.verb
@@ -487,6 +541,8 @@ class Reasoner:
                  start: bool = False, partner: str | None = None) -> bool:
         if a is None:
             return False
+        if not self.allowed(m.id, a.verb):
+            return False  # its script says not now (no meal before it is served, no second order)
         return KINDS[a.kind](self, Step(m, a, origin, led, new, t, start, partner))
 
     def pose_of(self, a: Activity, kind: str | None) -> tuple[str, bool, str]:
@@ -576,6 +632,8 @@ class Reasoner:
                 continue
             if a.with_ == "colleague" and (o.role.client or m.role.client or o.role.scene_type != m.role.scene_type):
                 continue
+            if not self.answer_allowed(o.id, a.verb) or (a.lead_verb and not self.allowed(o.id, a.verb)):
+                continue
             if roles and o.role.key not in roles:
                 continue
             if o.id in self.lead or o.id in self.lead.values():
@@ -585,8 +643,10 @@ class Reasoner:
             if start and o.id in new and new[o.id].target and CHAR_RE.match(new[o.id].target or ""):
                 continue
             st = new.get(o.id) if start else self.cur.get(o.id)
-            if st is None:
-                continue
+            if st is None or (a.kind == "talk" and a.pose and st.pose != a.pose):
+                continue  # (a hand is lent to someone standing at a task, not to someone at dinner)
+            if a.kind == "talk" and not start and self.hazard(o.id) <= 0 and self.cur[o.id].act is not None:
+                continue  # who has just settled into something is not talked out of it at once
             cost = self.cost(origin, st.ref)
             if math.isfinite(cost):
                 out.append((cost, o.id))

@@ -36,6 +36,11 @@ SUMMARY: tuple[tuple[str, str], ...] = (
     ("activity.nearest_choice", "high"),
     ("activity.state_changes_per_character", "high"),
     ("venue.venue_fit", "high"),
+    ("story.precondition_violations", "low"),
+    ("story.repeated_steps", "low"),
+    ("story.interplay", "high"),
+    ("story.reasoned_changes", "high"),
+    ("story.keeps_share", "low"),
     ("placement.satisfied", "high"),
     ("placement.character_overlaps", "low"),
     ("placement.furniture_overlaps", "low"),
@@ -47,7 +52,7 @@ SUMMARY: tuple[tuple[str, str], ...] = (
     ("cost.wall_s", "low"),
     ("cost.total_tokens", "low"),
 )
-SECTIONS = ("views", "scene_graph", "activity", "venue", "placement", "animation", "cost")
+SECTIONS = ("views", "scene_graph", "activity", "venue", "story", "placement", "animation", "cost")
 
 
 @cfgmod.register("evaluate")
@@ -112,7 +117,7 @@ def summary(sections: dict) -> dict:
 
 def evaluate(work_dir: Path, cfg: EvaluateConfig | None = None, previous: dict | None = None) -> tuple[dict, list[Path]]:
     """Score the run in ``work_dir``: (report.json's content, the artifacts read)."""
-    from ..evaluation import Run, activity, animation, cost, graph, placement, venue, views
+    from ..evaluation import Run, activity, animation, cost, graph, placement, story, venue, views
 
     cfg = cfg or EvaluateConfig()
     t0 = time.perf_counter()
@@ -127,6 +132,7 @@ def evaluate(work_dir: Path, cfg: EvaluateConfig | None = None, previous: dict |
         "scene_graph": _section(graph.score, run, cfg),
         "activity": _section(activity.score, run, cfg),
         "venue": _section(venue.score, run, cfg),
+        "story": _section(story.score, run, cfg),
         "placement": _section(placement.score, run, cfg),
         "animation": _section(animation.score, run, cfg),
     }
