@@ -14,6 +14,7 @@ from activity_worlds import FIXTURES_NAMES, graph_only_work
 from vgact import io
 from vgact.evaluation import Run, story
 from vgact.llm import ModelConfig
+from vgact.stages import Context
 from vgact.stages import activity as stage
 from vgact.workdir import Workdir
 
@@ -32,7 +33,8 @@ def works(tmp_path_factory):
 
 
 def _make(work, **kw):
-    return io.read_json(stage.run(work, ModelConfig(), stage.ActivityConfig(**kw), seed=0, force=True), "activity")
+    [path] = stage.run(work, stage.ActivityConfig(**kw), Context(seed=0, model=ModelConfig(), force=True))
+    return io.read_json(path, "activity")
 
 
 @pytest.mark.parametrize("name", FIXTURES_NAMES)

@@ -22,6 +22,7 @@ from vgact.activity import knowledge
 from vgact.activity.check import check_activity
 from vgact.activity.fit import VenueFit
 from vgact.llm import ModelConfig
+from vgact.stages import Context
 from vgact.stages import activity as stage
 from vgact.synth.scenes import EAST, NORTH, SOUTH, WEST, Layout
 
@@ -76,7 +77,7 @@ def _scene(tmp_path: Path, L: Layout, strip_rooms: str = "") -> Path:
 
 
 def _make(work, **kw):
-    path = stage.run(work, ModelConfig(), stage.ActivityConfig(**kw), seed=0, force=True)
+    [path] = stage.run(work, stage.ActivityConfig(**kw), Context(seed=0, model=ModelConfig(), force=True))
     return io.read_json(path, "activity")
 
 

@@ -375,6 +375,12 @@ class Reasoner:
         for c in wants:
             if c in new:
                 continue
+            # not everyone at once: a talk would take the last two along (and whoever's partner
+            # already changed will change too)
+            left = [x for x in self.ids if x not in new and self.cur[x].target not in new]
+            cost = 3 + (self.cur[c].target in left)  # c, a partner it may take along, the one each leaves
+            if n_free >= 4 and len(left) <= cost and c not in bumped:
+                continue
             self._change(self.members[c], led, new, t)
         # 4. the ones tied to someone who changed
         for _ in range(2):
@@ -403,6 +409,8 @@ class Reasoner:
                 del new[c]
                 self._change(self.members[c], led, new, t)
                 new.setdefault(c, self.fallback(self.members[c], led, new))
+                if new[c].key() == self.cur[c].key():  # (it chose what it was doing: wait instead)
+                    new[c] = self.fallback(self.members[c], led, new)
         for c in self.ids:
             if c not in user_ids and new[c].key() != self.cur[c].key():
                 new[c] = self._after(c, new[c])
