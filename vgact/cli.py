@@ -178,11 +178,19 @@ def run_all(scene: Path = SceneArg, out: Path = OutOpt, config: Optional[Path] =
             seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed for every stage that samples."),
             model: Optional[str] = ModelOpt, no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt,
             from_stage: Optional[str] = typer.Option(None, "--from", help="Redo this stage and every stage after it: "
-                                                     + ", ".join(stages.names()) + ".")):
+                                                     + ", ".join(stages.names()) + "."),
+            characters: Optional[int] = typer.Option(None, help="activity: characters besides a --user avatar."),
+            roles: Optional[str] = typer.Option(None, help="activity: roles, 'name:N' for N of them."),
+            brief: Optional[str] = typer.Option(None, help="activity: what happens, in words ('a birthday party')."),
+            keyframes: Optional[int] = typer.Option(None, help="activity: keyframes (default 8)."),
+            scene_type: Optional[str] = typer.Option(None, "--scene-type", help="activity: the venue ('vgact knowledge')."),
+            user: Optional[Path] = typer.Option(None, "--user", help="activity: the user avatar's states (JSON).")):
     """Run every stage in order; skip those whose artifacts are up to date with their inputs."""
     from . import pipeline
 
-    opts = pipeline.Options(seed=seed, config=config, model=model, no_images=no_images, cache=cache)
+    act = {"characters": characters, "roles": roles, "brief": brief, "keyframes": keyframes, "scene_type": scene_type}
+    opts = pipeline.Options(seed=seed, config=config, model=model, no_images=no_images, cache=cache,
+                            overrides={"activity": act}, options={"activity": {"user": user}} if user else {})
     emit(*pipeline.run(scene, out, opts, from_stage=from_stage))
 
 

@@ -180,6 +180,8 @@ def serve(r: "Reasoner", step: Step) -> bool:
             continue
         if o.id == c or (roles and o.role.key not in roles and not (o.user and partner == o.id)):
             continue
+        if a.with_ == "celebrant" and o.id != r.cast.celebrant:
+            continue
         st = new.get(o.id) if (start or o.user) else r.cur.get(o.id)
         if st is None or st.pose == "standing" or (o.id in new and not start and not o.user):
             continue

@@ -22,7 +22,8 @@ import re
 from dataclasses import dataclass, field, replace
 
 from ..errors import BadInput
-from .knowledge import Count, Knowledge, Role, SceneType
+from .. import vocabulary
+from .knowledge import Count, Knowledge, Role, Scenario, SceneType
 from .seats import Seats
 from .world import World
 
@@ -157,6 +158,8 @@ class BriefInfo:
     boosted: frozenset[str] = frozenset()
     """Activities whose keywords the brief mentions."""
     notes: tuple[str, ...] = ()
+    scenario: Scenario | None = None
+    """The scenario of scenarios.toml the brief names (a birthday party), if any."""
 
 
 def read_brief(text: str | None, kb: Knowledge, scene_type: SceneType) -> BriefInfo:
@@ -201,9 +204,34 @@ def read_brief(text: str | None, kb: Knowledge, scene_type: SceneType) -> BriefI
     for name, a in kb.activities.items():
         if any(f" {k} " in low for k in a.keywords):
             boosted.add(name)
+    sc, why = pick_scenario(low, kb, scene_type)
+    notes.insert(0, why)
+    if sc is not None:
+        boosted |= set(sc.favour)
+        scale *= sc.scale
+        if sc.guests and "guest" in scene_type.roles and "guest" not in counts:
+            counts["guest"] = sc.guests
     if boosted:
         notes.append("favours " + ", ".join(sorted(boosted)[:8]) + ("..." if len(boosted) > 8 else ""))
-    return BriefInfo(text.strip(), scale, counts, frozenset(boosted), tuple(notes))
+    return BriefInfo(text.strip(), scale, counts, frozenset(boosted), tuple(notes), sc)
+
+
+def pick_scenario(low: str, kb: Knowledge, scene_type: SceneType) -> tuple[Scenario | None, str]:
+    """The scenario whose words the brief (``low``: lower case, padded with spaces) names most,
+    and the sentence that says which and why (or that none matches)."""
+    one = " " + " ".join(vocabulary.singular(w) for w in low.split()) + " "
+    best, hits = None, []
+    for sc in sorted(kb.scenarios.values(), key=lambda x: x.name):
+        got = [w for w in sc.words if f" {w} " in low or f" {w} " in one]
+        if len(got) > len(hits):
+            best, hits = sc, got
+    if best is None:
+        return None, (f"no scenario of the knowledge base matches the brief (known: {', '.join(sorted(kb.scenarios))}); "
+                      "planning the default activity, with the brief's counts and named activities")
+    if best.venues and scene_type.name not in best.venues:
+        return None, (f"the brief names {best.name.replace('_', ' ')} ({', '.join(repr(w) for w in hits)}), which does not "
+                      f"happen in a {scene_type.name.replace('_', ' ')}; planning the default activity")
+    return best, f"scenario {best.name} ({best.description}), because the brief says {', '.join(repr(w) for w in hits)}"
 
 
 # --- head counts ----------------------------------------------------------------------------------
@@ -310,6 +338,8 @@ class Member:
     user: bool = False
     zone: frozenset[str] | None = None
     """Rooms (ids, or areas) a character of a secondary venue stays in (a barista in the café corner)."""
+    arrives: bool = False
+    """Comes in through the entrance at the first keyframe (a party's guests)."""
 
     def as_json(self) -> dict:
         d: dict = {"id": self.id, "role": self.role_name}
@@ -332,6 +362,8 @@ class Cast:
     members: list[Member]
     scene_type: str
     notes: list[str]
+    celebrant: str | None = None
+    """The character a scenario celebrates (a birthday)."""
 
     @property
     def by_id(self) -> dict[str, Member]:
@@ -423,16 +455,28 @@ def build_cast(world: World, kb: Knowledge, stype: SceneType, brief: BriefInfo, 
             notes.append(f"{venue} in {', '.join(sorted(keys))}: " + why[0].split(": ", 1)[-1])
     members: list[Member] = []
     next_id = 0
+    taken = None  # the user's role counts as one of the cast (a user who is the father: no second father)
     if user_role is not None:
         role = resolve_role(kb, stype, user_role)
         members.append(Member("character_0", user_role, role, user=True))
         next_id = 1
+        for i, (r, display, k) in enumerate(rows):
+            if r.key == role.key and k > 1 and not roles_opt:
+                rows[i] = (r, display, k - 1)
+                taken = (r.key, _norm(user_role), k)
+                notes.append(f"the user's avatar is one {r.key} ({user_role})")
+                break
     per_role: list[tuple[Role, list[Member], frozenset | None]] = []
     for (role, display, k), zone in zip(rows, zones):
         group = []
+        names = [display or role.name_for(i, k) for i in range(k)]
+        if taken and taken[0] == role.key:  # the names a household of this size has, less the user's
+            full = [role.name_for(i, taken[2]) for i in range(taken[2])]
+            if taken[1] in [_norm(x) for x in full]:
+                full.pop([_norm(x) for x in full].index(taken[1]))
+                names = full[:k]
         for i in range(k):
-            name = display or role.name_for(i, k)
-            group.append(Member(f"character_{next_id}", name, role, zone=zone))
+            group.append(Member(f"character_{next_id}", names[i], role, zone=zone))
             next_id += 1
         members.extend(group)
         per_role.append((role, group, zone))
@@ -449,7 +493,29 @@ def build_cast(world: World, kb: Knowledge, stype: SceneType, brief: BriefInfo, 
         _assign_homes(here, role, group, places, rng, notes)
         if role.party == "groups":
             parties = _seat_parties(here, role, group, places, rng, parties, notes)
-    return Cast(members, stype.name, notes)
+    cast = Cast(members, stype.name, notes)
+    if brief.scenario is not None:
+        _stage_scenario(cast, brief.scenario)
+    return cast
+
+
+_YOUNGEST = ("son", "daughter", "resident", "wife", "husband", "mother", "father")
+
+
+def _stage_scenario(cast: Cast, sc: Scenario) -> None:
+    """A scenario's guests join the hosts' party and arrive at the entrance; its celebrant is the
+    youngest of the family (else the first visitor)."""
+    hosts = [m for m in cast.members if m.role.party == "all" and not m.user and m.role.key != "guest"]
+    party = hosts[0].party if hosts else "party_guests"
+    for m in cast.members:
+        if m.role.key == "guest" and not m.user:
+            m.party, m.arrives = party, True
+    if sc.celebrant:
+        pool = sorted(hosts, key=lambda m: (_YOUNGEST.index(m.role_name) if m.role_name in _YOUNGEST else 99, m.id))
+        pool = pool or [m for m in cast.members if m.role.client and not m.user]
+        if pool:
+            cast.celebrant = pool[0].id
+            cast.notes.append(f"{pool[0].id} ({pool[0].role_name}) is celebrated")
 
 
 def _home_candidates(world: World, role: Role) -> list[tuple[str, str, str | None]]:
@@ -580,4 +646,5 @@ def cast_from_activity(world: World, kb: Knowledge, stype: SceneType, data: dict
             if seen:
                 m.home = max(seen, key=lambda k: (seen[k], k))
         members.append(m)
-    return Cast(members, stype.name, ["the characters of the activity being extended"])
+    celebrant = (data.get("scenario") or {}).get("celebrant")
+    return Cast(members, stype.name, ["the characters of the activity being extended"], celebrant)

@@ -25,9 +25,9 @@ from .. import vocabulary
 from ..errors import BadInput
 
 FILES = ("affordances.toml", "activities.toml", "roles.toml", "social.toml", "rooms.toml", "venues.toml",
-         "scripts.toml")
+         "scripts.toml", "scenarios.toml")
 # top-level tables of each file, for a user's single --knowledge FILE that adds to any of them
-TABLES = {"categories": 0, "needs": 0, "activities": 1, "scene_types": 5, "brief": 2, "social": 3, "rooms": 4, "scripts": 6}
+TABLES = {"categories": 0, "needs": 0, "activities": 1, "scene_types": 5, "brief": 2, "social": 3, "rooms": 4, "scripts": 6, "scenarios": 7}
 POSES = ("standing", "sitting", "lying")
 KINDS = ("use", "stay", "talk", "serve", "station", "group")
 WHERE = ("nearest", "home", "zone")
@@ -286,6 +286,20 @@ class Script:
 
 
 @dataclass(frozen=True)
+class Scenario:
+    """What a --brief can ask for (see scenarios.toml)."""
+
+    name: str
+    description: str
+    words: tuple[str, ...]
+    venues: tuple[str, ...]
+    favour: tuple[str, ...] = ()
+    scale: float = 1.0
+    guests: int = 0
+    celebrant: bool = False
+
+
+@dataclass(frozen=True)
 class Knowledge:
     """The whole knowledge base, checked."""
 
@@ -298,6 +312,7 @@ class Knowledge:
     needs: Mapping[str, Need] = field(default_factory=dict)
     room_kinds: Mapping[str, RoomKind] = field(default_factory=dict)
     scripts: Mapping[str, Script] = field(default_factory=dict)
+    scenarios: Mapping[str, Scenario] = field(default_factory=dict)
 
     def script_for(self, venue: str, role: str) -> Script | None:
         """The script a character of ``role`` follows in ``venue``, or None."""
@@ -507,7 +522,7 @@ def _activities(data: dict, src: str, cats: Mapping[str, Category]) -> dict[str,
             raise r.fail(f"a {a.kind} activity needs 'at' (the categories it uses)")
         if a.kind in ("talk", "serve", "station", "group") and not a.with_:
             raise r.fail(f"a {a.kind} activity needs 'with' (party, colleague, anyone or role:<names>)")
-        if a.with_ and not (a.with_ in ("party", "colleague", "anyone") or a.partner_roles()):
+        if a.with_ and not (a.with_ in ("party", "colleague", "anyone", "celebrant") or a.partner_roles()):
             raise r.fail(f"with {a.with_!r} must be party, colleague, anyone or role:<a>,<b>")
         for c in a.at + a.lead_at + a.client_at:
             if c not in cats:
@@ -691,6 +706,23 @@ def _scripts(data: dict, src: str, types: Mapping[str, SceneType]) -> dict[str, 
     return out
 
 
+def _scenarios(data: dict, src: str, types: Mapping[str, SceneType], acts: Mapping[str, Activity]) -> dict[str, Scenario]:
+    out = {}
+    for name, body in (data.get("scenarios") or {}).items():
+        r = _Reader(body, f"scenarios.{name}", src)
+        sc = Scenario(name, r.get("description", str, name), tuple(w.lower() for w in r.strs("words")), r.strs("venues"),
+                      r.strs("favour"), r.get("scale", float, 1.0), r.get("guests", int, 0), r.get("celebrant", bool, False))
+        r.done()
+        for a in sc.favour:
+            if a not in acts:
+                raise r.fail(f"favours activity {a!r}, which activities.toml lacks")
+        for v in sc.venues:
+            if v not in types:
+                raise r.fail(f"names venue {v!r}, which no roles.toml or venues.toml has")
+        out[name] = sc
+    return out
+
+
 def _merge(base: dict, extra: dict) -> dict:
     """``base`` with the tables of ``extra`` merged in, table by table (a user's venue beside the built-in ones)."""
     out = dict(base)
@@ -727,7 +759,7 @@ def _load(folder: str | None) -> Knowledge:
         user = _user_file(f)
         raw = [(_merge(d, {k: v for k, v in user.items() if TABLES[k] == i}),
                 src + (f" + {f}" if any(TABLES[k] == i for k in user) else "")) for i, (d, src) in enumerate(raw)]
-    (aff, s1), (act, s2), (rol, s3), (soc, s4), (rms, s5), (ven, s6), (scr, s7) = raw
+    (aff, s1), (act, s2), (rol, s3), (soc, s4), (rms, s5), (ven, s6), (scr, s7), (sce, s8) = raw
     cats = _categories(aff, s1)
     acts = _activities(act, s2, cats)
     types = _scene_types(rol, s3, cats, acts)
@@ -742,9 +774,9 @@ def _load(folder: str | None) -> Knowledge:
                 for pr in acts[a].partner_roles():
                     if not any(pr in tt.roles for tt in types.values()):
                         raise KnowledgeError(f"{s2}: [activities.{a}] with names role {pr!r}, which no scene type has")
-    return Knowledge(cats, acts, types, _social(soc, s4), _brief(rol, s3), (s1, s2, s3, s4, s5, s6, s7),
+    return Knowledge(cats, acts, types, _social(soc, s4), _brief(rol, s3), (s1, s2, s3, s4, s5, s6, s7, s8),
                      needs=_needs(aff, s1, cats), room_kinds=_room_kinds(rms, s5, cats),
-                     scripts=_scripts(scr, s7, types))
+                     scripts=_scripts(scr, s7, types), scenarios=_scenarios(sce, s8, types, acts))
 
 
 def describe(kb: Knowledge, venue: str | None = None) -> str:

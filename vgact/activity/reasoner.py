@@ -67,6 +67,8 @@ class Reasoner:
         self.stype = stype
         self.seed = seed
         self.boosted = frozenset(boosted)
+        self.favour = tuple(a for a in self.boosted if kb.activities.get(a) is not None
+                            and kb.activities[a].with_ == "celebrant")
         self.share = max_change_share
         self.user_states = user_states or {}
         self.guess = guess
@@ -107,6 +109,12 @@ class Reasoner:
         if role.auto:
             for name in self._auto:
                 base.setdefault(name, 1.0)
+        if not start and (role.party == "all" or role.client):  # a scenario's own acts: the cake, the song
+            for name in self.favour:
+                host_only = self.kb.activities[name].kind == "serve"  # the hosts bring the cake, once
+                if host_only and (role.key == "guest" or role.client or name in self.done_once):
+                    continue
+                base.setdefault(name, 3.0)
         only = role.only
         return {a: w * (4.0 if a in self.boosted else 1.0) for a, w in base.items()
                 if w > 0 and (a not in only or m.role_name in only[a])}
@@ -181,6 +189,8 @@ class Reasoner:
                         self.had_service.add(c)
         self.progress = {c: story.progress(self.kb.script_for(self.members[c].role.scene_type, self.members[c].role.key),
                                            story.runs_of(history, c)) for c in self.ids}
+        self.done_once = {n for n in self.favour for kf in history for s in kf["states"]
+                          if (s.get("interaction") or {}).get("verb") == self.kb.activities[n].verb}
         self.stayed: set[str] = set()
         self.recent: dict[str, set[str]] = {}
         for c in self.ids:
@@ -277,6 +287,7 @@ class Reasoner:
         """Keyframe ``t`` of a new activity: everyone at something of their role, near home."""
         self.cur, self.dwell, self.resume, self.lead, self.served = {}, {}, {}, {}, {}
         self.progress = {}
+        self.done_once = set()
         self.had_service = set()
         self._starting = True
         led = self._ledger()
@@ -290,8 +301,15 @@ class Reasoner:
         order = sorted((m for m in self.cast.members if not m.user),
                        key=lambda m: (not m.role.client, self.rng.random()))
         origin_pool = [o.name for o in self.world.objects.values()]
+        where, door = self.world.entrance()
         for m in order:
             if m.id in new:
+                continue
+            if m.arrives:  # a guest comes in through the entrance
+                led.put(door, "standing", m.id)
+                host = next((o.id for o in self.cast.members if o.party == m.party and not o.arrives), None)
+                new[m.id] = St("standing", door, "arrive", None, f"arrives through {where} at {door}" +
+                               (f" and looks for {host}, who invited them" if host else ""), "arrive")
                 continue
             origin = m.home or self.rng.choice(origin_pool)
             done = False
@@ -345,6 +363,13 @@ class Reasoner:
                 led.drop(self.cur[u].ref, self.cur[u].pose, u)
                 led.put(st.ref, st.pose, u)
             new[u] = st
+        # a seated or lying avatar nobody is with invites company: someone comes over (as to a move)
+        for u in user_ids:
+            us = new[u]
+            alone = not any(x.target == u for x in self.cur.values()) and not any(
+                x.target == u for x in new.values())
+            if u not in user_moved and us.pose in ("sitting", "lying") and alone and t % 2 == 1:
+                user_moved.append(u)
         # 0. someone where the avatar just sat down makes room
         bumped = []
         for u in user_moved:
@@ -374,12 +399,6 @@ class Reasoner:
         # 3. the ones who want to change
         for c in wants:
             if c in new:
-                continue
-            # not everyone at once: a talk would take the last two along (and whoever's partner
-            # already changed will change too)
-            left = [x for x in self.ids if x not in new and self.cur[x].target not in new]
-            cost = 3 + (self.cur[c].target in left)  # c, a partner it may take along, the one each leaves
-            if n_free >= 4 and len(left) <= cost and c not in bumped:
                 continue
             self._change(self.members[c], led, new, t)
         # 4. the ones tied to someone who changed
@@ -411,10 +430,42 @@ class Reasoner:
                 new.setdefault(c, self.fallback(self.members[c], led, new))
                 if new[c].key() == self.cur[c].key():  # (it chose what it was doing: wait instead)
                     new[c] = self.fallback(self.members[c], led, new)
+        self._not_everyone(new, user_ids)
         for c in self.ids:
             if c not in user_ids and new[c].key() != self.cur[c].key():
                 new[c] = self._after(c, new[c])
         return new
+
+    def _not_everyone(self, new: dict[str, St], user_ids: list[str]) -> None:
+        """With four or more characters, not all change at once: one whose change involves nobody
+        else, and whose place is still free, carries on instead."""
+        free = [c for c in self.ids if c not in user_ids]
+        if len(free) < 4 or any(new[c].key() == self.cur[c].key() for c in free):
+            return
+        involved = {st.target for st in new.values()} | {self.cur[c].target for c in free}
+        taken = {(new[x].ref, new[x].pose) for x in self.ids}
+        for c in sorted(free, key=lambda c: (self.hazard(c), c)):
+            st, before = new[c], self.cur[c]
+            if c in involved or (st.target and CHAR_RE.match(st.target)) or self.hazard(c) >= 1.0:
+                continue
+            if (before.ref, before.pose) in taken and before.pose != "standing":
+                continue
+            new[c] = replace(before, thought=self._keeps(before, c))
+            return
+        for c in sorted(free):  # else a new conversation waits: both carry on with what they did
+            o = new[c].target
+            if not (o and CHAR_RE.match(o) and o in new and new[o].target == c) or o not in free:
+                continue
+            pair = (c, o)
+            if any(self.hazard(x) >= 1.0 or (self.cur[x].target and CHAR_RE.match(self.cur[x].target)
+                                             and self.cur[x].target not in pair) for x in pair):
+                continue
+            if any((self.cur[x].ref, self.cur[x].pose) in taken - {(new[y].ref, new[y].pose) for y in pair}
+                   and self.cur[x].pose != "standing" for x in pair):
+                continue
+            for x in pair:
+                new[x] = replace(self.cur[x], thought=self._keeps(self.cur[x], x))
+            return
 
     def _after(self, c: str, st: St) -> St:
         """``st`` with what came before in its thought, where it names nothing of it yet (the
@@ -636,6 +687,8 @@ class Reasoner:
         for o in self.cast.members:
             if o.id == m.id or o.user:
                 continue
+            if a.with_ == "celebrant" and o.id != self.cast.celebrant:
+                continue
             if a.with_ == "party" and not (m.party and o.party == m.party):
                 continue
             if a.with_ == "colleague" and (o.role.client or m.role.client or o.role.scene_type != m.role.scene_type):
@@ -655,6 +708,8 @@ class Reasoner:
                 continue  # (a hand is lent to someone standing at a task, not to someone at dinner)
             if a.kind == "talk" and not start and self.hazard(o.id) <= 0 and self.cur[o.id].act is not None:
                 continue  # who has just settled into something is not talked out of it at once
+            if a.kind == "talk" and not start and CHAR_RE.match(self.cur[o.id].target or ""):
+                continue  # nor pulled out of a conversation
             cost = self.cost(origin, st.ref)
             if math.isfinite(cost):
                 out.append((cost, o.id))
@@ -723,7 +778,7 @@ class Reasoner:
                 continue
             a = self.activity(resp.activity)
             cands = [o for o in self.cast.members if o.role.key == resp.role and not o.user and o.id not in new
-                     and o.id not in self.lead and o.id not in self.lead.values()]
+                     and o.id not in self.lead]  # (staff busy with another guest may come over next)
             cands.sort(key=lambda o: (self.cost(self.cur[o.id].ref, ust.ref), o.id))
             for o in cands[:3]:
                 st = self.cur[o.id]

@@ -237,6 +237,10 @@ def run(work_dir: Path, cfg: ActivityConfig, ctx: Context) -> list[Path]:
                          else [guess.name] + [v for v, _ in guess.also])
     if brief_text:
         out["brief"] = brief_text
+    if cast is not None and brief.scenario is not None:
+        out["scenario"] = {"name": brief.scenario.name, "celebrant": cast.celebrant}
+    elif existing and existing.get("scenario"):
+        out["scenario"] = existing["scenario"]
     prior = existing.get("thought", "") if existing else ""
     out["thought"] = "\n".join(x for x in [prior] + thoughts if x)
     out["characters"] = characters
