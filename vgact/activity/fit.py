@@ -75,10 +75,16 @@ def verb_kinds(kb: Knowledge) -> dict[str, set[str]]:
 class VenueFit:
     """Judges states against one activity's venues (see the module docstring)."""
 
-    def __init__(self, world: World, kb: Knowledge, venues: list[str]):
+    def __init__(self, world: World, kb: Knowledge, venues: list[str], scenario: str | None = None):
         self.world, self.kb = world, kb
         self.venues = [kb.scene_types[v] for v in venues if v in kb.scene_types] or [kb.scene_types["generic"]]
         self.verbs, self.auto = venue_verbs(kb, self.venues)
+        sc = kb.scenarios.get(scenario or "")
+        if sc is not None:  # a scenario's own acts (the cake, the song) and its guests' arrival
+            for name in list(sc.favour) + (["arrive", "greet_host"] if sc.guests else []):
+                if name in kb.activities:
+                    a = kb.activities[name]
+                    self.verbs |= {a.verb} | ({kb.social[a.verb].answer} if a.verb in kb.social else set())
         if self.auto:
             self.verbs |= {u.verb for o in world.objects.values() if o.entry for u in o.entry.uses}
         self.kinds = verb_kinds(kb)

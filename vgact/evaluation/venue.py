@@ -23,7 +23,7 @@ def score(run: Run, cfg) -> dict:
     world = _world(run)
     kb = knowledge.load(run.stage_settings("activity").get("knowledge") or None)
     venues = list(activity.get("venues") or [activity.get("scene_type") or "generic"])
-    fit = VenueFit(world, kb, venues)
+    fit = VenueFit(world, kb, venues, (activity.get("scenario") or {}).get("name"))
     roles = {c["id"]: c["role"] for c in activity["characters"]}
     users = {c["id"] for c in activity["characters"] if c.get("user")}
     n, bad, why = 0, [], Counter()
