@@ -49,10 +49,13 @@ VOLATILE = {"report.json"}
 
 
 def _ledger_digest(path: Path, volatile: set[str]) -> str:
-    """The ledger without what differs between two runs of the same command (wall times)."""
+    """The ledger without what differs between two runs of the same work (wall times, the phase
+    times animate records, which command ran a stage)."""
     data = json.loads(path.read_text())
     for entry in data["stages"].values():
         entry.pop("wall_s", None)
+        entry.get("details", {}).pop("phases", None)  # seconds per phase, as volatile as wall_s
+        entry.pop("run_by", None)  # `vgact run` or the stage's own command: the same work either way
         for rel in volatile:
             if rel in entry.get("outputs", {}):
                 entry["outputs"][rel] = "present"
@@ -195,7 +198,10 @@ def _umount(where: Path) -> None:
 def test_a_full_disk_leaves_the_work_dir_as_before(tiny_run, tmp_path):
     mnt = tmp_path / "disk"
     used_kb = sum(p.stat().st_size for p in tiny_run.rglob("*") if p.is_file()) // 1024
-    real = _mount_tmpfs(mnt, 2 * used_kb + 4096)  # room for the run and a second set of views
+    views = json.loads((tiny_run / "views.json").read_text())
+    w, h = views["image_size"]
+    scratch_kb = len(views["candidates"]) * w * h * 4 // 1024  # render-views keeps each candidate's ids and depth
+    real = _mount_tmpfs(mnt, 2 * used_kb + scratch_kb + 4096)  # room for the run, its scratch, a second set of views
     try:
         work = copy_of(tiny_run, mnt / "w")
         before = snapshot(work)
@@ -246,7 +252,8 @@ def test_a_second_process_on_the_work_dir_is_refused_at_once(tiny_run, tmp_path)
                               "--candidates", "16"], env=e, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 120
-        while not (work / txn.LOCK_FILE).read_text().strip():  # until the first one holds the lock
+        lock = work / txn.LOCK_FILE
+        while not (lock.exists() and lock.read_text().strip()):  # until the first one holds the lock
             assert first.poll() is None and time.monotonic() < deadline, "the first run never took the lock"
             time.sleep(0.05)
         t0 = time.monotonic()

@@ -31,16 +31,24 @@ def _log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
+def _scene_dir(root: Path, name: str) -> Path:
+    """A fixture by name, or any scene folder by path (an imported house: --fixtures tiny,scenes/house)."""
+    return Path(name) if ("/" in name or Path(name).is_dir()) and not (root / "fixtures" / name).is_dir() \
+        else root / "fixtures" / name
+
+
 def bench_views(root: Path, fixtures: list[str], tmp: Path) -> dict:
-    """areas + render-views per fixture: wall times, per-view time, cover size vs the exact optimum."""
+    """areas + render-views per scene: wall times, per-view time, cover size vs the exact optimum,
+    view-graph components against rooms, the share of the scene's objects covered."""
     from .views.selection import greedy_cover, optimal_cover
     from .stages import areas, render_views
 
     out = {}
     for name in fixtures:
-        scene = root / "fixtures" / name
+        scene = _scene_dir(root, name)
         if not (scene / "scene.json").exists():
             continue
+        name = scene.name if scene.parent != root / "fixtures" else name
         work = tmp / name
         t0 = time.perf_counter()
         areas.run(work, areas.AreasConfig(), Context(options={"scene": scene}))
@@ -68,6 +76,8 @@ def bench_views(root: Path, fixtures: list[str], tmp: Path) -> dict:
             "objects_covered": len(covered),
             "uncovered": len(views["uncovered"]),
             "view_graph_components": len(views["view_graph"]["components"]),
+            "rooms": views["summary"]["rooms"],
+            "scene_coverage": views["summary"]["scene_coverage"],
         }
         _log(f"views {name}: {out[name]}")
     return out
@@ -477,9 +487,24 @@ def bench_animate(root: Path, fixtures: list[str], tmp: Path, pairs: int = 40) -
                         "walks": doc["stats"]["walks"], "walked_m": doc["stats"]["walked_m"],
                         "video_frames": (doc["video"] or {}).get("frames"),
                         "glb_mb": round((work / "animation.glb").stat().st_size / 1e6, 2)})
+            row.update(_motion_figures(doc, phases))
         out[name] = row
         _log(f"animate {name}: {row}")
     return out
+
+
+def _motion_figures(doc: dict, phases: dict) -> dict:
+    """The preview's cost and length against the activity, and how near walkers come."""
+    from .evaluation.walking import walker_distances
+
+    video = doc.get("video") or {}
+    frames = video.get("frames") or 0
+    near = walker_distances(doc, 0.6)
+    return {"video_ms_per_frame": round(1000 * phases.get("video", 0.0) / frames, 2) if frames else None,
+            "video_s": video.get("seconds"), "video_covers_s": video.get("covers"),
+            "walker_min_distance_m": None if near["min_distance"] is None else round(near["min_distance"], 3),
+            "close_passes": near["close_passes"],
+            "waits": sum(1 for ch in doc["characters"] for e in ch["timeline"] if e.get("move") == "wait")}
 
 
 _RUN_CHILD = """
@@ -584,6 +609,62 @@ def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
     return out
 
 
+BATCH_CONFIG = """# small and quick: the bench measures the batch machinery over many scenes
+[render_views]
+width = 320
+height = 240
+[place]
+iterations = 300
+replicas = 2
+[activity]
+keyframes = 3
+[animate]
+video = false
+glb = false
+frame_width = 320
+frame_height = 240
+"""
+
+
+def bench_batch(root: Path, tmp: Path, count: int = 50, workers: int = 2) -> dict:
+    """`vgact batch` over ``count`` generated box-only scenes (vgact.synth.variants, with the
+    small BATCH_CONFIG) with ``workers`` workers, from scratch through a local Ray and through
+    the plain process pool: scenes per minute (over the run, and with the executor's start-up),
+    each scene's wall time and peak memory, and a rerun with everything up to date."""
+    import tomllib
+
+    from .batch import BatchOptions, run
+    from .batch.executors import ray_available
+    from .synth import variants
+
+    scenes = tmp / "batch-variants"
+    variants.write(scenes, count)
+    cfg = tmp / "batch.toml"
+    cfg.write_text(BATCH_CONFIG)
+    out: dict = {"scenes": count, "workers": workers, "config": tomllib.loads(BATCH_CONFIG)}
+    for kind in (["ray"] if ray_available() else []) + ["pool"]:
+        opts = BatchOptions(out=tmp / f"batch-{kind}", config=cfg, ray="local" if kind == "ray" else "off",
+                            workers=workers, retries=1, progress=False)
+        t0 = time.perf_counter()
+        _, doc = run([str(scenes)], opts)
+        wall = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        _, again = run([str(scenes)], opts)
+        rerun = time.perf_counter() - t1
+        tot, done = doc["totals"], [s for s in doc["scenes"] if s["status"] == "done"]
+        out[kind] = {"wall_s": round(wall, 2), "startup_s": tot["startup_s"], "run_s": tot["run_s"],
+                     "scenes_per_minute": tot["scenes_per_minute"],
+                     "scenes_per_minute_with_startup": round(60 * (tot["done"] + tot["failed"]) / wall, 3),
+                     "done": tot["done"], "failed": tot["failed"], "attempts": tot["attempts"],
+                     "mean_scene_s": round(sum(s["wall_s"] for s in done) / max(len(done), 1), 2),
+                     "max_peak_rss_mb": max((s["peak_rss_mb"] or 0 for s in done), default=None),
+                     "mean_declared_mb": round(sum(s["memory_mb"] for s in done) / max(len(done), 1)),
+                     "rerun_s": round(rerun, 2), "rerun_up_to_date": again["totals"]["skipped"],
+                     "rerun_executor": again["executor"]["kind"]}
+        _log(f"batch {kind}: {out[kind]}")
+    return out
+
+
 def bench_large(tmp: Path, counts: tuple[int, ...] = (1000, 5000)) -> dict:
     """`vgact areas` on large box scenes (vgact.synth.large: walled rooms of 50 objects), in a
     fresh process each: wall time, peak memory, the visible pairs it ray-cast, the areas found."""
@@ -617,7 +698,8 @@ def bench_large(tmp: Path, counts: tuple[int, ...] = (1000, 5000)) -> dict:
 # the work dirs of earlier ones when they ran in the same invocation)
 SECTIONS = {"views": bench_views, "render": bench_render, "place": bench_place, "schedule": bench_schedule,
             "activity": bench_activity, "animate": bench_animate, "run": bench_run,
-            "large": lambda root, fixtures, tmp: bench_large(tmp)}
+            "large": lambda root, fixtures, tmp: bench_large(tmp),
+            "batch": lambda root, fixtures, tmp: bench_batch(root, tmp)}
 
 # the acceptance targets these figures are held against (seconds, MB, milliseconds)
 TARGETS = {"office_run_s": 30.0, "office_peak_mb": 600.0, "apartment_run_s": 8.0, "office_render_views_s": 10.0,
@@ -664,13 +746,17 @@ def _history_line(results: dict, root: Path) -> dict:
         line[f"schedule.{name}.speedup"] = r["speedup"]
     for name, r in results.get("render", {}).items():
         line[f"render.{name}.candidate_over_limit"] = r["candidate_over_limit"]
+    for kind in ("ray", "pool"):
+        if kind in results.get("batch", {}):
+            line[f"batch.{kind}.scenes_per_minute"] = results["batch"][kind]["scenes_per_minute"]
     return line
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path)
-    ap.add_argument("--fixtures", default=",".join(FIXTURES))
+    ap.add_argument("--fixtures", default=",".join(FIXTURES),
+                    help="comma-separated fixture names or scene folders (the views section takes both)")
     ap.add_argument("--only", default="", help=f"comma-separated sections to run ({', '.join(SECTIONS)}); default: all")
     ap.add_argument("--history", type=Path, default=None, help="the JSON-lines file to append a line to "
                     "(default: history.jsonl beside OUT)")

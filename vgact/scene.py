@@ -18,6 +18,7 @@ from .errors import BadInput
 
 SCENE_FILE = "scene.json"
 STRUCTURE_KINDS = ("wall", "floor", "ceiling", "door", "window")
+PLAIN_BOX = "plain_box"  # an object tag: draw the box itself, not its category's shape
 _NAME_RE = re.compile(r"^object_(\d+)-([a-z][a-z0-9_]*)$")
 MAX_OBJECT_ID = 65533  # instance images are 16-bit: id + 1, with 0 for none and 0xFFFF for walls
 
@@ -179,17 +180,32 @@ class Scene:
             raise BadInput(f"{name}: no such object in {self.path}") from None
 
     def object_mesh(self, obj: SceneObject):
-        """The object's geometry as a trimesh in world coordinates (its box without a mesh).
+        """The object's geometry as a trimesh in world coordinates: its mesh, else its category's
+        shape fitted to its box (:func:`vgact.shapes.object_mesh`), else, tagged ``plain_box``,
+        the box itself.
 
         Loaded once per scene; treat the result as read-only (copy before changing it).
         """
         cache = self.__dict__.setdefault("_meshes", {})
         if obj.id not in cache:
-            cache[obj.id] = obj.box.trimesh() if obj.mesh is None else load_mesh(obj.mesh)
+            if obj.mesh is None and PLAIN_BOX in obj.tags:
+                cache[obj.id] = obj.box.trimesh()
+            elif obj.mesh is None:
+                from .shapes import object_mesh
+
+                cache[obj.id] = object_mesh(obj)
+            else:
+                cache[obj.id] = load_mesh(obj.mesh)
         return cache[obj.id]
 
     def structure_mesh(self, s: Structure):
-        return s.box.trimesh() if s.mesh is None else load_mesh(s.mesh)
+        """A structure element's geometry in world coordinates (loaded once; treat as read-only)."""
+        if s.mesh is None:
+            return s.box.trimesh()
+        cache = self.__dict__.setdefault("_structure_meshes", {})
+        if s.mesh not in cache:
+            cache[s.mesh] = load_mesh(s.mesh)
+        return cache[s.mesh]
 
     def bounds(self) -> np.ndarray:
         """Axis-aligned bounds (2, 3) of everything in the scene."""

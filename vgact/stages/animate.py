@@ -7,7 +7,9 @@ Reads scene.json, activity.json and placement.json. Writes
   moves between them (stand_up, walk with its collision-free waypoints and length, sit_down,
   ...), and the total duration;
 * frames/keyframe_NN.png: each keyframe rendered with the characters as mannequins;
-* preview.mp4: the whole timeline at ``video_fps`` (sped up to at most ``video_max_frames``);
+* preview.mp4: the whole timeline in real time (``video_speed`` 1) at ``video_fps``, the bodies
+  posed in place in one vertex buffer and the labels drawn once per character and clip
+  (``video_max_frames``, when set, cuts it and says so on stderr);
 * animation.glb: the scene and the animated mannequins (glTF 2.0, see vgact.animation.gltf).
 
 The algorithms are in vgact.animation (paths, plan, timeline, mannequin, frames, gltf); this
@@ -42,6 +44,8 @@ class AnimateConfig:
 
     clips: str = ""  # clip table (TOML); "" = vgact/knowledge/clips.toml
     speed: float = 1.2  # walking speed, m/s
+    speed_spread: float = 0.08  # each character walks at speed x (1 +- this), fixed by its id
+    separation: float = 0.5  # metres kept between two walkers at the same instant (0: walks planned apart)
     keyframe_hold: float = 4.0  # seconds each keyframe is held (its clips play)
     min_gap: float = 1.0  # seconds between two keyframes' holds, even when nobody moves
     stand_up_time: float = 1.2  # seconds, sitting -> standing
@@ -62,9 +66,11 @@ class AnimateConfig:
     video_width: int = 640
     video_height: int = 480
     video_fps: float = 10.0
-    video_max_frames: int = 300  # a longer timeline plays faster
+    video_speed: float = 1.0  # playback speed of preview.mp4: 1 = real time, 2 = twice as fast
+    video_max_frames: int = 0  # 0: no cap; else the video stops there (and says so on stderr)
     glb: bool = True  # write animation.glb
     glb_fps: float = 10.0  # animation keys per second during moves
+    glb_rig: str = "skinned"  # "skinned": one skinned humanoid mesh per character; "parts": a rigid mesh per joint
 
     def check(self):
         positive = ("speed", "keyframe_hold", "stand_up_time", "sit_down_time", "lie_down_time", "get_up_time",
@@ -73,7 +79,9 @@ class AnimateConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise BadInput(f"[animate] {name} must be > 0, got {v}")
-        for name in ("min_gap", "min_move", "clearance", "cutaway"):
+        if not 0.0 <= self.speed_spread < 0.5:
+            raise BadInput(f"[animate] speed_spread must be in [0, 0.5), got {self.speed_spread}")
+        for name in ("min_gap", "min_move", "clearance", "cutaway", "separation"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise BadInput(f"[animate] {name} must be >= 0, got {v}")
@@ -88,12 +96,12 @@ class AnimateConfig:
             raise BadInput("[animate] yfov must be between 0.1 and 3.0 radians")
         if not -1.55 <= self.camera_pitch <= 0.0:
             raise BadInput("[animate] camera_pitch must be between -1.55 (straight down) and 0 radians")
-        if self.video_max_frames < 2:
-            raise BadInput("[animate] video_max_frames must be at least 2")
-
-
-def _log(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)
+        if self.glb_rig not in ("skinned", "parts"):
+            raise BadInput(f"[animate] glb_rig must be 'skinned' or 'parts', got {self.glb_rig!r}")
+        if self.video_max_frames < 0 or self.video_max_frames == 1:
+            raise BadInput("[animate] video_max_frames must be 0 (no cap) or at least 2")
+        if not (math.isfinite(self.video_speed) and 0.05 <= self.video_speed <= 100):
+            raise BadInput(f"[animate] video_speed must be between 0.05 and 100, got {self.video_speed}")
 
 
 def _progress():
@@ -111,6 +119,9 @@ def key_states(work: Workdir, scene: Scene, activity: dict, placement: dict, tab
     Checks that placement.json and activity.json agree: the same keyframes, every character in
     every keyframe once, the same poses and references, and objects that exist.
     """
+    import zlib
+
+    from ..animation.poses import prop_point
     from ..animation.timeline import KeyState
 
     pj, aj = work.placement_json, work.activity_json
@@ -157,8 +168,11 @@ def key_states(work: Workdir, scene: Scene, activity: dict, placement: dict, tab
             clip, source = table.clip_for(verb, e["pose"])
             yaw = float(e["body_yaw"])
             head = 0.0 if e["pose"] == "lying" else float(e["head_yaw"])
-            per[c].append(KeyState(k, e["pose"], pos, yaw, head, e["reference"], verb,
-                                   s["interaction"]["target"], clip, source, table.arms(clip)))
+            spec, target = table.pose(clip), s["interaction"]["target"]
+            hands = prop_point(scene, e["pose"], pos, yaw, target, e["reference"]) if spec.reach else None
+            phase = zlib.crc32(c.encode("utf-8")) % 628 / 100  # idle motion out of step between characters
+            per[c].append(KeyState(k, e["pose"], pos, yaw, head, e["reference"], verb, target, clip, source,
+                                   spec, hands, phase))
         missing = [c for c in ids if c not in got]
         if missing:
             raise BadInput(f"{where}: {missing[0]} is not placed (every keyframe places every character) — "
@@ -210,21 +224,25 @@ def render_keyframes(r, timelines, mannequins, keyframes, cfg: AnimateConfig, ou
     return paths, shots
 
 
-def video_times(duration: float, fps: float, max_frames: int) -> np.ndarray:
-    """Frame times: real time at ``fps``, or evenly spread over ``max_frames`` when that is more."""
-    n = int(math.floor(duration * fps)) + 1
-    if n <= max_frames:
-        return np.arange(n) / fps
-    return np.linspace(0.0, duration, max_frames)
+def video_times(duration: float, fps: float, max_frames: int, speed: float = 1.0) -> np.ndarray:
+    """Frame times: ``speed`` times real time at ``fps``, cut after ``max_frames`` (0: no cap)."""
+    n = int(math.floor(duration * fps / speed + 1e-9)) + 1
+    if max_frames and n > max_frames:
+        n = max_frames
+    return np.arange(n) * (speed / fps)
 
 
 def render_video(r, timelines, mannequins, keyframes, duration: float, cfg: AnimateConfig, path: Path,
-                 progress=None) -> dict:
+                 progress=None, log=None) -> dict:
     import cv2
 
-    from ..animation.frames import draw_labels, frame_points, frame_shot, sight_targets
+    from ..animation.frames import frame_points, frame_shot, sight_targets
+    from ..animation.video import Painter, frames
 
-    times = video_times(duration, cfg.video_fps, cfg.video_max_frames)
+    times = video_times(duration, cfg.video_fps, cfg.video_max_frames, cfg.video_speed)
+    if times[-1] < duration - cfg.video_speed / cfg.video_fps:
+        (log or (lambda m: print(m, file=sys.stderr)))(f"animate: preview.mp4 stops at {times[-1]:.1f} s of {duration:.1f} s ([animate] video_max_frames = "
+             f"{cfg.video_max_frames}; set it to 0 for the whole activity, or raise video_speed)")
     r.resize(cfg.video_width, cfg.video_height)
     # one camera and one set of cut walls for the whole video: every body at every event
     # (each character at its own segment boundaries and waypoints)
@@ -240,31 +258,16 @@ def render_video(r, timelines, mannequins, keyframes, duration: float, cfg: Anim
                              (cfg.video_width, cfg.video_height))
     if not writer.isOpened():
         raise RenderError(f"{path}: OpenCV cannot write MPEG-4 video here — set [animate] video = false")
-    kf_times = [k["time"] for k in keyframes]
+    painter = Painter(timelines, mannequins, keyframes, shot.pose, cfg.labels, _labels)
     try:
-        still_key = None
-        for t in times:
-            segs = [tl.segment_at(float(t)) for tl in timelines]
-            poses = [seg.pose_at(float(t)) for seg in segs]
-            # characters in a hold stay put: pose them again only when that set changes
-            still = [i for i, seg in enumerate(segs) if seg.kind == "hold"]
-            key = tuple((i, id(segs[i])) for i in still)
-            if key != still_key:
-                r.set_bodies([(mannequins[i], poses[i]) for i in still], layer="still")
-                still_key = key
-            r.set_bodies([(mannequins[i], poses[i]) for i, seg in enumerate(segs) if seg.kind != "hold"])
-            img = r.render()
-            if cfg.labels:
-                k = max(i for i, kt in enumerate(kf_times) if kt <= t + 1e-9)
-                img = draw_labels(img, r.intr, shot.pose, _labels(timelines, mannequins, poses, [sg.clip for sg in segs]),
-                                  caption=f"t = {t:5.1f} s   keyframe {keyframes[k]['index']}")
+        for img in frames(r, painter, times):
             writer.write(cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
             if progress:
                 progress()
     finally:
         writer.release()
-    speedup = 1.0 if len(times) < 2 else (times[1] - times[0]) * cfg.video_fps
-    return {"frames": int(len(times)), "fps": cfg.video_fps, "speedup": round(float(speedup), 3),
+    return {"frames": int(len(times)), "fps": cfg.video_fps, "speedup": round(float(cfg.video_speed), 3),
+            "seconds": round(float(len(times) / cfg.video_fps), 3), "covers": round(float(times[-1]), 3),
             "size": [cfg.video_width, cfg.video_height], "yfov": cfg.yfov,
             "camera": [[round(float(v), 6) for v in row] for row in shot.pose]}
 
@@ -276,7 +279,8 @@ def build_timelines(scene: Scene, chars, per, cfg: AnimateConfig, table, progres
 
     grid = WalkGrid(scene, cfg.grid_resolution, cfg.clearance)
     timing = Timing(cfg.speed, cfg.keyframe_hold, cfg.min_gap, cfg.stand_up_time, cfg.sit_down_time,
-                    cfg.lie_down_time, cfg.get_up_time, cfg.turn_time, cfg.min_move)
+                    cfg.lie_down_time, cfg.get_up_time, cfg.turn_time, cfg.min_move, cfg.speed_spread,
+                    cfg.separation)
     planner = Planner(grid, table, timing)
     timelines, keyframes, total_ms = build(chars, per, planner, progress)
     return grid, timelines, keyframes, total_ms / 1000
@@ -302,6 +306,22 @@ def animation_json(timelines, keyframes, duration, cfg: AnimateConfig, table, ma
         "stats": {"walks": len(walks), "walked_m": round(sum(s.length for s in walks), 3)},
         "video": video,
     }
+
+
+def _swap_in(work: Workdir, tmp_dir: Path, frame_paths: list[Path], video: Path | None, glb: bytes | None,
+             doc: dict) -> list[Path]:
+    """Everything is made: move it into place (frames, preview, glTF, animation.json last); the frames' paths."""
+    io.replace_dir(tmp_dir, work.frames_dir)
+    if video is not None:
+        io.move_file(video, work.preview_mp4)
+    else:
+        io.remove(work.preview_mp4)  # a stale preview of an earlier run would mislead
+    if glb is not None:
+        io.atomic_write_bytes(work.animation_glb, glb)
+    else:
+        io.remove(work.animation_glb)
+    io.write_json(work.animation_json, doc, "animation", checked=True)
+    return [work.frames_dir / p.name for p in frame_paths]
 
 
 def run(work_dir: Path, cfg: AnimateConfig, ctx: Context) -> list[Path]:
@@ -344,48 +364,34 @@ def run(work_dir: Path, cfg: AnimateConfig, ctx: Context) -> list[Path]:
             frame_paths, shots = render_keyframes(r, timelines, mannequins, keyframes, cfg, tmp_dir)
             t2 = time.perf_counter()
             if cfg.video:
-                n = len(video_times(duration, cfg.video_fps, cfg.video_max_frames))
+                n = len(video_times(duration, cfg.video_fps, cfg.video_max_frames, cfg.video_speed))
                 with _progress() as prog:
                     task = prog.add_task("animate: preview.mp4", total=n)
                     video = render_video(r, timelines, mannequins, keyframes, duration, cfg, tmp_video,
-                                         lambda: prog.advance(task))
+                                         lambda: prog.advance(task), ctx.log)
         t3 = time.perf_counter()
         glb = None
         if cfg.glb:
             from ..animation.gltf import write_glb
 
-            glb = write_glb(scene, timelines, mannequins, duration, cfg.glb_fps)
+            glb = write_glb(scene, timelines, mannequins, duration, cfg.glb_fps, cfg.glb_rig)
         t4 = time.perf_counter()
         doc = animation_json(timelines, keyframes, duration, cfg, table, mannequins, video)
         doc["frames"] = shots
         io.check(io.json_roundtrip(doc), "animation", work.animation_json)
 
-        # everything is made: swap it into place
-        io.replace_dir(tmp_dir, work.frames_dir)
-        frame_paths = [work.frames_dir / p.name for p in frame_paths]
-        if video is not None:
-            io.move_file(tmp_video, work.preview_mp4)
-        else:
-            io.remove(work.preview_mp4)  # a stale preview of an earlier run would mislead
-        if glb is not None:
-            io.atomic_write_bytes(work.animation_glb, glb)
-        else:
-            io.remove(work.animation_glb)
-        io.write_json(work.animation_json, doc, "animation", checked=True)
+        frame_paths = _swap_in(work, tmp_dir, frame_paths, tmp_video if video is not None else None, glb, doc)
     finally:
         if tmp_dir.exists():
             shutil.rmtree(tmp_dir, ignore_errors=True)
         shutil.rmtree(tmp_video.parent, ignore_errors=True)
-    written = [work.animation_json] + frame_paths
-    if video is not None:
-        written.append(work.preview_mp4)
-    if glb is not None:
-        written.append(work.animation_glb)
+    written = [work.animation_json] + frame_paths + ([work.preview_mp4] if video is not None else []) + (
+        [work.animation_glb] if glb is not None else [])
     phases = {"paths": round(t_paths, 3), "frames": round(t2 - t1, 3), "video": round(t3 - t2, 3),
               "glb": round(t4 - t3, 3)}
     work.ledger.record(STAGE, cfg, ctx, [work.scene_json, work.activity_json, work.placement_json], written,
                        details={"phases": phases})
     n_walks = sum(1 for tl in timelines for s in tl.segments if s.move == "walk")
-    _log(f"animate: {len(timelines)} characters, {len(keyframes)} keyframes, {duration:.1f} s, {n_walks} walks "
-         f"(paths {t_paths:.1f} s, frames {t2 - t1:.1f} s, video {t3 - t2:.1f} s, glb {t4 - t3:.1f} s)")
+    ctx.log(f"animate: {len(timelines)} characters, {len(keyframes)} keyframes, {duration:.1f} s, {n_walks} walks "
+            f"({', '.join(f'{k} {v:.1f} s' for k, v in phases.items())})")
     return written
