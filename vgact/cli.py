@@ -213,11 +213,19 @@ def run_all(scene: Path = SceneArg, out: Path = OutOpt, config: Optional[Path] =
             seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed for every stage that samples.", callback=check_seed),
             model: Optional[str] = ModelOpt, no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt,
             from_stage: Optional[str] = typer.Option(None, "--from", help="Redo this stage and every stage after it: "
-                                                     + ", ".join(stages.names()) + ".")):
+                                                     + ", ".join(stages.names()) + "."),
+            characters: Optional[int] = typer.Option(None, help="activity: characters besides a --user avatar."),
+            roles: Optional[str] = typer.Option(None, help="activity: roles, 'name:N' for N of them."),
+            brief: Optional[str] = typer.Option(None, help="activity: what happens, in words ('a birthday party')."),
+            keyframes: Optional[int] = typer.Option(None, help="activity: keyframes (default 8)."),
+            scene_type: Optional[str] = typer.Option(None, "--scene-type", help="activity: the venue ('vgact knowledge')."),
+            user: Optional[Path] = typer.Option(None, "--user", help="activity: the user avatar's states (JSON).")):
     """Run every stage in order; skip those whose artifacts are up to date with their inputs."""
     from . import pipeline
 
-    opts = pipeline.Options(seed=seed, config=config, model=model, no_images=no_images, cache=cache)
+    act = {"characters": characters, "roles": roles, "brief": brief, "keyframes": keyframes, "scene_type": scene_type}
+    opts = pipeline.Options(seed=seed, config=config, model=model, no_images=no_images, cache=cache,
+                            overrides={"activity": act}, options={"activity": {"user": user}} if user else {})
     emit(*pipeline.run(scene, out, opts, from_stage=from_stage))
 
 
@@ -339,16 +347,30 @@ def activity(
     user: Optional[Path] = typer.Option(None, "--user", help="A JSON file of the user avatar's states "
                                         "(vgact.activity_user/1): kept exactly, the others respond."),
     extend: int = typer.Option(0, "--extend", help="Append N keyframes to the existing activity.json, conditioned on it."),
-    scene_type: Optional[str] = typer.Option(None, "--scene-type", help="home, restaurant, office, barbershop, bar or "
-                                             "generic (default: inferred from the objects)."),
+    scene_type: Optional[str] = typer.Option(None, "--scene-type", help="The venue: home, restaurant, clinic, library, "
+                                             "... ('vgact knowledge' lists them; default: inferred from the objects)."),
+    knowledge: Optional[Path] = typer.Option(None, "--knowledge", help="A TOML file of venues, roles, activities to add "
+                                             "to the built-in knowledge base (or a folder of replacement files)."),
     model: Optional[str] = ModelOpt, config: Optional[Path] = ConfigOpt,
     seed: int = typer.Option(stages.DEFAULT_SEED, help="Seed of the built-in reasoner (and sent to the model).", callback=check_seed),
     no_images: bool = NoImagesOpt, cache: Optional[str] = CacheOpt, force: bool = ForceOpt,
 ):
     overrides = {"characters": characters, "roles": roles, "brief": brief, "keyframes": keyframes,
-                 "keyframes_per_query": keyframes_per_query, "scene_type": scene_type}
+                 "keyframes_per_query": keyframes_per_query, "scene_type": scene_type,
+                 "knowledge": str(knowledge) if knowledge else None}
     run_stage("activity", work, config, overrides, seed=seed, force=force, model=model, no_images=no_images,
               cache=cache, options={"user": user, "extend": extend})
+
+
+@app.command("knowledge")
+@user_errors
+def knowledge_cmd(venue: Optional[str] = typer.Argument(None, help="A venue to show in full (its roles and activities)."),
+                  knowledge: Optional[Path] = typer.Option(None, "--knowledge", help="A TOML file (or folder) to add "
+                                                           "to the built-in knowledge base, as 'vgact activity' takes it.")):
+    """List what the built-in reasoner knows: venues, their staff and visitors, what each role does."""
+    from .activity import knowledge as kbmod
+
+    typer.echo(kbmod.describe(kbmod.load(knowledge), venue))
 
 
 def run_cli():  # console-script entry point

@@ -51,7 +51,8 @@ class ActivityConfig:
     """Free text for the model ("a busy Friday dinner"); the built-in reasoner reads counts, busy/quiet and
     named activities from it."""
     scene_type: str = ""
-    """home, restaurant, office, barbershop, bar, generic (see vgact/knowledge/roles.toml); empty: inferred."""
+    """A venue of the knowledge base (`vgact knowledge` lists them: home, restaurant, clinic, library, ...);
+    empty: inferred from the objects and rooms."""
     max_change_share: float = 0.5
     """Built-in reasoner: at most this share of the characters changes of its own accord between two keyframes."""
     views: str = "first"
@@ -59,7 +60,8 @@ class ActivityConfig:
     history: int = 0
     """Earlier keyframes sent with each query; 0: all of them."""
     knowledge: str = ""
-    """A folder whose TOML files replace the built-in knowledge base's files of the same name."""
+    """A TOML file whose tables are merged over the built-in knowledge base (a venue of one's own), or a
+    folder whose TOML files replace the built-in files of the same name."""
 
     def check(self) -> None:
         """Raise BadInput for a value out of range."""
@@ -174,7 +176,7 @@ def run(work_dir: Path, cfg: ActivityConfig, ctx: Context) -> list[Path]:
         cast = castmod.cast_from_activity(world, kb, stype, existing)
     elif model_cfg.backend == "builtin":
         seats = sorted({(s["reference"], s["pose"]) for s in plan.states.values()}) if plan is not None else []
-        cast = castmod.build_cast(world, kb, stype, brief, n, roles_opt, rng, user_role, seats)
+        cast = castmod.build_cast(world, kb, stype, brief, n, roles_opt, rng, user_role, seats, guess.also)
     estimate = None
     if cast is None:
         rows, _ = castmod.plan_counts(world, kb, stype, brief, None, [])
@@ -233,8 +235,15 @@ def run(work_dir: Path, cfg: ActivityConfig, ctx: Context) -> list[Path]:
     before = {s["character"]: s for s in existing["keyframes"][-1]["states"]} if existing else {}
     keyframes = (list(existing["keyframes"]) if existing else []) + _with_paths(world, new_keyframes, before)
     out = {"schema": "vgact.activity/1", "scene_type": guess.name}
+    if guess.also or (existing and existing.get("venues")):
+        out["venues"] = (existing.get("venues") if existing and existing.get("venues")
+                         else [guess.name] + [v for v, _ in guess.also])
     if brief_text:
         out["brief"] = brief_text
+    if cast is not None and brief.scenario is not None:
+        out["scenario"] = {"name": brief.scenario.name, "celebrant": cast.celebrant}
+    elif existing and existing.get("scenario"):
+        out["scenario"] = existing["scenario"]
     prior = existing.get("thought", "") if existing else ""
     out["thought"] = "\n".join(x for x in [prior] + thoughts if x)
     out["characters"] = characters

@@ -35,6 +35,12 @@ SUMMARY: tuple[tuple[str, str], ...] = (
     ("activity.path_share", "high"),
     ("activity.nearest_choice", "high"),
     ("activity.state_changes_per_character", "high"),
+    ("venue.venue_fit", "high"),
+    ("story.precondition_violations", "low"),
+    ("story.repeated_steps", "low"),
+    ("story.interplay", "high"),
+    ("story.reasoned_changes", "high"),
+    ("story.keeps_share", "low"),
     ("placement.satisfied", "high"),
     ("placement.character_overlaps", "low"),
     ("placement.furniture_overlaps", "low"),
@@ -48,8 +54,8 @@ SUMMARY: tuple[tuple[str, str], ...] = (
     ("cost.wall_s", "low"),
     ("cost.total_tokens", "low"),
 )
-SECTIONS = tuple(s.report for s in STAGES if s.report) + ("cost",)
-"""report.json's sections: one per stage that the table gives a report section, then the cost."""
+SECTIONS = tuple(name for s in STAGES for name, _ in s.reports) + ("cost",)
+"""report.json's sections: those the table gives each stage (activity: activity, venue, story), then the cost."""
 
 
 @dataclass(frozen=True)
@@ -128,7 +134,7 @@ def evaluate(work_dir: Path, cfg: EvaluateConfig | None = None, previous: dict |
     run = Run(work)
     if not run.has("scene.json"):
         work.require(work.scene_json)  # nothing to score without the scene: say which command makes it
-    sections = {s.report: _section(importlib.import_module(s.scorer).score, run, cfg) for s in STAGES if s.report}
+    sections = {name: _section(importlib.import_module(scorer).score, run, cfg) for s in STAGES for name, scorer in s.reports}
     sections["cost"] = _section(cost.score, run, cfg, previous=previous, own_s=time.perf_counter() - t0)
     scene = run.maybe("scene.json") or {}
     report = {"schema": "vgact.report/1", "scene": scene.get("name"), "vgact_version": __version__,
