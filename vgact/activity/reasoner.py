@@ -354,30 +354,7 @@ class Reasoner:
         """Keyframe ``t`` after the keyframes rebuilt into ``self.cur``."""
         led = self._ledger()
         new: dict[str, St] = {}
-        user_ids = [m.id for m in self.cast.members if m.user]
-        user_moved = []
-        for u in user_ids:
-            st = self._user_state(u, t) or replace(self.cur[u], thought=self._keeps(self.cur[u], u))
-            if st.key() != self.cur[u].key():
-                user_moved.append(u)
-                led.drop(self.cur[u].ref, self.cur[u].pose, u)
-                led.put(st.ref, st.pose, u)
-            new[u] = st
-        # a seated or lying avatar nobody is with invites company: someone comes over (as to a move)
-        for u in user_ids:
-            us = new[u]
-            alone = not any(x.target == u for x in self.cur.values()) and not any(
-                x.target == u for x in new.values())
-            if u not in user_moved and us.pose in ("sitting", "lying") and alone and t % 2 == 1:
-                user_moved.append(u)
-        # 0. someone where the avatar just sat down makes room
-        bumped = []
-        for u in user_moved:
-            us = new[u]
-            if us.pose in ("sitting", "lying"):
-                here = [c for c in self.ids if c not in new and self.cur[c].ref == us.ref and self.cur[c].pose == us.pose]
-                if here and not led.free(us.ref, us.pose, "?"):
-                    bumped += here
+        user_ids, user_moved, bumped = self._users(t, led, new)
         # 1. who wants to change: unlocked characters, by the hazard of their activity
         free = [c for c in self.ids if c not in new and c not in self.lead and c not in bumped]
         due = [c for c in free if self.hazard(c) >= 1.0]
@@ -435,6 +412,35 @@ class Reasoner:
             if c not in user_ids and new[c].key() != self.cur[c].key():
                 new[c] = self._after(c, new[c])
         return new
+
+    def _users(self, t: int, led, new: dict[str, St]) -> tuple[list[str], list[str], list[str]]:
+        """The user avatars' states at ``t`` (into ``new``): the users, those who moved or invite
+        company, and the characters who make room where a user sat down."""
+        user_ids = [m.id for m in self.cast.members if m.user]
+        user_moved = []
+        for u in user_ids:
+            st = self._user_state(u, t) or replace(self.cur[u], thought=self._keeps(self.cur[u], u))
+            if st.key() != self.cur[u].key():
+                user_moved.append(u)
+                led.drop(self.cur[u].ref, self.cur[u].pose, u)
+                led.put(st.ref, st.pose, u)
+            new[u] = st
+        # a seated or lying avatar nobody is with invites company: someone comes over (as to a move)
+        for u in user_ids:
+            us = new[u]
+            alone = not any(x.target == u for x in self.cur.values()) and not any(
+                x.target == u for x in new.values())
+            if u not in user_moved and us.pose in ("sitting", "lying") and alone and t % 2 == 1:
+                user_moved.append(u)
+        # 0. someone where the avatar just sat down makes room
+        bumped = []
+        for u in user_moved:
+            us = new[u]
+            if us.pose in ("sitting", "lying"):
+                here = [c for c in self.ids if c not in new and self.cur[c].ref == us.ref and self.cur[c].pose == us.pose]
+                if here and not led.free(us.ref, us.pose, "?"):
+                    bumped += here
+        return user_ids, user_moved, bumped
 
     def _not_everyone(self, new: dict[str, St], user_ids: list[str]) -> None:
         """With four or more characters, not all change at once: one whose change involves nobody

@@ -130,17 +130,8 @@ def run(work_dir: Path, cfg: PlaceConfig, ctx: Context) -> list[Path]:
               "seed": seed, "radii": {"standing": cfg.body_radius, "seated": cfg.seated_radius},
               "avatar": avatar.to_json() if avatar else None, "keyframes": entries}
 
-    images = []  # drawn before anything is written: a failure leaves the earlier artifacts as they were
-    if cfg.plans:
-        base = plan.scene_canvas(scene, {o.category for o in scene.objects if knowledge.seat(o.category)},
-                                 cfg.plan_scale)
-        for p, e in zip(placed, entries):
-            chars, links = output.plan_inputs(p, e)
-            n_sat, n_all = e["satisfied"], e["constraints"]
-            title = f"keyframe {p.index}: {len(chars)} characters in {e['groups']} groups"
-            sub = f"cost {e['cost']:.2f}; {n_sat}/{n_all} constraints satisfied; {len(e['warnings'])} warnings"
-            images.append((work.plan_png(p.index),
-                           plan.draw_keyframe(base, chars, links, title, sub, result["avatar"], result["radii"])))
+    # drawn before anything is written: a failure leaves the earlier artifacts as they were
+    images = _plans(work, cfg, scene, knowledge, placed, entries, result) if cfg.plans else []
     written = []
     if not reuse:  # a hand-edited constraints.json is an input, kept as it is
         io.write_json(work.constraints_json, cons, "constraints")
@@ -153,6 +144,29 @@ def run(work_dir: Path, cfg: PlaceConfig, ctx: Context) -> list[Path]:
         if old.name not in keep:
             io.remove(old)
 
+    _report(work, cfg, entries, elapsed)
+    inputs = [work.activity_json, work.scene_json] + ([work.constraints_json] if reuse else [])
+    work.ledger.record(STAGE, cfg, ctx, inputs, written)
+    return written
+
+
+def _plans(work: Workdir, cfg: PlaceConfig, scene, knowledge, placed: list, entries: list[dict], result: dict) -> list:
+    """(path, image) of every keyframe's top-down plan."""
+    base = plan.scene_canvas(scene, {o.category for o in scene.objects if knowledge.seat(o.category)},
+                             cfg.plan_scale)
+    images = []
+    for p, e in zip(placed, entries):
+        chars, links = output.plan_inputs(p, e)
+        n_sat, n_all = e["satisfied"], e["constraints"]
+        title = f"keyframe {p.index}: {len(chars)} characters in {e['groups']} groups"
+        sub = f"cost {e['cost']:.2f}; {n_sat}/{n_all} constraints satisfied; {len(e['warnings'])} warnings"
+        images.append((work.plan_png(p.index),
+                       plan.draw_keyframe(base, chars, links, title, sub, result["avatar"], result["radii"])))
+    return images
+
+
+def _report(work: Workdir, cfg: PlaceConfig, entries: list[dict], elapsed: float) -> None:
+    """The placement's shortfalls and totals on stderr."""
     warnings = [w for e in entries for w in e["warnings"]]
     for w in warnings[:MAX_WARNINGS_SHOWN]:
         _log(f"place: best effort: {w}")
@@ -163,6 +177,3 @@ def run(work_dir: Path, cfg: PlaceConfig, ctx: Context) -> list[Path]:
     n_rows = sum(e["constraints"] for e in entries)
     _log(f"place: {n_chars} character placements over {len(entries)} keyframes in {elapsed:.2f} s; "
          f"{n_sat}/{n_rows} constraints satisfied (C < {cfg.satisfied:g})")
-    inputs = [work.activity_json, work.scene_json] + ([work.constraints_json] if reuse else [])
-    work.ledger.record(STAGE, cfg, ctx, inputs, written)
-    return written
