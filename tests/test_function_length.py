@@ -1,4 +1,4 @@
-"""No function over 80 lines (synth data tables excepted); the ones left are listed here, by owner.
+"""No function over 80 lines (synth data tables excepted); the ones left are listed here, each with why.
 
 Run ``python tests/test_function_length.py`` to list every function over the limit.
 """
@@ -14,15 +14,15 @@ LIMIT = 80
 
 # (module path, qualified name): functions over the limit that are left as they are, with why.
 KNOWN: dict[tuple[str, str], str] = {
-    ("vgact/activity/check.py", "check_keyframes"): "h12 (activity) owns it",
-    ("vgact/stages/activity.py", "run"): "h12 is rewriting this stage body (issues 12, 14)",
-    ("vgact/evaluation/placement.py", "score"): "evaluation of place: h13/h15 change what it scores",
-    ("vgact/importers/glb.py", "run"): "h13 (imported scenes) owns the importers",
-    ("vgact/importers/procthor.py", "_walls"): "h18 (ProcTHOR data set) owns it",
-    ("vgact/placement/problem.py", "compile_keyframe"): "h13 (reachability in placement) owns placement",
-    ("vgact/scenegraph/layout.py", "validator"): "Task I's algorithms; h13 moves the floor grid out of it",
+    ("vgact/activity/check.py", "check_keyframes"): "one pass of checks over every state, each a few lines",
+    ("vgact/stages/activity.py", "run"): "the chunked query loop with the user's states and --extend",
+    ("vgact/evaluation/placement.py", "score"): "one pass over the placements that sums every score",
+    ("vgact/importers/glb.py", "run"): "the node walk of the glTF scene graph",
+    ("vgact/importers/procthor.py", "_walls"): "walls cut at door holes, one polygon at a time",
+    ("vgact/placement/problem.py", "compile_keyframe"): "a keyframe's constraint rows, built in one pass",
+    ("vgact/scenegraph/layout.py", "validator"): "the Task I answer checks, as one closure",
     ("vgact/scenegraph/layout.py", "validator.check"): "the closure inside validator",
-    ("vgact/scenegraph/layout.py", "area_links"): "Task I's algorithms; h13 moves the floor grid out of it",
+    ("vgact/scenegraph/layout.py", "area_links"): "area distances over the floor grid",
 }
 
 
