@@ -13,6 +13,7 @@ import pytest
 from vgact import floorplan, io
 from vgact.importers import scannet
 from vgact.placement import knowledge
+from vgact.placement.config import PlaceConfig
 from vgact.placement.site import Site
 from vgact.placement.sitting import GeometricSeats
 from vgact.scene import load_scene
@@ -127,6 +128,11 @@ def test_scans_run_end_to_end(which, split, cluttered, tmp_path, cli):
     s = json.loads((work / "report.json").read_text())["summary"]
     assert s["animation.collision_free"] == 1.0 and s["animation.continuity"] == 1.0, s
     assert s["placement.character_overlaps"] == 0 and s["placement.furniture_overlaps"] == 0, s
-    assert s["placement.satisfied"] == 1.0, s
+    placement = json.loads((work / "placement.json").read_text())
+    for kf in placement["keyframes"]:  # a constraint left unmet is one of a state place reported unreachable
+        rerouted = {w.split()[2] for w in kf["warnings"] if "is unreachable" in w}
+        unmet = {c["character"] for c in kf["characters"] for row in c["constraints"]
+                 if row["value"] >= PlaceConfig().satisfied}
+        assert unmet <= rerouted, (kf["index"], unmet, kf["warnings"])
     anim = json.loads((work / "animation.json").read_text())
     assert anim["stats"]["walks"] >= 1

@@ -59,8 +59,16 @@ def _offers(site: Site, ref: str, pose: str) -> bool:
     return bool(site.predictor.sitting(obj) if pose == "sitting" else site.predictor.lying(obj))
 
 
-def _alternative(site: Site, ref: str, pose: str, stand_reach: float) -> str | None:
-    """The nearest reachable object offering ``pose``: same category, else same shape, else any."""
+def _room(site: Site, ref: str, pose: str) -> int:
+    """How many characters can take ``pose`` on ``ref`` at once (standing: any number)."""
+    if pose == "standing":
+        return 1 << 30
+    return len(site.sitting(ref) if pose == "sitting" else site.lying(ref))
+
+
+def _alternative(site: Site, ref: str, pose: str, stand_reach: float, taken: dict) -> str | None:
+    """The nearest reachable object offering ``pose`` with a place still free in the keyframe
+    (``taken``: (pose, object) -> characters there): same category, else same shape, else any."""
     obj = site.scene.by_name[ref]
     shape = shape_for(obj.category)
     here = np.array(obj.box.center[:2])
@@ -73,7 +81,7 @@ def _alternative(site: Site, ref: str, pose: str, stand_reach: float) -> str | N
             continue  # standing beside another kind of thing is no stand-in for this one
         ranked.append((tier, float(np.linalg.norm(np.array(o.box.center[:2]) - here)), o.id, o.name))
     for *_, name in sorted(ranked):
-        if site.reachable(name, pose, stand_reach):
+        if taken.get((pose, name), 0) < _room(site, name, pose) and site.reachable(name, pose, stand_reach):
             return name
     return None
 
@@ -90,13 +98,20 @@ def keep_reachable(activity: dict, site: Site, stand_reach: float) -> tuple[dict
     split = len(site.components()) > 1
     site.restrict(home)
     out = copy.deepcopy(activity)
+    taken: dict = {}  # per keyframe: (pose, object) -> how many characters are there
+    for kf in out["keyframes"]:
+        taken[kf["index"]] = {}
+        for st in kf["states"]:
+            key = (st["pose"], st["reference"])
+            taken[kf["index"]][key] = taken[kf["index"]].get(key, 0) + 1
     for kf, st in _states(out):
         ref, pose = st["reference"], st["pose"]
         if ref not in site.index or not _offers(site, ref, pose) or site.reachable(ref, pose, stand_reach):
             continue  # (a pose the reference cannot take at all is the activity check's to refuse)
         why = ("the walkable floor is split and it lies apart from the characters'" if split
                else "no walkable floor reaches it")
-        alt = _alternative(site, ref, pose, stand_reach)
+        here = taken[kf["index"]]
+        alt = _alternative(site, ref, pose, stand_reach, here)
         head = f"keyframe {kf['index']}: {st['character']} {pose} at {ref} is unreachable ({why})"
         if alt is None and pose != "standing" and site.reachable(ref, "standing", stand_reach):
             st["pose"] = "standing"
@@ -105,6 +120,8 @@ def keep_reachable(activity: dict, site: Site, stand_reach: float) -> tuple[dict
         if alt is None:
             notes.append(f"{head}; stands on the nearest reachable floor instead")
             continue
+        here[(pose, ref)] -= 1
+        here[(pose, alt)] = here.get((pose, alt), 0) + 1
         st["reference"] = alt
         inter = st.get("interaction") or {}
         if inter.get("target") == ref:
