@@ -17,24 +17,11 @@ import pytest
 from testutil import ROOT, write_scene
 
 from vgact import io
+from vgact.bench import BATCH_CONFIG
 from vgact.synth.variants import variant
 
-# small and quick: the batch machinery is under test here, not the stages' defaults
-CONFIG = """
-[render_views]
-width = 320
-height = 240
-[place]
-iterations = 300
-replicas = 2
-[activity]
-keyframes = 3
-[animate]
-video = false
-glb = false
-frame_width = 320
-frame_height = 240
-"""
+# small and quick: the batch machinery is under test here, not the stages' defaults (the bench's settings)
+CONFIG = BATCH_CONFIG
 VARIANTS = [f"variant_{s:03d}" for s in (20, 21, 22, 23, 24)]
 VICTIM = VARIANTS[0]
 
