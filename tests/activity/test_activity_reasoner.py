@@ -16,7 +16,8 @@ from vgact import io
 from vgact.activity import cast as castmod
 from vgact.activity import knowledge
 from vgact.activity.check import check_activity, state_key
-from vgact.activity.reasoner import Ledger, Reasoner, St
+from vgact.activity.reasoner import Reasoner, St
+from vgact.activity.seats import Seats as Ledger
 from vgact.llm import ModelConfig
 from vgact.stages import Context
 from vgact.stages import activity as stage
@@ -59,7 +60,7 @@ def role_verbs(kb, stype, role_key) -> set[str]:
 
 
 COUNTS = {"tiny": (2, 2), "apartment": (4, 4), "restaurant": (26, 34), "office": (38, 42), "barbershop": (6, 10),
-          "bar": (10, 18)}
+          "bar": (10, 18), "clinic": (8, 16), "library": (6, 14), "classroom": (20, 30), "gym": (8, 18)}
 
 
 @pytest.mark.parametrize("name", FIXTURES_NAMES)

@@ -93,7 +93,7 @@ def test_cli_writes_report_and_table(cli, work):
     assert "views.coverage" in r.stderr and "missing" in r.stderr
     report = io.read_json(work / "report.json", "report")
     assert report["schema"] == "vgact.report/1" and report["scene"] == "apartment"
-    assert set(report["sections"]) == {"views", "scene_graph", "activity", "placement", "animation", "cost"}
+    assert set(report["sections"]) == {"views", "scene_graph", "activity", "venue", "story", "placement", "animation", "cost"}
     for later, cmd in (("activity", "vgact activity"), ("placement", "vgact place"), ("animation", "vgact animate")):
         assert _sec(report, later)["status"] == "missing" and cmd in _sec(report, later)["reason"]
         assert all(v is None for k, v in report["summary"].items() if k.startswith(later + "."))
@@ -107,7 +107,8 @@ def test_cli_writes_report_and_table(cli, work):
 
 def test_missing_work_dir_is_one_line(cli, tmp_path):
     r = cli("evaluate", tmp_path / "nope")
-    assert r.exit_code == 2 and "vgact areas" in r.stderr and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.output
+    assert r.exit_code == 2 and "work dir not found — run 'vgact run SCENE" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.output and not (tmp_path / "nope").exists()
 
 
 # --- views ---------------------------------------------------------------------------------------

@@ -89,10 +89,17 @@ class Stage:
     """The section of report.json that scores its artifact ("" for none)."""
     scorer: str = ""
     """The module whose ``score(run, cfg)`` fills that section."""
+    more_reports: tuple[tuple[str, str], ...] = ()
+    """Further (section, scorer module) pairs that score its artifacts (activity: venue, story)."""
     usage: str = "vgact {name} {work}"
     """How to run it on a work dir, for "run ... first" messages."""
     renamed_from: tuple[str, ...] = ()
     """Earlier names of its config section, still read with a deprecation note."""
+
+    @property
+    def reports(self) -> tuple[tuple[str, str], ...]:
+        """(section, scorer module) of every report.json section that scores this stage's artifacts."""
+        return ((self.report, self.scorer),) + self.more_reports if self.report else self.more_reports
 
     @property
     def impl(self):
@@ -124,7 +131,8 @@ class Stage:
         from ..limits import use
         from ..txn import stage_transaction
 
-        with use(ctx.limits), stage_transaction(Path(work), self.name):
+        starts = "scene" in self.needs  # the first stage makes the work dir; the others need it there
+        with use(ctx.limits), stage_transaction(Path(work), self.name, create=starts):
             return list(self.impl.run(Path(work), cfg, ctx))
 
 
@@ -146,7 +154,8 @@ STAGES: tuple[Stage, ...] = (
           needs=("scene.json", "areas.json", "scene_graph.json", "views.json"), makes=("activity.json",),
           seeded=True, uses_model=True,
           summary="Task II: the characters and what each does, keyframe by keyframe (activity.json).",
-          report="activity", scorer="vgact.evaluation.activity"),
+          report="activity", scorer="vgact.evaluation.activity",
+          more_reports=(("venue", "vgact.evaluation.venue"), ("story", "vgact.evaluation.story"))),
     Stage("place", "vgact.stages.place", "PlaceConfig", "place",
           needs=("activity.json", "scene.json"), makes=("constraints.json", "placement.json", "plans/"),
           seeded=True, uses_model=True,

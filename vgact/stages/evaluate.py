@@ -35,6 +35,12 @@ SUMMARY: tuple[tuple[str, str], ...] = (
     ("activity.path_share", "high"),
     ("activity.nearest_choice", "high"),
     ("activity.state_changes_per_character", "high"),
+    ("venue.venue_fit", "high"),
+    ("story.precondition_violations", "low"),
+    ("story.repeated_steps", "low"),
+    ("story.interplay", "high"),
+    ("story.reasoned_changes", "high"),
+    ("story.keeps_share", "low"),
     ("placement.satisfied", "high"),
     ("placement.character_overlaps", "low"),
     ("placement.furniture_overlaps", "low"),
@@ -43,11 +49,13 @@ SUMMARY: tuple[tuple[str, str], ...] = (
     ("animation.collision_free", "high"),
     ("animation.detour", "low"),
     ("animation.continuity", "high"),
+    ("animation.walker_min_distance", "high"),
+    ("animation.close_passes", "low"),
     ("cost.wall_s", "low"),
     ("cost.total_tokens", "low"),
 )
-SECTIONS = tuple(s.report for s in STAGES if s.report) + ("cost",)
-"""report.json's sections: one per stage that the table gives a report section, then the cost."""
+SECTIONS = tuple(name for s in STAGES for name, _ in s.reports) + ("cost",)
+"""report.json's sections: those the table gives each stage (activity: activity, venue, story), then the cost."""
 
 
 @dataclass(frozen=True)
@@ -72,10 +80,13 @@ class EvaluateConfig:
     """Metres between the points of a walk checked for collisions."""
     continuity_tolerance: float = 0.02
     """Metres an animation may jump between two timeline entries before it counts as a break."""
+    close_pass: float = 0.6
+    """Metres: two characters walking at the same instant nearer than this pass close."""
 
     def check(self) -> None:
         """Raise BadInput for a tolerance out of range."""
-        for name in ("overlap_tolerance", "spot_tolerance", "nearest_slack", "nearest_share", "walk_clearance", "continuity_tolerance"):
+        for name in ("overlap_tolerance", "spot_tolerance", "nearest_slack", "nearest_share", "walk_clearance", "continuity_tolerance",
+                     "close_pass"):
             if not getattr(self, name) >= 0:
                 raise BadInput(f"[evaluate] {name} must be >= 0, got {getattr(self, name)}")
         if not 0 < self.facing_tolerance <= 180:
@@ -123,7 +134,7 @@ def evaluate(work_dir: Path, cfg: EvaluateConfig | None = None, previous: dict |
     run = Run(work)
     if not run.has("scene.json"):
         work.require(work.scene_json)  # nothing to score without the scene: say which command makes it
-    sections = {s.report: _section(importlib.import_module(s.scorer).score, run, cfg) for s in STAGES if s.report}
+    sections = {name: _section(importlib.import_module(scorer).score, run, cfg) for s in STAGES for name, scorer in s.reports}
     sections["cost"] = _section(cost.score, run, cfg, previous=previous, own_s=time.perf_counter() - t0)
     scene = run.maybe("scene.json") or {}
     report = {"schema": "vgact.report/1", "scene": scene.get("name"), "vgact_version": __version__,
