@@ -200,3 +200,47 @@ def room_labels(scene: Scene, grid: FloorGrid) -> np.ndarray:
         rr, cc = grid.rasterise(room.polygon)
         labels[rr, cc] = i
     return labels
+
+
+DOOR_WIDTH = 1.1  # metres: a passage narrower than this (a door, a gap in a wall) separates two rooms
+MIN_ROOM_CORE = 0.2  # square metres of floor farther than DOOR_WIDTH / 2 from walls: a room's core
+
+
+def floor_rooms(scene: Scene, resolution: float = 0.05) -> tuple[np.ndarray, int]:
+    """Per cell of the structure-only grid, the room it belongs to (-1: none), and how many rooms.
+
+    A scene with room polygons has those rooms. Otherwise rooms are found on the floor grid
+    (walls and structure only: furniture does not split a room): the floor farther than half a
+    door's width from every wall falls apart at doorways and narrow passages into the rooms'
+    cores (door structures cut it too), and every other floor cell joins the core it reaches
+    first, walking round walls. Floor with no core (a closet, a strip under a window) joins the
+    room it touches, or counts as one room when it is a separate piece of floor.
+    """
+    grid = build(scene, resolution, include_objects=False)
+    if scene.rooms:
+        return room_labels(scene, grid), len(scene.rooms)
+    from skimage.segmentation import watershed
+
+    free = grid.inside & ~grid.blocked
+    dist = ndimage.distance_transform_edt(free) * resolution
+    core = dist > DOOR_WIDTH / 2
+    for s in scene.structure:
+        if s.kind == "door" and s.box is not None:  # a door cuts the core even in a wide opening
+            rr, cc = grid.rasterise(s.box.footprint())
+            cut = np.zeros(grid.shape, bool)
+            cut[rr, cc] = True
+            core &= ~ndimage.binary_dilation(cut, iterations=max(1, int(round(DOOR_WIDTH / 2 / resolution))))
+    seeds, n = ndimage.label(core)
+    if n:
+        sizes = np.bincount(seeds.ravel(), minlength=n + 1)[1:] * resolution ** 2
+        keep = np.flatnonzero(sizes >= MIN_ROOM_CORE) + 1
+        seeds = np.where(np.isin(seeds, keep), np.searchsorted(keep, seeds) + 1, 0)
+        n = len(keep)
+    labels = watershed(-dist, seeds, mask=free, connectivity=2) if n else np.zeros(grid.shape, int)
+    # pieces of floor no core reached are rooms of their own
+    rest, m = ndimage.label(free & (labels == 0))
+    for k in range(1, m + 1):
+        if (rest == k).sum() * resolution ** 2 >= MIN_ROOM_CORE:
+            n += 1
+            labels[rest == k] = n
+    return labels - 1, n

@@ -17,9 +17,13 @@ modules, because Chromium refuses module scripts and fetch() on file:// pages.
   the scene's meshes) are inlined in run.js as base64, since a file:// page cannot fetch them;
   the images are copied beside it and shown with ``<img>``, which file:// allows.
 
-Without animation.glb the page draws the scene from scene.json (its meshes, or boxes) and, when
-placement.json exists, a simple figure per character moving in straight lines between the
-placed keyframes (hold 1 s, walk 2 s), so that a run can be looked at after any stage.
+Without animation.glb the page draws the scene from scene.json: each object's own mesh, and the
+objects that have only a box (imported ProcTHOR/Holodeck houses) as their category's shape from
+vgact.shapes fitted to the box, the same shapes the views and frames draw. Those shapes come as
+one glTF scene, ``.vgact-dressed.glb`` (a node per object, z-up world coordinates), built from
+scene.json when the page asks for it (served from memory, inlined in an export; a dot name, so
+no file of the work dir can be mistaken for it). When placement.json exists, the page also draws
+a simple figure per character moving in straight lines between the placed keyframes (hold 1 s, walk 2 s), so that a run can be looked at after any stage.
 """
 
 from __future__ import annotations
@@ -112,6 +116,10 @@ def manifest(work: Path | Workdir, *, inline: bool = False) -> dict:
     glb = wd.animation_glb
     out["glb"] = wd.rel(glb) if glb.is_file() else None
     out["up"] = glb_up_axis(glb, scene) if glb.is_file() else "z"
+    boxes = [e for e in out["scene"]["objects"] if "mesh" not in e]
+    out["dressed"] = DRESSED if boxes and not glb.is_file() else None
+    for e in boxes if out["dressed"] else ():
+        e["dressed"] = True
     out["missing"] = [f"{name} (run '{stages.producer(name).command(wd.root)}')" for name in _HINTS
                       if not (wd.root / name).is_file()]
     if inline:
@@ -119,7 +127,28 @@ def manifest(work: Path | Workdir, *, inline: bool = False) -> dict:
         rels = [out["glb"]] if out["glb"] else \
             [e["mesh"] for e in out["scene"]["objects"] + out["scene"]["structure"] if "mesh" in e]
         out["files"] = {rel: base64.b64encode((wd.root / rel).read_bytes()).decode("ascii") for rel in dict.fromkeys(rels)}
+        if out["dressed"]:
+            out["files"][DRESSED] = base64.b64encode(dressed_glb(wd)).decode("ascii")
     return out
+
+
+DRESSED = ".vgact-dressed.glb"  # the box-only objects' shapes (a dot name: never a file of the work dir)
+
+
+def dressed_glb(wd: Workdir) -> bytes:
+    """The scene's box-only objects as their dressed shapes (vgact.shapes), one glTF node each,
+    named as the page names objects, in vgact's z-up world frame like the per-object meshes."""
+    import trimesh
+
+    from .scene import load_scene
+    from .shapes.dress import object_mesh
+
+    scene = load_scene(wd.scene_json)
+    out = trimesh.Scene()
+    for o in scene.objects:
+        if o.mesh is None:
+            out.add_geometry(object_mesh(o), node_name=o.name, geom_name=o.name)
+    return out.export(file_type="glb")
 
 
 def _in_work(wd: Workdir, rel: str | None) -> bool:
@@ -305,11 +334,23 @@ class ViewerHandler(http.server.BaseHTTPRequestHandler):
             return self._send(200, body, _TYPES[".js"], head)
         if path.startswith("/viewer/"):
             return self._file(safe_path(self.static, path[len("/viewer/"):]), head)
+        if path == "/run/" + DRESSED:
+            return self._send(200, self._dressed(), _TYPES[".glb"], head)
         if path.startswith("/run/"):
             return self._file(safe_path(self.work.root, path[len("/run/"):]), head)
         if path == "/favicon.ico":
             return self._send(204, b"", "image/x-icon", head)
         return self._send(404, b"not found\n", "text/plain", head)
+
+    def _dressed(self) -> bytes:
+        """dressed_glb, rebuilt only when scene.json changes (a large house takes a second)."""
+        st = self.work.scene_json.stat()
+        key = (st.st_mtime_ns, st.st_size)
+        cache = type(self).__dict__.get("_dressed_cache")
+        if cache is None or cache[0] != key:
+            cache = (key, dressed_glb(self.work))
+            type(self)._dressed_cache = cache
+        return cache[1]
 
     def _file(self, path: Path | None, head: bool) -> None:
         if path is None:

@@ -116,11 +116,13 @@ def test_house_runs_end_to_end(house, tmp_path, cli):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="a glTF house has no room polygons, so it counts as one room, and its selected views "
-                          "still form two components (connected views on large scenes is not finished)", strict=False)
 def test_house_views_are_connected(house, tmp_path, cli):
+    """The house has no room polygons: its two rooms are found on the floor grid (split at the
+    doorway), and the selected views form at most two components covering every markable object."""
     work = tmp_path / "work"
     assert cli("areas", house.parent, "-o", work).exit_code == 0
     assert cli("render-views", work).exit_code == 0
     summary = json.loads((work / "views.json").read_text())["summary"]
+    assert summary["rooms"] == 2, summary
     assert summary["components"] <= summary["rooms"], summary
+    assert summary["covered"] == summary["coverable"], summary

@@ -200,3 +200,20 @@ def test_workers_give_the_same_views_as_one_process(tmp_path):
                      for p in [work / "views.json", *sorted((work / "views").glob("*.png"))]})
     assert outs[0].keys() == outs[1].keys() and len(outs[0]) > 4
     assert outs[0] == outs[1]
+
+
+def test_small_crowded_bedroom_with_eight_candidates(cli, tmp_path):
+    """A 3 x 3 m bedroom whose four pieces of furniture leave no floor 0.35 m clear: cameras stand
+    nearer the furniture there, and --candidates 8 is exactly 8 views, some of them bridges."""
+    import room_scenes
+
+    src = write_scene(tmp_path / "bedroom", room_scenes.small_bedroom())
+    work = tmp_path / "work"
+    assert cli("areas", src, "-o", work).exit_code == 0
+    r = cli("render-views", work, "--candidates", "8", "--seed", "0")
+    assert r.exit_code == 0, r.output
+    views = json.loads((work / "views.json").read_text())
+    assert len(views["candidates"]) == 8
+    s = views["summary"]
+    assert s["rooms"] == 1 and s["covered"] == s["coverable"] >= 3, s
+    assert s["components"] <= s["rooms"], s

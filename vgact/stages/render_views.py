@@ -23,11 +23,11 @@ from pathlib import Path
 
 import networkx as nx
 import numpy as np
-from scipy import ndimage
 
 from .. import floorplan, io, limits
 from ..errors import BadInput
-from ..views.bridges import bridge_cameras
+from ..views.bridges import Samples, bridge_cameras
+from ..views.floor import MIN_CLEARANCE, camera_floor
 from ..views.candidates import Job, Pool, workers_for
 from ..views.marks import MarkFilters
 from ..views.render import Intrinsics, look_pose
@@ -86,18 +86,10 @@ class RenderConfig:
 def camera_positions(scene: Scene, cfg: RenderConfig, rng: np.random.Generator,
                      grid: floorplan.FloorGrid) -> np.ndarray:
     """Seeded (N, 2) floor positions spread over rooms (or parts of free floor)."""
-    free = grid.free(cfg.clearance)
-    if scene.rooms:
-        labels = floorplan.room_labels(scene, grid)
-        labels[~free] = -1
-        parts = [np.argwhere(labels == i) for i in range(len(scene.rooms))]
-    else:
-        lab, n = ndimage.label(free)
-        parts = [np.argwhere(lab == i) for i in range(1, n + 1)]
-    parts = [p for p in parts if len(p) * grid.resolution ** 2 >= 0.25]
+    parts = camera_floor(scene, grid, cfg.clearance)
     if not parts:
-        raise BadInput(f"{scene.path}: no free floor at least {cfg.clearance} m from obstacles — "
-                       "add a floor or rooms to the scene, or lower [render_views] clearance")
+        raise BadInput(f"{scene.path}: no free floor at least {MIN_CLEARANCE} m from obstacles — "
+                       "add a floor or rooms to the scene, or move furniture apart")
     areas = np.array([len(p) * grid.resolution ** 2 for p in parts])
     if cfg.candidates > 0:
         # exactly cfg.candidates: shares by area, remainders to the largest fractions
@@ -233,18 +225,10 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
     intr = Intrinsics(cfg.width, cfg.height, cfg.yfov)
     area_of = {n: a for a, body in areas["areas"].items() for n in body["objects"]}
     grid = floorplan.build(scene)
-    door_pos, door_head = door_cameras(scene, cfg, rng, grid)
-    sample_cfg = cfg
-    if cfg.candidates:  # --candidates N counts the door views too
-        door_pos, door_head = door_pos[: cfg.candidates // 2], door_head[: cfg.candidates // 2]
-        sample_cfg = dataclasses.replace(cfg, candidates=cfg.candidates - len(door_pos))
-    positions = camera_positions(scene, sample_cfg, rng, grid)
-    headings, pitches = camera_headings(scene, cfg, positions, rng, area_of)
-    positions = np.vstack([positions, door_pos])
-    headings = np.concatenate([headings, door_head])
-    pitches = np.concatenate([pitches, cfg.pitch + rng.normal(0.0, cfg.pitch_jitter, len(door_pos))])
-    poses = [look_pose(np.array([xy[0], xy[1], cfg.eye_height]), float(yaw), float(pitch))
-             for xy, yaw, pitch in zip(positions, headings, pitches)]
+    # --candidates N is exactly N views: a quarter of them kept for bridge views, topped up with
+    # more sampled views where the bridges need fewer
+    budget = cfg.candidates // 4 if cfg.candidates else None
+    poses, headings, pitches = first_cameras(scene, cfg, rng, grid, area_of, cfg.candidates - (budget or 0))
     tmp = io.make_temp_dir(work.root, ".views.")
     scratch = io.make_temp_dir(work.root, ".render-scratch.")  # the candidates' ids and depth
     job = Job(work.scene_json, intr, cfg.filters, scratch, cfg.som_outline)
@@ -257,12 +241,15 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
             for r in pool.candidates(poses):
                 rendered.append(r)
                 prog.advance(task)
-            if not cfg.candidates:  # --candidates N is exactly N views
-                more = _bridges(scene, cfg, grid, rendered, pool, prog)
-                for pose, yaw, pitch in more:
-                    poses.append(pose)
-                    headings = np.append(headings, yaw)
-                    pitches = np.append(pitches, pitch)
+            more = _bridges(scene, cfg, grid, rendered, pool, prog, budget)
+            if budget is not None and len(more) < budget:
+                extra = first_cameras(scene, cfg, rng, grid, area_of, budget - len(more), doors=False)
+                more += list(zip(*extra))
+                rendered += list(pool.candidates(extra[0]))
+            for pose, yaw, pitch in more:
+                poses.append(pose)
+                headings = np.append(headings, yaw)
+                pitches = np.append(pitches, pitch)
         views, chosen = _select(work, scene, cfg, intr, list(zip(poses, headings, pitches)), rendered)
         keep = range(len(poses)) if cfg.save_candidates else chosen
         tasks = [(i, poses[i], views["candidates"][i]["marks"], rendered[i][2], i in chosen, tmp) for i in keep]
@@ -284,15 +271,37 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
     return [work.views_json] + io.glob(work.views_dir, "som_*.png")
 
 
-def _bridges(scene: Scene, cfg: RenderConfig, grid, rendered: list, pool, prog) -> list[tuple]:
-    """Render rounds of bridge views (vgact.views.bridges) into ``rendered``; their (pose, yaw, pitch)."""
+def first_cameras(scene: Scene, cfg: RenderConfig, rng: np.random.Generator, grid: floorplan.FloorGrid,
+                  area_of: dict, n: int, doors: bool = True) -> tuple[list, np.ndarray, np.ndarray]:
+    """Poses, headings and pitches of the sampled candidates (and, with ``doors``, the door views):
+    ``n`` in all, door views included (0: as many as the free floor asks for)."""
+    door_pos, door_head = door_cameras(scene, cfg, rng, grid) if doors else (np.zeros((0, 2)), np.zeros(0))
+    sample_cfg = cfg
+    if n:
+        door_pos, door_head = door_pos[: n // 2], door_head[: n // 2]
+        sample_cfg = dataclasses.replace(cfg, candidates=n - len(door_pos))
+    positions = camera_positions(scene, sample_cfg, rng, grid)
+    headings, pitches = camera_headings(scene, cfg, positions, rng, area_of)
+    positions = np.vstack([positions, door_pos])
+    headings = np.concatenate([headings, door_head])
+    pitches = np.concatenate([pitches, cfg.pitch + rng.normal(0.0, cfg.pitch_jitter, len(door_pos))])
+    poses = [look_pose(np.array([xy[0], xy[1], cfg.eye_height]), float(yaw), float(pitch))
+             for xy, yaw, pitch in zip(positions, headings, pitches)]
+    return poses, headings, pitches
+
+
+def _bridges(scene: Scene, cfg: RenderConfig, grid, rendered: list, pool, prog, budget: int | None) -> list[tuple]:
+    """Render rounds of bridge views (vgact.views.bridges) into ``rendered``, at most ``budget`` of
+    them (None: no limit); their (pose, yaw, pitch)."""
     walls = floorplan.build(scene, include_objects=False)
     # a bridge camera may stand closer to furniture (a person in a small bathroom does)
-    free, tried, out = grid.free(min(cfg.clearance, 0.22)), set(), []
+    free, tried, out = grid.free(min(cfg.clearance, 0.22)), {}, []
+    samples, intr = Samples(scene), Intrinsics(cfg.width, cfg.height, cfg.yfov)
     for _ in range(cfg.bridge_rounds):
         cover = [{m["object"] for m in r[0]} for r in rendered]
-        xy, head, pitch = bridge_cameras(scene, cover, free, grid, walls, cfg.yfov, cfg.width / cfg.height,
-                                         cfg.eye_height, tried)
+        xy, head, pitch = bridge_cameras(scene, cover, free, grid, walls, intr, cfg.eye_height, tried, samples)
+        if budget is not None:
+            xy, head, pitch = xy[: budget - len(out)], head[: budget - len(out)], pitch[: budget - len(out)]
         if not len(xy):
             break
         cams = [(look_pose(np.array([p[0], p[1], cfg.eye_height]), float(y), float(t)), float(y), float(t))
@@ -307,10 +316,10 @@ def _bridges(scene: Scene, cfg: RenderConfig, grid, rendered: list, pool, prog) 
 
 def _summary(scene: Scene, cover: list[set], chosen: list[int], g: nx.Graph) -> dict:
     """How connected and complete the selection is: view-graph components against the scene's
-    rooms (a scene without rooms counts as one), and the share of all objects covered."""
+    rooms (without room polygons, those found on its floor grid), and the share of all objects covered."""
     covered = set().union(*(cover[i] for i in chosen)) if chosen else set()
     n = len(scene.objects)
-    return {"components": nx.number_connected_components(g), "rooms": max(len(scene.rooms), 1),
+    return {"components": nx.number_connected_components(g), "rooms": max(floorplan.floor_rooms(scene)[1], 1),
             "objects": n, "coverable": len(set().union(*cover)) if cover else 0, "covered": len(covered),
             "scene_coverage": round(len(covered) / n, 4) if n else 0.0}
 

@@ -3,11 +3,16 @@
 In a large scene random cameras make islands: each view marks one or two objects, and views of
 neighbouring furniture share nothing, so no selection can join them. After a first round of
 candidates is rendered, the components of the candidate graph (views adjacent when they share
-an object) are joined Kruskal-fashion by their nearest pairs of objects that can be seen
-together (two per join), and for each pair a few cameras are placed to frame both: on free floor around the pair, where both
-boxes fit in the frame with a margin (the out-of-view filter) and the smaller of them is
-estimated to fill the most pixels (the 4% filter), with a clear sight line (walls only) to both. Objects of neighbouring rooms pair up too, when a doorway lets
-a camera see both; that is what joins rooms through their doors.
+an object) are joined Kruskal-fashion, nearest components first, each by a chain of objects:
+the lightest path over a graph of objects that one view may mark together (the same room, or
+in sight of each other through a doorway, and near enough that the smaller still fills the 4%
+share when both fit the frame). A chain may pass through objects no candidate marked yet (a
+painting between a bed and a dresser at opposite ends of a large bedroom), so two objects too
+far apart for one view are joined by two or three. For each pair along the chain a few cameras
+are placed to frame both: on free floor around the pair, where both boxes fit in the frame
+with a margin (the out-of-view filter) and the smaller of them is estimated to fill the most
+pixels, with a clear sight line (walls only) to both. A pair no camera frames is routed round;
+a pair whose views failed the real filters is not tried again in a later round.
 """
 
 from __future__ import annotations
@@ -15,13 +20,15 @@ from __future__ import annotations
 import itertools
 import math
 
+import cv2
 import networkx as nx
 import numpy as np
 
 from ..floorplan import FloorGrid
 from ..scene import Scene
+from .render import Intrinsics, look_pose
 
-MAX_PAIR_GAP = 6.0  # metres between two objects' centres that one view can still show at 4% each
+MAX_PAIR_GAP = 8.0  # metres between two objects' centres beyond which one view never shows both at 4%
 ANGLES = np.radians(np.arange(0, 360, 20))
 
 
@@ -53,64 +60,213 @@ def _sight_clear(walls: FloorGrid, a: np.ndarray, b: np.ndarray, end: float = 0.
     return not walls.blocked[rc[:, 0], rc[:, 1]].any()
 
 
-_UNIT = np.array([[x, y, z] for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1) if (x, y, z) != (0, 0, 0)]) / 2
+def _in_sight(walls: FloorGrid, p: np.ndarray, box) -> bool:
+    """Whether a wall-free sight line runs from ``p`` to the middle of some face of ``box`` (a
+    picture or a screen on a wall is seen from its own room, not through the wall behind it)."""
+    c, half = np.asarray(box.center[:2], float), np.asarray(box.size[:2], float) / 2
+    rot = box.transform()[:2, :2]
+    faces = [c + rot @ (half * d) for d in ((1, 0), (-1, 0), (0, 1), (0, -1))]
+    # the last 5 cm left out: a face flush with a wall lies in the wall's (grown) cells
+    return any(_sight_clear(walls, p, f, end=0.05) for f in sorted(faces, key=lambda f: float(np.linalg.norm(f - p))))
 
 
-def _box_points(b) -> np.ndarray:
-    """26 points on a box's surface (corners, edge midpoints, face centres), world coordinates."""
-    return (_UNIT * np.asarray(b.size)) @ b.transform()[:3, :3].T + np.asarray(b.center)
+class Samples:
+    """Surface samples of each object's drawn geometry (its mesh, or its dressed shape), made
+    when first asked for: the same samples the marks' out-of-view share is measured on."""
+
+    def __init__(self, scene: Scene):
+        self.scene, self.cache = scene, {}
+
+    def __call__(self, name: str) -> np.ndarray:
+        if name not in self.cache:
+            import trimesh
+
+            from .marks import N_SAMPLES
+
+            o = self.scene.by_name[name]
+            pts, _ = trimesh.sample.sample_surface(self.scene.object_mesh(o), N_SAMPLES, seed=o.id)
+            self.cache[name] = np.asarray(pts, float)
+        return self.cache[name]
 
 
-def _frame(p: np.ndarray, boxes, eye: float, hfov: float, vfov: float, outside: float = 0.25):
-    """Heading, pitch and the smaller estimated pixel share of the boxes seen from ``p``, or None
-    when more than ``outside`` of either box's surface points falls out of the frame (the marks'
-    out-of-view filter allows 20%)."""
-    pts = [_box_points(b) for b in boxes]
+def _frame(p: np.ndarray, pts: list[np.ndarray], eye: float, intr: Intrinsics, outside: float = 0.12):
+    """Heading, pitch and the smaller pixel share (the convex hull of its projected samples) of
+    the objects seen from floor point ``p`` looking between them, or None when more than
+    ``outside`` of either's samples falls out of the frame (the marks' filter allows 20%)."""
     az = [np.arctan2(q[:, 1] - p[1], q[:, 0] - p[0]) for q in pts]
     el = [np.arctan2(q[:, 2] - eye, np.hypot(q[:, 0] - p[0], q[:, 1] - p[1])) for q in pts]
-    ref = float(az[0][0])
+    ref = float(np.median(az[0]))
     az = [(a - ref + math.pi) % (2 * math.pi) - math.pi for a in az]
     lo, hi = min(a.min() for a in az), max(a.max() for a in az)
+    if hi - lo > math.pi:
+        return None
     heading = ref + (lo + hi) / 2
     pitch = float(np.clip((min(e.min() for e in el) + max(e.max() for e in el)) / 2, -0.9, -0.05))
+    pose = look_pose(np.array([p[0], p[1], eye]), heading, pitch)
     shares = []
-    for a, e in zip(az, el):
-        da, de = a - (lo + hi) / 2, e - pitch
-        # a pinhole frame: inside when the tangents fall within the half-widths
-        inside = (np.abs(np.tan(da)) <= math.tan(hfov / 2)) & (np.abs(da) < math.pi / 2) & \
-            (np.abs(np.tan(de)) <= math.tan(vfov / 2))
-        if 1.0 - inside.mean() > outside:
+    for q in pts:
+        uv, z = intr.project(pose, q)
+        inside = (z > 0.05) & (uv[:, 0] >= 0) & (uv[:, 0] < intr.width) & (uv[:, 1] >= 0) & (uv[:, 1] < intr.height)
+        if 1.0 - inside.mean() > outside or inside.sum() < 3:
             return None
-        shares.append(0.7 * (np.ptp(a) * np.ptp(e)) / (hfov * vfov))  # a box's hull is ~0.7 of its span
+        hull = cv2.convexHull(np.round(uv[inside] * 4).astype(np.int32))  # quarter pixels: integers, no ulp
+        shares.append(cv2.contourArea(hull) / 16.0 / (intr.width * intr.height))
     return heading, pitch, min(shares)
 
 
+def _pair_cameras(scene: Scene, a: str, b: str, free: np.ndarray, grid: FloorGrid, walls: FloorGrid,
+                  samples: Samples, intr: Intrinsics, eye_height: float, per_pair: int, min_share: float) -> list:
+    """Up to ``per_pair`` (position, (heading, pitch, share)) framing objects ``a`` and ``b``
+    together, best estimated share first, at least 0.5 m apart, with clear sight lines to both."""
+    by_name = scene.by_name
+    boxes = (by_name[a].box, by_name[b].box)
+    pa, pb = np.array(boxes[0].center[:2]), np.array(boxes[1].center[:2])
+    mid = (pa + pb) / 2
+    found = []
+    gap = float(np.linalg.norm(pa - pb))
+    for dist in np.arange(0.8, gap / 2 + 4.0, 0.3):  # (far enough to stand behind the nearer one)
+        for t in ANGLES:
+            p = mid + dist * np.array([math.cos(t), math.sin(t)])
+            r, c = grid.to_cell(p)[0]
+            if not free[r, c]:
+                continue
+            f = _frame(p, [samples(a), samples(b)], eye_height, intr)
+            if f is None or f[2] < min_share:
+                continue
+            found.append((-f[2], float(dist), float(t), p, f))
+    kept: list = []
+    for *_, p, f in sorted(found, key=lambda x: x[:3]):
+        if any(np.linalg.norm(p - q) < 0.5 for q, _ in kept):
+            continue
+        if _in_sight(walls, p, boxes[0]) and _in_sight(walls, p, boxes[1]):
+            kept.append((p, f))
+        if len(kept) == per_pair:
+            break
+    return kept
+
+
+def _markable(scene: Scene, hfov: float, yfov: float, min_share: float) -> list[str]:
+    """Objects big enough to pass the mark-share filter from the nearest camera distance (0.8 m):
+    the stepping stones a chain of bridge views may pass through."""
+    out = []
+    for o in scene.objects:
+        a, b = sorted(np.asarray(o.box.size, float))[-2:]
+        if 0.7 * a * b / 0.64 / (hfov * yfov) >= min_share:
+            out.append(o.name)
+    return out
+
+
+def object_rooms(scene: Scene, names: list[str]) -> dict[str, int]:
+    """The room (floorplan.floor_rooms' index: the scene's rooms, or those found on its floor)
+    each object stands in: the room of the floor cell nearest its centre (a picture's centre
+    lies in its wall), -1 where no floor is within a metre."""
+    from ..floorplan import build, floor_rooms
+    from scipy import ndimage
+
+    labels, _ = floor_rooms(scene)
+    grid = build(scene, include_objects=False)
+    dist, (rr, cc) = ndimage.distance_transform_edt(labels < 0, return_indices=True)
+    out = {}
+    for n in names:
+        r, c = grid.to_cell(np.array([scene.by_name[n].box.center[:2]]))[0]
+        out[n] = int(labels[rr[r, c], cc[r, c]]) if dist[r, c] * grid.resolution <= 1.0 else -1
+    return out
+
+
+def _object_graph(scene: Scene, names: list[str], walls: FloorGrid, hfov: float, yfov: float,
+                  min_share: float) -> nx.Graph:
+    """Pairs of objects that one view may plausibly mark together: in the same room or in sight of
+    each other (through a doorway), and near enough that each can still fill ``min_share``
+    (both in the frame side by side or one behind the other). Edge weight: one view, plus a
+    little for the gap (shorter first)."""
+    by_name = scene.by_name
+    centre = {n: np.array(by_name[n].box.center[:2]) for n in names}
+    room = object_rooms(scene, names)
+    area = {n: float(np.prod(sorted(np.asarray(by_name[n].box.size, float))[-2:])) for n in names}
+    g = nx.Graph()
+    g.add_nodes_from(names)
+    for a, b in itertools.combinations(names, 2):
+        gap = float(np.linalg.norm(centre[a] - centre[b]))
+        if gap > MAX_PAIR_GAP:
+            continue
+        # side by side in the frame, the camera stands at least gap / (2 tan(hfov / 2)) from both;
+        # one behind the other, it stands 0.8 m from the smaller and gap + 0.8 m from the larger
+        d = max(0.8, gap / (2 * math.tan(hfov / 2)))
+        side = 0.7 * min(area[a], area[b]) / (d * d) / (hfov * yfov)
+        behind = 0.7 * max(area[a], area[b]) / (gap + 0.8) ** 2 / (hfov * yfov)
+        if max(side, behind) < min_share:
+            continue
+        if not ((room[a] >= 0 and room[a] == room[b])
+                or (_sight_clear(walls, centre[a], centre[b]) and _sight_clear(walls, centre[b], centre[a]))):
+            continue
+        g.add_edge(a, b, weight=1.0 + 0.5 * gap / MAX_PAIR_GAP)
+    return g
+
+
+def _chain(g: nx.Graph, src: set, dst: set, max_hops: int) -> list[str] | None:
+    """The lightest path of objects from ``src`` to ``dst`` over ``g`` (at most ``max_hops`` views),
+    or None. Ties go to the path met first from the sorted sources (deterministic)."""
+    h = g.copy()
+    h.add_edges_from((("<src>", n) for n in sorted(src) if n in g), weight=0.0)
+    h.add_edges_from(((n, "<dst>") for n in sorted(dst) if n in g), weight=0.0)
+    try:
+        path = nx.dijkstra_path(h, "<src>", "<dst>")
+    except (nx.NetworkXNoPath, nx.NodeNotFound):
+        return None
+    path = path[1:-1]
+    return path if 1 <= len(path) - 1 <= max_hops else None
+
+
+def _framed_chain(scene: Scene, g: nx.Graph, src: set, dst: set, framed: dict, tried: dict, free, grid, walls,
+                  samples, intr, eye_height, per_pair, min_share, max_hops) -> list[tuple[str, str]]:
+    """The pairs of the lightest chain from ``src`` to ``dst`` whose every pair has cameras not
+    rendered yet (cameras found go into ``framed``; pairs without leave ``g``), or [] when none is."""
+    while True:
+        path = _chain(g, src, dst, max_hops)
+        if path is None:
+            return []
+        hops = [tuple(sorted(h)) for h in zip(path, path[1:])]
+        for h in hops:
+            if h not in framed:
+                framed[h] = _pair_cameras(scene, *h, free, grid, walls, samples, intr, eye_height,
+                                          RETRIES * per_pair, min_share)
+        bad = [h for h in hops if len(framed[h]) <= tried.get(h, 0)]
+        if not bad:
+            return hops
+        g.remove_edges_from(bad)  # no camera (left) frames that pair: route round it
+
+
+RETRIES = 3  # rounds in which a pair whose views all failed the real filters gets fresh cameras
+
+
 def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: FloorGrid, walls: FloorGrid,
-                   yfov: float, aspect: float, eye_height: float, tried: set | None = None,
-                   per_component: int = 3, per_pair: int = 6, min_share: float = 0.035
+                   intr: Intrinsics, eye_height: float, tried: dict | None = None, samples: Samples | None = None,
+                   per_pair: int = 4, min_share: float = 0.035, max_hops: int = 4, chains: int = 2
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Positions (N, 2), headings (N,) and pitches (N,) of bridge views (see the module docstring).
 
     ``free`` is the camera-clearance mask of ``grid``; ``walls`` the structure-only grid for sight
-    lines; ``tried`` collects the object pairs framed so far (a later round skips them).
+    lines; ``samples`` the objects' surface samples (kept between rounds); ``tried`` counts, per object pair, the cameras rendered for it so far: a later round
+    gives a pair the next best cameras (its earlier views failed the real mark filters), and
+    routes round it once it has none left.
     """
     comps = candidate_components(cover)
-    tried = set() if tried is None else tried
+    tried = {} if tried is None else tried
     if len(comps) < 2:
         return np.zeros((0, 2)), np.zeros(0), np.zeros(0)
+    yfov = intr.yfov
+    hfov = 2 * math.atan(math.tan(yfov / 2) * intr.width / intr.height)
+    samples = Samples(scene) if samples is None else samples
+    names = sorted(set(_markable(scene, hfov, yfov, min_share)) | set().union(*comps))
+    g = _object_graph(scene, names, walls, hfov, yfov, min_share)
+    g.remove_edges_from([p for p, n in tried.items() if n < 0 and g.has_edge(*p)])
     by_name = scene.by_name
     comp_objs = [sorted(c) for c in comps]
     centres = [np.array([by_name[o].box.center[:2] for o in objs]) for objs in comp_objs]
-    hfov = 2 * math.atan(math.tan(yfov / 2) * aspect)
-    # every plausible pair between two components, nearest first; then Kruskal over components,
-    # so that one round proposes a spanning forest of joins (and a second pair per join)
-    cand = []
+    joins = []  # component pairs, nearest first: Kruskal over them proposes a spanning forest
     for i, j in itertools.combinations(range(len(comps)), 2):
-        d = np.linalg.norm(centres[i][:, None] - centres[j][None], axis=2)
-        for a, b in zip(*np.nonzero(d <= MAX_PAIR_GAP)):
-            pair = tuple(sorted((comp_objs[i][a], comp_objs[j][b])))
-            if pair not in tried:
-                cand.append((float(d[a, b]), pair, i, j))
+        d = float(np.linalg.norm(centres[i][:, None] - centres[j][None], axis=2).min())
+        joins.append((d, i, j))
     parent = list(range(len(comps)))
 
     def root(k: int) -> int:
@@ -119,49 +275,27 @@ def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: Floor
             k = parent[k]
         return k
 
-    pairs, per_join = [], {}
-    for _, pair, i, j in sorted(cand):
-        key = (min(root(i), root(j)), max(root(i), root(j)))
-        if key[0] == key[1] and per_join.get((i, j), 0) == 0:
+    framed: dict = {}  # object pair -> the cameras that frame it, best first
+    used: list = []  # the pairs of the chains found, in order
+    for _, i, j in sorted(joins):
+        if root(i) == root(j):
             continue
-        if per_join.get((i, j), 0) >= per_component:
-            continue
-        oa, ob = by_name[pair[0]], by_name[pair[1]]
-        ca, cb = np.array(oa.box.center[:2]), np.array(ob.box.center[:2])
-        # one view shows both only where they see each other: the same room, or through a doorway
-        if not ((oa.room is not None and oa.room == ob.room)
-                or (_sight_clear(walls, ca, cb) and _sight_clear(walls, cb, ca))):
-            continue
-        pairs.append(pair)
-        per_join[(i, j)] = per_join.get((i, j), 0) + 1
-        parent[root(i)] = root(j)
-    pos, head, pitch = [], [], []
-    for a, b in pairs:
-        tried.add((a, b))
-        boxes = (by_name[a].box, by_name[b].box)
-        pa, pb = np.array(boxes[0].center[:2]), np.array(boxes[1].center[:2])
-        mid = (pa + pb) / 2
-        found = []
-        for dist in np.arange(0.8, 4.6, 0.3):
-            for t in ANGLES:
-                p = mid + dist * np.array([math.cos(t), math.sin(t)])
-                r, c = grid.to_cell(p)[0]
-                if not free[r, c]:
-                    continue
-                f = _frame(p, boxes, eye_height, hfov, yfov)
-                if f is None or f[2] < min_share:
-                    continue
-                found.append((-f[2], float(dist), float(t), p, f))
-        kept: list = []
-        for *_, p, f in sorted(found, key=lambda x: x[:3]):
-            if any(np.linalg.norm(p - q) < 0.5 for q, _ in kept):
-                continue
-            if _sight_clear(walls, p, pa) and _sight_clear(walls, p, pb):
-                kept.append((p, f))
-            if len(kept) == per_pair:
+        h = g.copy()
+        for _ in range(chains):  # the second chain avoids the first's pairs: a spare if a view fails
+            hops = _framed_chain(scene, h, comps[i], comps[j], framed, tried, free, grid, walls, samples, intr,
+                                 eye_height, per_pair, min_share, max_hops)
+            if not hops:
                 break
-        for p, (h, pt, _) in kept:
-            pos.append(p)
-            head.append(h)
-            pitch.append(pt)
-    return np.array(pos).reshape(-1, 2), np.array(head), np.array(pitch)
+            h.remove_edges_from(hops)
+            used += [p for p in hops if p not in used]
+            parent[root(i)] = root(j)
+    cams = []
+    for p in used:
+        k = tried.get(p, 0)
+        cams += framed[p][k:k + per_pair]
+        tried[p] = k + per_pair
+    for p, c in framed.items():
+        if len(c) <= tried.get(p, 0):
+            tried[p] = -1  # nothing left to try
+    return (np.array([p for p, _ in cams]).reshape(-1, 2), np.array([f[0] for _, f in cams]),
+            np.array([f[1] for _, f in cams]))

@@ -213,12 +213,19 @@
     window: new THREE.MeshStandardMaterial({ color: 0x9cc6e8, transparent: true, opacity: 0.35 }),
   };
 
-  // Without animation.glb: the scene from scene.json, each object's own mesh or its box.
+  // Without animation.glb: the scene from scene.json, each object's own mesh, its dressed shape
+  // (RUN.dressed: one glTF of the box-only objects' shapes, a node per object) or its box.
   async function buildSceneFromJson() {
     const group = new THREE.Group();
     group.name = 'scene';
     const jobs = [];
+    if (RUN.dressed) {
+      jobs.push(loadBinary(RUN.dressed).then((buf) => parseGLB(buf, RUN.dressed)).then((g) => {
+        for (const node of [...g.scene.children]) group.add(node);   // z-up world frame, named per object
+      }));
+    }
     for (const o of RUN.scene.objects) {
+      if (o.dressed) continue;
       if (o.mesh) {
         jobs.push(loadBinary(o.mesh).then((buf) => parseGLB(buf, o.mesh)).then((g) => {
           g.scene.name = o.name;   // per-object meshes are written in vgact's z-up world frame
