@@ -78,3 +78,22 @@ def test_served_from_memory_and_absent_where_meshes_exist(box_only, tmp_path):
 
     assert CliRunner().invoke(app, ["areas", str(FIXTURES / "tiny"), "-o", str(tmp_path / "tiny")]).exit_code == 0
     assert viewer.manifest(Workdir(tmp_path / "tiny"))["dressed"] is None
+
+
+def test_exported_page_draws_the_shapes_in_chromium(box_only, tmp_path):
+    """The export opens from disk and draws each box-only object as its shape, not a 24-vertex box."""
+    import browser
+
+    ok, reason = browser.ensure_chromium()
+    if not ok:
+        pytest.skip(reason)
+    out = tmp_path / "export"
+    viewer.export(box_only.root, out)
+    names = [o["name"] for o in viewer.manifest(box_only)["scene"]["objects"]]
+    with browser.Chrome(width=900, height=600) as c:
+        c.get((out / "index.html").as_uri())
+        c.wait_for("window.vgactViewer && (window.vgactViewer.ready || window.vgactViewer.failed)", timeout=60)
+        assert c.execute("return window.vgactViewer.failed") is None
+        counts = {n: c.execute(f"return window.vgactViewer.objectVertices({json.dumps(n)})") for n in names}
+        assert all(v is not None and v > 24 for v in counts.values()), counts
+        assert c.execute("return window.vgactViewer.errors") == []

@@ -954,6 +954,14 @@
     selected: () => selected,
     playing: () => playing,
     up: () => RUN.up,
+    /** Vertices drawn for the scene object named ``name`` (its mesh, dressed shape or box), or null. */
+    objectVertices(name) {
+      const node = world.getObjectByName(name);
+      if (!node) return null;
+      let n = 0;
+      node.traverse((m) => { if (m.isMesh) n += m.geometry.attributes.position.count; });
+      return n;
+    },
     /** Render now and read the canvas: share of pixels that differ from the background. */
     canvasStats() {
       render();
