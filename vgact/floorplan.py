@@ -13,6 +13,10 @@ furniture, at reflective spots, where the scanner never looked): gaps narrower t
 ``FLOOR_GAP`` are closed and holes smaller than ``FLOOR_HOLE`` m² filled, so small gaps are not
 walls, while floor that was never scanned stays outside the walkable region.
 
+Rooms: the scene's polygons, or for a scene without them (a glTF house, a scan) the rooms
+``floor_rooms`` finds on the structure-only grid, split at doorways and narrow passages; the
+camera spread of render-views and its room count use them.
+
 One overhead cut-off serves every user: objects and structure whose underside is higher than
 1.9 m (a lintel over a door, a wall-mounted TV, a ceiling lamp) do not block walking. 1.9 m
 clears a tall adult's head (the 99th percentile of stature is about 1.9 m) and every door lintel

@@ -203,36 +203,41 @@ def _object_graph(scene: Scene, names: list[str], walls: FloorGrid, hfov: float,
     return g
 
 
-def _chain(g: nx.Graph, src: set, dst: set, max_hops: int) -> list[str] | None:
-    """The lightest path of objects from ``src`` to ``dst`` over ``g`` (at most ``max_hops`` views),
-    or None. Ties go to the path met first from the sorted sources (deterministic)."""
-    h = g.copy()
-    h.add_edges_from((("<src>", n) for n in sorted(src) if n in g), weight=0.0)
-    h.add_edges_from(((n, "<dst>") for n in sorted(dst) if n in g), weight=0.0)
+def _hub(k: int) -> str:
+    return f"<component {k}>"  # (object names never start with "<")
+
+
+def _chain(g: nx.Graph, i: int, j: int, max_hops: int) -> tuple[list, list[int]] | None:
+    """The lightest chain of object pairs joining components ``i`` and ``j`` over ``g`` (each
+    component a hub joined to its objects at no cost, so a chain may pass through others), at
+    most ``max_hops`` pairs, and the components it passes; None when there is none. Ties go to
+    Dijkstra's order over the graph's sorted construction (deterministic)."""
     try:
-        path = nx.dijkstra_path(h, "<src>", "<dst>")
+        path = nx.dijkstra_path(g, _hub(i), _hub(j))
     except (nx.NetworkXNoPath, nx.NodeNotFound):
         return None
-    path = path[1:-1]
-    return path if 1 <= len(path) - 1 <= max_hops else None
+    hops = [tuple(sorted(h)) for h in zip(path, path[1:]) if not (h[0].startswith("<") or h[1].startswith("<"))]
+    comps = [int(n[len("<component "):-1]) for n in path if n.startswith("<")]
+    return (hops, comps) if 1 <= len(hops) <= max_hops else None
 
 
-def _framed_chain(scene: Scene, g: nx.Graph, src: set, dst: set, framed: dict, tried: dict, free, grid, walls,
-                  samples, intr, eye_height, per_pair, min_share, max_hops) -> list[tuple[str, str]]:
-    """The pairs of the lightest chain from ``src`` to ``dst`` whose every pair has cameras not
-    rendered yet (cameras found go into ``framed``; pairs without leave ``g``), or [] when none is."""
+def _framed_chain(scene: Scene, g: nx.Graph, i: int, j: int, framed: dict, tried: dict, free, grid, walls,
+                  samples, intr, eye_height, per_pair, min_share, max_hops) -> tuple[list, list[int]]:
+    """The pairs of the lightest chain from component ``i`` to ``j`` whose every pair has cameras
+    not rendered yet (cameras found go into ``framed``; pairs without leave ``g``), and the
+    components it passes; ([], []) when there is none."""
     while True:
-        path = _chain(g, src, dst, max_hops)
-        if path is None:
-            return []
-        hops = [tuple(sorted(h)) for h in zip(path, path[1:])]
+        found = _chain(g, i, j, max_hops)
+        if found is None:
+            return [], []
+        hops, comps = found
         for h in hops:
             if h not in framed:
                 framed[h] = _pair_cameras(scene, *h, free, grid, walls, samples, intr, eye_height,
                                           RETRIES * per_pair, min_share)
         bad = [h for h in hops if len(framed[h]) <= tried.get(h, 0)]
         if not bad:
-            return hops
+            return hops, comps
         g.remove_edges_from(bad)  # no camera (left) frames that pair: route round it
 
 
@@ -246,9 +251,10 @@ def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: Floor
     """Positions (N, 2), headings (N,) and pitches (N,) of bridge views (see the module docstring).
 
     ``free`` is the camera-clearance mask of ``grid``; ``walls`` the structure-only grid for sight
-    lines; ``samples`` the objects' surface samples (kept between rounds); ``tried`` counts, per object pair, the cameras rendered for it so far: a later round
-    gives a pair the next best cameras (its earlier views failed the real mark filters), and
-    routes round it once it has none left.
+    lines; ``samples`` the objects' surface samples (kept between rounds); ``tried`` counts, per
+    object pair, the cameras rendered for it so far: a later round gives a pair the next best
+    cameras (its earlier views failed the real mark filters), and routes round it once it has
+    none left.
     """
     comps = candidate_components(cover)
     tried = {} if tried is None else tried
@@ -260,6 +266,8 @@ def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: Floor
     names = sorted(set(_markable(scene, hfov, yfov, min_share)) | set().union(*comps))
     g = _object_graph(scene, names, walls, hfov, yfov, min_share)
     g.remove_edges_from([p for p, n in tried.items() if n < 0 and g.has_edge(*p)])
+    for k, comp in enumerate(comps):
+        g.add_edges_from(((_hub(k), n) for n in sorted(comp)), weight=0.0)
     by_name = scene.by_name
     comp_objs = [sorted(c) for c in comps]
     centres = [np.array([by_name[o].box.center[:2] for o in objs]) for objs in comp_objs]
@@ -282,13 +290,14 @@ def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: Floor
             continue
         h = g.copy()
         for _ in range(chains):  # the second chain avoids the first's pairs: a spare if a view fails
-            hops = _framed_chain(scene, h, comps[i], comps[j], framed, tried, free, grid, walls, samples, intr,
-                                 eye_height, per_pair, min_share, max_hops)
+            hops, passed = _framed_chain(scene, h, i, j, framed, tried, free, grid, walls, samples, intr,
+                                         eye_height, per_pair, min_share, max_hops)
             if not hops:
                 break
             h.remove_edges_from(hops)
             used += [p for p in hops if p not in used]
-            parent[root(i)] = root(j)
+            for k in passed:
+                parent[root(k)] = root(j)
     cams = []
     for p in used:
         k = tried.get(p, 0)

@@ -1,0 +1,70 @@
+"""Bridge views: chains of objects join components that no single view can, and the views
+placed for them, rendered for real, mark both objects of their pair."""
+
+from __future__ import annotations
+
+import math
+
+import networkx as nx
+import numpy as np
+
+import room_scenes
+from testutil import write_scene
+from vgact import floorplan
+from vgact.scene import load_scene
+from vgact.views import bridges
+from vgact.views.candidates import Job, Worker
+from vgact.views.marks import MarkFilters
+from vgact.views.render import Intrinsics, look_pose
+
+INTR = Intrinsics(320, 240, 1.0472)
+
+
+def long_room() -> dict:
+    """A 12 x 4 m hall: a bed at the west end, a wardrobe at the east end, 9 m apart (no view
+    shows both at 4%), a sofa and a bookshelf between them."""
+    b = room_scenes.box
+    walls = room_scenes.wall_x(0, 12, 0) + room_scenes.wall_x(0, 12, 4) + room_scenes.wall_y(0, 4, 0) + room_scenes.wall_y(0, 4, 12)
+    objects = [("bed", b(1.2, 2.0, 2.0, 1.6, 0.6)), ("wardrobe", b(11.6, 2.0, 0.6, 1.2, 2.0, yaw=math.pi / 2)),
+               ("sofa", b(5.0, 3.5, 2.0, 0.9, 0.85, yaw=math.pi)), ("bookshelf", b(8.2, 3.8, 1.2, 0.35, 1.8, yaw=math.pi))]
+    return room_scenes._scene("long-room", walls, [(6, 2, 12, 4)], objects)
+
+
+def test_chain_passes_other_components_at_no_cost():
+    g = nx.Graph()
+    g.add_edge("a", "x", weight=1.5)  # two views through x, which no candidate marks ...
+    g.add_edge("x", "b", weight=1.5)
+    g.add_edge("a", "c", weight=1.0)  # ... or two views through the component {c, d}
+    g.add_edge("d", "b", weight=1.0)
+    for k, comp in enumerate([{"a"}, {"b"}, {"c", "d"}]):
+        g.add_edges_from(((bridges._hub(k), n) for n in sorted(comp)), weight=0.0)
+    hops, comps = bridges._chain(g, 0, 1, max_hops=4)
+    assert hops == [("a", "c"), ("b", "d")] and comps == [0, 2, 1]
+    assert bridges._chain(g, 0, 1, max_hops=1) is None
+    g.remove_edge("d", "b")
+    assert bridges._chain(g, 0, 1, max_hops=4) == ([("a", "x"), ("b", "x")], [0, 1])
+
+
+def test_far_apart_objects_join_through_stepping_stones(tmp_path):
+    folder = write_scene(tmp_path / "hall", long_room())
+    scene = load_scene(folder / "scene.json")
+    grid = floorplan.build(scene)
+    walls = floorplan.build(scene, include_objects=False)
+    bed, wardrobe = "object_0-bed", "object_1-wardrobe"
+    cover = [{bed}, {wardrobe}]
+    worker = Worker(Job(folder / "scene.json", INTR, MarkFilters(), tmp_path, True))
+    tried: dict = {}
+    samples = bridges.Samples(scene)
+    for _ in range(5):
+        xy, head, pitch = bridges.bridge_cameras(scene, cover, grid.free(0.22), grid, walls, INTR, 1.6, tried, samples)
+        if not len(xy):
+            break
+        for p, h, t in zip(xy, head, pitch):
+            marks, _, _ = worker.candidate(look_pose(np.array([p[0], p[1], 1.6]), float(h), float(t)))
+            cover.append({m["object"] for m in marks})
+        if len(bridges.candidate_components(cover)) == 1:
+            break
+    worker.close()
+    assert (bed, wardrobe) not in tried and tuple(sorted((bed, wardrobe))) not in tried
+    assert any("sofa" in a or "sofa" in b or "bookshelf" in a or "bookshelf" in b for a, b in tried), tried
+    assert len(bridges.candidate_components(cover)) == 1, bridges.candidate_components(cover)
