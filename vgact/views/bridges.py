@@ -122,18 +122,35 @@ def _pair_cameras(scene: Scene, a: str, b: str, free: np.ndarray, grid: FloorGri
     boxes = (by_name[a].box, by_name[b].box)
     pa, pb = np.array(boxes[0].center[:2]), np.array(boxes[1].center[:2])
     mid = (pa + pb) / 2
-    found = []
     gap = float(np.linalg.norm(pa - pb))
-    for dist in np.arange(0.8, gap / 2 + 4.0, 0.3):  # (far enough to stand behind the nearer one)
-        for t in ANGLES:
-            p = mid + dist * np.array([math.cos(t), math.sin(t)])
-            r, c = grid.to_cell(p)[0]
-            if not free[r, c]:
-                continue
-            f = _frame(p, [samples(a), samples(b)], eye_height, intr)
-            if f is None or f[2] < min_share:
-                continue
-            found.append((-f[2], float(dist), float(t), p, f))
+    pts = [samples(a)[::4], samples(b)[::4]]  # a quarter of the samples: the hull barely changes
+    # every position on rings round the pair's middle (far enough to stand behind the nearer one)
+    dists = np.arange(0.8, gap / 2 + 4.0, 0.3)
+    ring = np.array([[math.cos(t), math.sin(t)] for t in ANGLES])
+    cand = (mid + dists[:, None, None] * ring[None]).reshape(-1, 2)
+    meta = [(float(d), float(t)) for d in dists for t in ANGLES]
+    rc = grid.to_cell(cand)
+    ok = free[rc[:, 0], rc[:, 1]]
+    # cheap rejections first: both centres within the frame's width, both near enough for the
+    # share their boxes would have (an upper bound of their drawn shapes')
+    hfov = 2 * math.atan(math.tan(intr.yfov / 2) * intr.width / intr.height)
+    va, vb = pa - cand, pb - cand
+    cos = (va * vb).sum(1) / np.maximum(np.linalg.norm(va, axis=1) * np.linalg.norm(vb, axis=1), 1e-9)
+    ok &= cos >= math.cos(hfov)
+    bound = np.full(len(cand), np.inf)
+    for v, bx in ((va, boxes[0]), (vb, boxes[1])):
+        area = float(np.prod(sorted(np.asarray(bx.size, float))[-2:]))
+        bound = np.minimum(bound, 1.8 * area / np.maximum((v * v).sum(1), 0.04) / (hfov * intr.yfov))
+    ok &= bound >= min_share  # (a box seen corner-on shows less than 1.8 times its largest face)
+    found = []
+    # the most promising first, and no more than needed: the projection is the costly part
+    order = sorted(np.flatnonzero(ok), key=lambda k: (-round(float(bound[k]), 9), int(k)))
+    for k in order[: 6 * per_pair]:
+        f = _frame(cand[k], pts, eye_height, intr)
+        if f is not None and f[2] >= min_share:
+            found.append((-f[2], *meta[k], cand[k], f))
+            if len(found) >= 2 * per_pair:
+                break
     kept: list = []
     for *_, p, f in sorted(found, key=lambda x: x[:3]):
         if any(np.linalg.norm(p - q) < 0.5 for q, _ in kept):
@@ -207,13 +224,18 @@ def _hub(k: int) -> str:
     return f"<component {k}>"  # (object names never start with "<")
 
 
-def _chain(g: nx.Graph, i: int, j: int, max_hops: int) -> tuple[list, list[int]] | None:
+def _chain(g: nx.Graph, i: int, j: int, max_hops: int, banned: frozenset | set = frozenset()
+           ) -> tuple[list, list[int]] | None:
     """The lightest chain of object pairs joining components ``i`` and ``j`` over ``g`` (each
     component a hub joined to its objects at no cost, so a chain may pass through others), at
-    most ``max_hops`` pairs, and the components it passes; None when there is none. Ties go to
-    Dijkstra's order over the graph's sorted construction (deterministic)."""
+    most ``max_hops`` pairs, avoiding the ``banned`` pairs, and the components it passes; None
+    when there is none. Ties go to Dijkstra's order over the graph's sorted construction
+    (deterministic)."""
+    def weight(u, v, d):
+        return None if (min(u, v), max(u, v)) in banned else d["weight"]
+
     try:
-        path = nx.dijkstra_path(g, _hub(i), _hub(j))
+        path = nx.dijkstra_path(g, _hub(i), _hub(j), weight=weight)
     except (nx.NetworkXNoPath, nx.NodeNotFound):
         return None
     hops = [tuple(sorted(h)) for h in zip(path, path[1:]) if not (h[0].startswith("<") or h[1].startswith("<"))]
@@ -221,13 +243,13 @@ def _chain(g: nx.Graph, i: int, j: int, max_hops: int) -> tuple[list, list[int]]
     return (hops, comps) if 1 <= len(hops) <= max_hops else None
 
 
-def _framed_chain(scene: Scene, g: nx.Graph, i: int, j: int, framed: dict, tried: dict, free, grid, walls,
-                  samples, intr, eye_height, per_pair, min_share, max_hops) -> tuple[list, list[int]]:
+def _framed_chain(scene: Scene, g: nx.Graph, i: int, j: int, banned: set, framed: dict, tried: dict, free, grid,
+                  walls, samples, intr, eye_height, per_pair, min_share, max_hops) -> tuple[list, list[int]]:
     """The pairs of the lightest chain from component ``i`` to ``j`` whose every pair has cameras
     not rendered yet (cameras found go into ``framed``; pairs without leave ``g``), and the
     components it passes; ([], []) when there is none."""
     while True:
-        found = _chain(g, i, j, max_hops)
+        found = _chain(g, i, j, max_hops, banned)
         if found is None:
             return [], []
         hops, comps = found
@@ -238,9 +260,10 @@ def _framed_chain(scene: Scene, g: nx.Graph, i: int, j: int, framed: dict, tried
         bad = [h for h in hops if len(framed[h]) <= tried.get(h, 0)]
         if not bad:
             return hops, comps
-        g.remove_edges_from(bad)  # no camera (left) frames that pair: route round it
+        g.remove_edges_from(bad)  # no camera (left) frames that pair, for any join: route round it
 
 
+NEAREST = 4  # other components, nearest first, each component tries to join per round
 RETRIES = 3  # rounds in which a pair whose views all failed the real filters gets fresh cameras
 
 
@@ -285,16 +308,19 @@ def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: Floor
 
     framed: dict = {}  # object pair -> the cameras that frame it, best first
     used: list = []  # the pairs of the chains found, in order
+    attempts = dict.fromkeys(range(len(comps)), 0)
     for _, i, j in sorted(joins):
-        if root(i) == root(j):
-            continue
-        h = g.copy()
+        if root(i) == root(j) or min(attempts[i], attempts[j]) >= NEAREST:
+            continue  # (each component tries its NEAREST nearest others: a bound on the searches)
+        attempts[i] += 1
+        attempts[j] += 1
+        banned: set = set()
         for _ in range(chains):  # the second chain avoids the first's pairs: a spare if a view fails
-            hops, passed = _framed_chain(scene, h, i, j, framed, tried, free, grid, walls, samples, intr,
+            hops, passed = _framed_chain(scene, g, i, j, banned, framed, tried, free, grid, walls, samples, intr,
                                          eye_height, per_pair, min_share, max_hops)
             if not hops:
                 break
-            h.remove_edges_from(hops)
+            banned.update(hops)
             used += [p for p in hops if p not in used]
             for k in passed:
                 parent[root(k)] = root(j)
