@@ -289,6 +289,9 @@ def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: Floor
     names = sorted(set(_markable(scene, hfov, yfov, min_share)) | set().union(*comps))
     g = _object_graph(scene, names, walls, hfov, yfov, min_share)
     g.remove_edges_from([p for p, n in tried.items() if n < 0 and g.has_edge(*p)])
+    for p, n in tried.items():  # a pair tried before and still joining two components failed: try others first
+        if n > 0 and g.has_edge(*p):
+            g.edges[p]["weight"] += n / per_pair
     for k, comp in enumerate(comps):
         g.add_edges_from(((_hub(k), n) for n in sorted(comp)), weight=0.0)
     by_name = scene.by_name
