@@ -18,7 +18,8 @@ import trimesh
 
 from vgact.scene import Box, load_scene, polygon_contains
 from vgact.shapes import furniture
-from vgact.synth.scenes import FIXTURES, layout_problems, supports
+from vgact.support import supports_by_id as supports
+from vgact.synth.scenes import FIXTURES, layout_problems
 
 ROOT = Path(__file__).resolve().parents[1] / "fixtures"
 NAMES = ["tiny", "apartment", "restaurant", "office", "barbershop", "bar"]

@@ -20,6 +20,7 @@ from testutil import FIXTURES, mini_scene, write_scene  # noqa: E402
 from vgact import io  # noqa: E402
 from vgact.scene import load_scene  # noqa: E402
 from vgact.stages import areas  # noqa: E402
+from vgact.support import find_supports  # noqa: E402
 from vgact.synth.large import large_scene  # noqa: E402
 from vgact.views.visibility import pair_visibility  # noqa: E402
 
@@ -175,7 +176,7 @@ def test_supports_found_without_all_pairs(tmp_path):
     d["objects"].append({"id": 50, "category": "cup", "box": {"center": [cx, cy, top + 0.05], "size": [0.1, 0.1, 0.1], "yaw": 0}})
     d["objects"].append({"id": 51, "category": "spoon", "box": {"center": [cx, cy, top + 0.11], "size": [0.05, 0.05, 0.02], "yaw": 0}})
     scene = load_scene(write_scene(tmp_path / "s", d))
-    sup = areas.find_supports(scene, 0.06)
+    sup = find_supports(scene, 0.06)
     idx = {o.id: i for i, o in enumerate(scene.objects)}
     assert sup[idx[50]] == idx[table["id"]] and sup[idx[51]] == idx[table["id"]]  # the chain resolves to the table
     assert idx[table["id"]] not in sup

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from vgact.scene import load_scene
-from vgact.stages.areas import AreasConfig, compute_areas, find_supports
+from vgact.stages.areas import AreasConfig, compute_areas
+from vgact.support import find_supports
 from vgact.views.visibility import pair_visibility
 
 from testutil import write_scene

@@ -289,8 +289,14 @@ def _rooms(house: dict, src: Path) -> tuple[list[dict], dict[str, str]]:
 
 def _walls(house: dict, src: Path, room_ids: dict[str, str], rooms: list[dict], thickness: float):
     """Unique wall segments with the holes of doors and windows; structure elements."""
-    from ..scene import polygon_contains
+    segments, wall_seg, wall_ends, open_keys = _wall_segments(house, src, room_ids)
+    _exterior_offsets(segments, rooms, thickness)
+    openings = _openings(house, src, room_ids, segments, wall_seg, wall_ends, thickness)
+    return _wall_pieces(segments, open_keys, thickness), openings
 
+
+def _wall_segments(house: dict, src: Path, room_ids: dict[str, str]):
+    """ProcTHOR's walls (one per room side) merged into unique segments; which wall is which segment."""
     segments: dict[tuple, dict] = {}
     wall_seg: dict[str, tuple] = {}
     wall_ends: dict[str, tuple] = {}
@@ -317,14 +323,25 @@ def _walls(house: dict, src: Path, room_ids: dict[str, str], rooms: list[dict], 
             seg["rooms"].append(rid)
         wall_seg[str(w["id"])] = key
         wall_ends[str(w["id"])] = (p0, p1)
+    return segments, wall_seg, wall_ends, open_keys
+
+
+def _exterior_offsets(segments: dict[tuple, dict], rooms: list[dict], thickness: float) -> None:
+    """Set each segment's offset: an exterior wall's thickness lies outside its room."""
+    from ..scene import polygon_contains
+
     polys = {r["id"]: np.asarray(r["polygon"], float) for r in rooms}
     for seg in segments.values():
         seg["offset"] = 0.0
-        if len(seg["rooms"]) == 1:  # exterior: put the thickness outside the room
+        if len(seg["rooms"]) == 1:
             mid = seg["a"] + seg["u"] * seg["length"] / 2
             inside = polygon_contains(polys[seg["rooms"][0]], mid + seg["n"] * 0.05)[0]
             seg["offset"] = -thickness / 2 if inside else thickness / 2
 
+
+def _openings(house: dict, src: Path, room_ids: dict[str, str], segments: dict[tuple, dict],
+              wall_seg: dict[str, tuple], wall_ends: dict[str, tuple], thickness: float) -> list[dict]:
+    """Door and window structure elements; each cuts a hole into its wall's segment."""
     openings = []
     for kind, key in (("door", "doors"), ("window", "windows")):
         for i, d in enumerate(_list(house, key, src, required=False)):
@@ -360,7 +377,11 @@ def _walls(house: dict, src: Path, room_ids: dict[str, str], rooms: list[dict], 
             if rooms_of:
                 el["rooms"] = rooms_of
             openings.append(el)
+    return openings
 
+
+def _wall_pieces(segments: dict[tuple, dict], open_keys: set[tuple], thickness: float) -> list[dict]:
+    """Wall structure elements: each segment cut at its holes (sills and lintels kept)."""
     walls = []
     for k, (key, seg) in enumerate(segments.items()):
         if key in open_keys:
@@ -382,7 +403,7 @@ def _walls(house: dict, src: Path, room_ids: dict[str, str], rooms: list[dict], 
             if seg["rooms"]:
                 el["rooms"] = seg["rooms"][:2]
             walls.append(el)
-    return walls, openings
+    return walls
 
 
 def _objects(house: dict, src: Path, assets: dict, assets_path: Path, rooms: list[dict]) -> list[dict]:

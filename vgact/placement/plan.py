@@ -19,6 +19,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from ..scene import Scene
+from ..support import direct_supports
 
 SS = 2  # supersampling factor
 PALETTE = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (148, 103, 189), (23, 190, 207), (140, 86, 75),
@@ -58,14 +59,7 @@ def _kind_colour(category: str, seat: bool) -> tuple[int, int, int]:
 
 def _supports(scene: Scene) -> set[int]:
     """Ids of objects something rests on (their label moves to the front, clear of what is on them)."""
-    out = set()
-    for o in scene.objects:
-        for s in scene.objects:
-            if s.id == o.id or s.box.size[0] * s.box.size[1] <= o.box.size[0] * o.box.size[1]:
-                continue
-            if abs(o.box.bottom - s.box.top) < 0.06 and s.box.contains_xy(np.array(o.box.center[:2]))[0]:
-                out.add(s.id)
-    return out
+    return {scene.objects[b].id for b in direct_supports([o.box for o in scene.objects]).values()}
 
 
 class Canvas:

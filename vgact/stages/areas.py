@@ -24,6 +24,7 @@ from scipy.spatial.distance import squareform
 from .. import io
 from ..errors import BadInput
 from ..scene import Scene, load_scene
+from ..support import TOLERANCE, find_supports
 from ..views.visibility import pair_visibility
 from ..workdir import Workdir
 from . import Context
@@ -39,7 +40,7 @@ class AreasConfig:
     max_area_size: int = 10  # objects per area at most (supported objects not counted)
     min_visible_fraction: float = 0.25  # share of sight lines that must be clear to "see each other"
     respect_rooms: bool = True  # objects tagged with different rooms never share an area
-    support_tolerance: float = 0.06  # metres: a box resting within this of another's top is on it
+    support_tolerance: float = TOLERANCE  # metres: a box resting within this of another's top is on it
 
     def check(self):
         if self.distance_threshold <= 0:
@@ -48,49 +49,6 @@ class AreasConfig:
             raise BadInput("[areas] max_area_size must be >= 1")
         if not 0 < self.min_visible_fraction <= 1:
             raise BadInput("[areas] min_visible_fraction must be in (0, 1]")
-
-
-def find_supports(scene: Scene, tol: float) -> dict[int, int]:
-    """Object index -> index of the object it rests on or in (its support), for supported objects.
-
-    Candidate supports come from a k-d tree (objects whose centre lies within a support's
-    footprint radius), so the cost grows with the pairs that touch, not with all pairs.
-    """
-    objs = scene.objects
-    if len(objs) < 2:
-        return {}
-    centre = np.array([o.box.center for o in objs], float)
-    size = np.array([o.box.size for o in objs], float)
-    yaw = np.array([o.box.yaw for o in objs], float)
-    areas = size[:, 0] * size[:, 1]
-    bottom, top = centre[:, 2] - size[:, 2] / 2, centre[:, 2] + size[:, 2] / 2
-    reach = 0.5 * np.hypot(size[:, 0], size[:, 1]) + 0.05
-    near = cKDTree(centre[:, :2]).query_ball_point(centre[:, :2], r=reach)
-    j = np.repeat(np.arange(len(objs)), [len(x) for x in near])
-    i = np.concatenate([np.asarray(x, int) for x in near]) if len(j) else np.zeros(0, int)
-    keep = (i != j) & (areas[j] > areas[i])
-    i, j = i[keep], j[keep]
-    d = centre[i, :2] - centre[j, :2]
-    c, s = np.cos(yaw[j]), np.sin(yaw[j])
-    loc_x, loc_y = d[:, 0] * c + d[:, 1] * s, -d[:, 0] * s + d[:, 1] * c  # i's centre in j's frame
-    inside_xy = (np.abs(loc_x) <= size[j, 0] / 2 + 0.02) & (np.abs(loc_y) <= size[j, 1] / 2 + 0.02)
-    on_top = np.abs(bottom[i] - top[j]) <= tol
-    within = (bottom[i] >= bottom[j] - tol) & (top[i] <= top[j] + tol) & (bottom[i] > bottom[j] + tol)
-    ok = inside_xy & (on_top | within)
-    i, j = i[ok], j[ok]
-    # per object the highest support (ties: the first in scene order)
-    order = np.lexsort((j, -top[j], i))
-    support: dict[int, int] = {}
-    for a, b in zip(i[order].tolist(), j[order].tolist()):
-        support.setdefault(a, b)
-    # resolve chains (a cup on a book on a shelf) to the root support
-    for a in list(support):
-        b, seen = support[a], {a}
-        while b in support and b not in seen:
-            seen.add(b)
-            b = support[b]
-        support[a] = b
-    return dict(sorted(support.items()))
 
 
 def _candidate_pairs(scene: Scene, cfg: AreasConfig, members: list[int]) -> tuple[np.ndarray, np.ndarray]:

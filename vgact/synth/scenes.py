@@ -28,6 +28,7 @@ import numpy as np
 from .. import io
 from ..scene import Box, polygon_contains
 from ..shapes import furniture
+from ..support import supports_by_id
 
 WALL_H = 2.7
 WALL_T = 0.1
@@ -386,22 +387,6 @@ def front_zone(box: Box, depth: float = FRONT_CLEARANCE) -> Box:
     return Box((float(c[0]), float(c[1]), 1.0), (box.size[0], depth, 2.0), box.yaw)
 
 
-def supports(objects: Sequence[dict]) -> dict[int, int]:
-    """For each object standing on another one (bottom = its top, footprint inside), the support's id."""
-    boxes = {o["id"]: Box.from_json(o["box"]) for o in objects}
-    out = {}
-    for o in objects:
-        b = boxes[o["id"]]
-        if b.bottom < 0.01:
-            continue
-        for p in objects:
-            s = boxes[p["id"]]
-            if p["id"] != o["id"] and abs(s.top - b.bottom) < 1e-4 and s.contains_xy(b.footprint(), 1e-4).all():
-                out[o["id"]] = p["id"]
-                break
-    return out
-
-
 def _aabb(fp: np.ndarray) -> np.ndarray:
     return np.r_[fp.min(0), fp.max(0)]
 
@@ -419,7 +404,8 @@ def layout_problems(data: dict) -> list[str]:
     """What in a scene dict breaks the fixture rules, one line per problem (empty: all good).
 
     Checked: every object inside its room and clear of walls; no two objects overlap unless one
-    stands on the other; the floor in front of everything a person uses (0.6 m deep, as wide as
+    stands on the other (what rests on another, by :mod:`vgact.support`, stands exactly on its top
+    and inside its footprint); the floor in front of everything a person uses (0.6 m deep, as wide as
     the object) stays in the rooms and free of walls and furniture (a chair may stand in front of
     its table and the table in front of its chair); every object is reachable on foot from the
     entrance; every doorway lies on a 0.9 m corridor from the entrance.
@@ -434,9 +420,10 @@ def layout_problems(data: dict) -> list[str]:
     walls = [Box.from_json(s["box"]) for s in data["structure"] if s["kind"] in ("wall", "window") and "box" in s]
     wall_fps = [w.footprint() for w in walls]
     rooms = {r["id"]: np.array(r["polygon"], float) for r in data.get("rooms", [])}
-    support = supports(objs)
+    support = supports_by_id(objs)
     index = {i: k for k, i in enumerate(ids)}
     on = {index[i] for i in support}
+    problems += _stacking_problems(boxes, names, {index[i]: index[s] for i, s in support.items()})
     mounted = {k for k in range(len(objs)) if k not in on and boxes[k].bottom >= _MOUNTED_MIN_Z}
     obj_ab = np.array([_aabb(f) for f in fps]).reshape(-1, 4)
     wall_ab = np.array([_aabb(f) for f in wall_fps]).reshape(-1, 4)
@@ -472,6 +459,17 @@ def layout_problems(data: dict) -> list[str]:
         if _sat_overlap(zones[u], fps[j]) > 1e-4:
             problems.append(f"{names[i]}: {names[j]} blocks the floor in front of it")
     problems += _reach_problems(data, boxes, names, [index[support[i]] if i in support else None for i in ids])
+    return problems
+
+
+def _stacking_problems(boxes: list[Box], names: list[str], on: dict[int, int]) -> list[str]:
+    """What rests on another object stands exactly on its top and inside its footprint."""
+    problems = []
+    for k, s in sorted(on.items()):
+        if abs(boxes[k].bottom - boxes[s].top) > 1e-4:
+            problems.append(f"{names[k]} does not stand on the top of {names[s]} (it rests inside or above it)")
+        elif not boxes[s].contains_xy(boxes[k].footprint(), 1e-4).all():
+            problems.append(f"{names[k]} overhangs {names[s]}, which it stands on")
     return problems
 
 
