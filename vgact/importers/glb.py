@@ -191,12 +191,17 @@ def staged_output(out: Path) -> Iterator[Path]:
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.import-", dir=out.parent))
     try:
         yield tmp
-        _commit(tmp, out)
+        commit_scene(tmp, out)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
-def _commit(tmp: Path, out: Path) -> None:
+def commit_scene(tmp: Path, out: Path) -> None:
+    """Move a converted scene folder ``tmp`` (scene.json, meshes/) into ``out``.
+
+    A new ``out`` is the renamed ``tmp``; an existing one gets the new scene.json and meshes/
+    (the old meshes are put back if that fails) and keeps its other files.
+    """
     if not out.exists():
         os.rename(tmp, out)
         return
@@ -286,20 +291,9 @@ def _node_front(world_vg: np.ndarray, to_vg: np.ndarray) -> np.ndarray | None:
     return xy
 
 
-def run(src: Path, out: Path, *, up: str = "y") -> Path:
-    """Import a glTF/GLB scene: one object per mesh node, structure by name; returns scene.json."""
-    import trimesh
-
-    src, out = Path(src), check_out(Path(out))
-    if up not in ("y", "z"):
-        raise BadInput(f"--up {up!r}: expected 'y' (glTF standard) or 'z' (file already z-up)")
-    scene = _load_scene(src)
-    to_vg = Y_UP_TO_Z_UP if up == "y" else np.eye(4)
-    groups = _groups(scene)
-    if not groups:
-        raise BadInput(f"{src}: no mesh nodes in the scene — export the file with its meshes")
-
-    items = []  # (name, kind|None, category, kept_id|None, meshes, front)
+def _items(scene, groups: dict, to_vg: np.ndarray, src: Path) -> list[tuple]:
+    """(name, kind|None, category, kept_id|None, meshes, front) of every mesh node with faces."""
+    items = []
     for name in sorted(groups, key=natural_key):
         parts, world = [], None
         for frame in groups[name]:
@@ -322,14 +316,11 @@ def run(src: Path, out: Path, *, up: str = "y") -> Path:
         node_world = to_vg @ scene.graph.get(name)[0] if name in scene.graph.nodes else world
         items.append((name, kind, category, int(m_id.group(1)) if m_id and not kind else None, parts,
                       _node_front(node_world, to_vg)))
+    return items
 
-    if not items:
-        raise BadInput(f"{src}: no mesh in the scene has faces — export the file with its meshes")
-    if not any(k is None for _, k, *_ in items):
-        log.warning("%s: every mesh node is structure; the scene has no objects", src)
-    verts_all = np.vstack([np.vstack([p.vertices for p in parts]) for *_, parts, _ in items])
-    middle = (verts_all[:, :2].min(0) + verts_all[:, :2].max(0)) / 2
 
+def _kept_ids(items: list[tuple], src: Path) -> dict[int, str]:
+    """The ids of object nodes named ``<id>-<category>`` that are kept: id -> node (first one wins)."""
     kept = {}
     for name, kind, _, kid, *_ in items:
         if kid is not None:
@@ -337,6 +328,31 @@ def run(src: Path, out: Path, *, up: str = "y") -> Path:
                 log.warning("%s: id %d of node %r is already used by node %r; renumbered", src, kid, name, kept[kid])
             else:
                 kept[kid] = name
+    return kept
+
+
+def run(src: Path, out: Path, *, up: str = "y") -> Path:
+    """Import a glTF/GLB scene: one object per mesh node, structure by name; returns scene.json."""
+    import trimesh
+
+    src, out = Path(src), check_out(Path(out))
+    if up not in ("y", "z"):
+        raise BadInput(f"--up {up!r}: expected 'y' (glTF standard) or 'z' (file already z-up)")
+    scene = _load_scene(src)
+    to_vg = Y_UP_TO_Z_UP if up == "y" else np.eye(4)
+    groups = _groups(scene)
+    if not groups:
+        raise BadInput(f"{src}: no mesh nodes in the scene — export the file with its meshes")
+
+    items = _items(scene, groups, to_vg, src)
+    if not items:
+        raise BadInput(f"{src}: no mesh in the scene has faces — export the file with its meshes")
+    if not any(k is None for _, k, *_ in items):
+        log.warning("%s: every mesh node is structure; the scene has no objects", src)
+    verts_all = np.vstack([np.vstack([p.vertices for p in parts]) for *_, parts, _ in items])
+    middle = (verts_all[:, :2].min(0) + verts_all[:, :2].max(0)) / 2
+
+    kept = _kept_ids(items, src)
     next_id = max(kept, default=-1) + 1
 
     with staged_output(out) as tmp:

@@ -59,7 +59,7 @@ import numpy as np
 
 from .. import io
 from ..errors import BadInput
-from .glb import _commit, box_with_yaw, category_of, check_out, finish_scene, snake_case, staged_output
+from .glb import box_with_yaw, category_of, check_out, commit_scene, finish_scene, snake_case, staged_output
 
 log = logging.getLogger(__name__)
 
@@ -604,7 +604,7 @@ def run_dataset(src: Path, out: Path, *, assets: Path | None = None, wall_thickn
                     raise BadInput(f"{e} (nothing was imported; pass --skip-bad to import the other houses)") from None
                 (warn or log.warning)(f"skipped house {i}: {e}")
         for name in made:
-            _commit(staging / name, out / name)
+            commit_scene(staging / name, out / name)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     return [out / name / "scene.json" for name in made]
