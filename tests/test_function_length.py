@@ -16,11 +16,7 @@ LIMIT = 80
 KNOWN: dict[tuple[str, str], str] = {
     ("vgact/activity/check.py", "check_keyframes"): "one pass of checks over every state, each a few lines",
     ("vgact/stages/activity.py", "run"): "the chunked query loop with the user's states and --extend",
-    ("vgact/evaluation/placement.py", "score"): "one pass over the placements that sums every score",
     ("vgact/placement/problem.py", "compile_keyframe"): "a keyframe's constraint rows, built in one pass",
-    ("vgact/scenegraph/layout.py", "validator"): "the Task I answer checks, as one closure",
-    ("vgact/scenegraph/layout.py", "validator.check"): "the closure inside validator",
-    ("vgact/scenegraph/layout.py", "area_links"): "area distances over the floor grid",
 }
 
 

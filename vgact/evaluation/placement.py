@@ -140,6 +140,47 @@ def _angle(a: float) -> float:
     return abs((a + math.pi) % (2 * math.pi) - math.pi)
 
 
+def _overlapping_pairs(kf: dict, pcfg, avatar: dict | None, tol: float) -> list[dict]:
+    """Pairs of a keyframe's characters (and the fixed avatar) whose body discs overlap by more than ``tol``."""
+    bodies = {c["character"]: discs(c["pose"], c["position"], c["body_yaw"], pcfg) for c in kf["characters"]}
+    names = list(bodies)
+    pairs = []
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            d = overlap_depth(bodies[a], bodies[b])
+            if d > tol:
+                pairs.append({"keyframe": kf["index"], "characters": [a, b], "depth_m": rnd(d, 3)})
+    if avatar:
+        av = [(np.asarray(avatar["position"][:2], float), float(avatar["radius"]))]
+        for c in names:
+            if c != avatar.get("character"):
+                d = overlap_depth(bodies[c], av)
+                if d > tol:
+                    pairs.append({"keyframe": kf["index"], "characters": [c, "avatar"], "depth_m": rnd(d, 3)})
+    return pairs
+
+
+def _furniture_overlap(kf: dict, c: dict, pos: dict, obstacles: Obstacles, pcfg, tol: float) -> dict | None:
+    """The obstacle a standing character's disc reaches into by more than ``tol``, if any."""
+    gaps = obstacles.gaps(pos[c["character"]])
+    if not len(gaps):
+        return None
+    k = int(np.argmin(gaps))
+    depth = pcfg.body_radius - float(gaps[k])
+    if depth <= tol:
+        return None
+    return {"keyframe": kf["index"], "character": c["character"], "into": obstacles.names[k], "depth_m": rnd(depth, 3)}
+
+
+def _on_spot(c: dict, spots: dict, tolerance: float) -> int:
+    """1 when a sitting or lying character is within ``tolerance`` of one of its reference's spots."""
+    pts = (spots.get(c["reference"]) or {}).get("sitting" if c["pose"] == "sitting" else "lying") or []
+    if not pts:
+        return 0
+    d = min(float(np.linalg.norm(np.subtract(c["position"][:2], p["position"][:2]))) for p in pts)
+    return int(d <= tolerance)
+
+
 def score(run: Run, cfg) -> dict:
     """The placement section.
 
@@ -171,42 +212,21 @@ def score(run: Run, cfg) -> dict:
     for kf in placement["keyframes"]:
         chars = kf["characters"]
         n_places += len(chars)
-        bodies = {c["character"]: discs(c["pose"], c["position"], c["body_yaw"], pcfg) for c in chars}
-        names = list(bodies)
-        for i, a in enumerate(names):
-            for b in names[i + 1:]:
-                d = overlap_depth(bodies[a], bodies[b])
-                if d > tol:
-                    pairs.append({"keyframe": kf["index"], "characters": [a, b], "depth_m": rnd(d, 3)})
-        if avatar:
-            av = [(np.asarray(avatar["position"][:2], float), float(avatar["radius"]))]
-            for c in names:
-                if c != avatar.get("character"):
-                    d = overlap_depth(bodies[c], av)
-                    if d > tol:
-                        pairs.append({"keyframe": kf["index"], "characters": [c, "avatar"], "depth_m": rnd(d, 3)})
+        pairs += _overlapping_pairs(kf, pcfg, avatar, tol)
         pos = {c["character"]: np.asarray(c["position"][:2], float) for c in chars}
         for c in chars:
             if c["pose"] == "standing":
                 if c.get("pinned"):
                     continue
-                gaps = obstacles.gaps(pos[c["character"]])
-                if len(gaps):
-                    k = int(np.argmin(gaps))
-                    depth = pcfg.body_radius - float(gaps[k])
-                    if depth > tol:
-                        furniture.append({"keyframe": kf["index"], "character": c["character"],
-                                          "into": obstacles.names[k], "depth_m": rnd(depth, 3)})
+                fault = _furniture_overlap(kf, c, pos, obstacles, pcfg, tol)
+                if fault:
+                    furniture.append(fault)
                 cell = inside.to_cell(pos[c["character"]])[0]
                 if not inside.inside[cell[0], cell[1]]:
                     off.append({"keyframe": kf["index"], "character": c["character"]})
             else:
                 seated += 1
-                pts = (spots.get(c["reference"]) or {}).get("sitting" if c["pose"] == "sitting" else "lying") or []
-                if pts:
-                    d = min(float(np.linalg.norm(np.subtract(c["position"][:2], p["position"][:2]))) for p in pts)
-                    if d <= cfg.spot_tolerance:
-                        on_spot += 1
+                on_spot += _on_spot(c, spots, cfg.spot_tolerance)
             tgt = targets.get((kf["index"], c["character"]))
             if tgt and tgt.startswith("character_") and tgt in pos:
                 v = pos[tgt] - pos[c["character"]]

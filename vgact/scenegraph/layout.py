@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Callable
 
 import networkx as nx
 import numpy as np
@@ -136,54 +137,73 @@ def solve(layout: Layout) -> dict:
             "shared_views": [{"views": [v, w], "objects": common} for v, w, common in shared], "edges": edges}
 
 
-def validator(layout: Layout, scene_objects: set[str] | None = None):
+def validator(layout: Layout, scene_objects: set[str] | None = None) -> Callable[[dict], list[str]]:
     """The scene check of an answer: every area, object and view it names exists, each object
     is listed under its own area and only in views that mark it, and each edge's evidence names
     objects those views really show (two views must share an object of one of the two areas)."""
-    area_of = layout.area_of
-    known = set(area_of) | (scene_objects or set())
-    shown = list(layout.marks)
-    marked = {v: set(objs) for v, objs in layout.marks.items()}
-    area_list = ", ".join(layout.area_names)
-    view_list = ", ".join(map(str, shown))
+    return _AnswerCheck(layout, scene_objects)
 
-    def obj_problem(o: str) -> str | None:
-        if o not in known:
+
+class _AnswerCheck:
+    """:func:`validator`'s check, one method per part of the answer (views, shared views, edges)."""
+
+    def __init__(self, layout: Layout, scene_objects: set[str] | None):
+        self.layout = layout
+        self.area_of = layout.area_of
+        self.known = set(self.area_of) | (scene_objects or set())
+        self.marked = {v: set(objs) for v, objs in layout.marks.items()}
+        self.area_list = ", ".join(layout.area_names)
+        self.view_list = ", ".join(map(str, layout.marks))
+
+    def __call__(self, answer: dict) -> list[str]:
+        errs = self._views(answer["views"]) + self._shared(answer["shared_views"])
+        for i, e in enumerate(answer["edges"]):
+            errs += self._edge(f"$.edges[{i}]", e)
+        return errs
+
+    def obj_problem(self, o: str) -> str | None:
+        if o not in self.known:
             return f"{o} is not an object of this scene"
-        if o not in area_of:
+        if o not in self.area_of:
             return f"{o} is in no area"
         return None
 
-    def shows(v: int, area: str) -> bool:
-        return any(area_of.get(o) == area for o in marked[v])
+    def shows(self, v: int, area: str) -> bool:
+        return any(self.area_of.get(o) == area for o in self.marked[v])
 
-    def check(answer: dict) -> list[str]:
+    def _views(self, views: list[dict]) -> list[str]:
+        area_of, marked = self.area_of, self.marked
         errs: list[str] = []
         seen_views: set[int] = set()
-        for i, entry in enumerate(answer["views"]):
+        for i, entry in enumerate(views):
             p = f"$.views[{i}]"
             v = entry["view"]
             if v not in marked:
-                errs.append(f"{p}.view: there is no view {v} (the views are {view_list})")
+                errs.append(f"{p}.view: there is no view {v} (the views are {self.view_list})")
                 continue
             if v in seen_views:
                 errs.append(f"{p}.view: view {v} is listed twice")
             seen_views.add(v)
             for j, group in enumerate(entry["areas"]):
                 a = group["area"]
-                if a not in layout.areas:
-                    errs.append(f"{p}.areas[{j}].area: there is no {a} (the areas are {area_list})")
+                if a not in self.layout.areas:
+                    errs.append(f"{p}.areas[{j}].area: there is no {a} (the areas are {self.area_list})")
                     continue
                 for k, o in enumerate(group["objects"]):
                     q = f"{p}.areas[{j}].objects[{k}]"
-                    bad = obj_problem(o)
+                    bad = self.obj_problem(o)
                     if bad:
                         errs.append(f"{q}: {bad}")
                     elif area_of[o] != a:
                         errs.append(f"{q}: {o} belongs to {area_of[o]}, not {a}")
                     elif o not in marked[v]:
                         errs.append(f"{q}: {o} is not marked in view {v}")
-        for i, s in enumerate(answer["shared_views"]):
+        return errs
+
+    def _shared(self, shared: list[dict]) -> list[str]:
+        marked = self.marked
+        errs: list[str] = []
+        for i, s in enumerate(shared):
             p = f"$.shared_views[{i}]"
             vs = s["views"]
             if len(vs) != 2 or vs[0] == vs[1]:
@@ -191,61 +211,58 @@ def validator(layout: Layout, scene_objects: set[str] | None = None):
                 continue
             missing = [v for v in vs if v not in marked]
             if missing:
-                errs.append(f"{p}.views: there is no view {missing[0]} (the views are {view_list})")
+                errs.append(f"{p}.views: there is no view {missing[0]} (the views are {self.view_list})")
                 continue
             for k, o in enumerate(s["objects"]):
-                bad = obj_problem(o)
+                bad = self.obj_problem(o)
                 if bad:
                     errs.append(f"{p}.objects[{k}]: {bad}")
                 elif not (o in marked[vs[0]] and o in marked[vs[1]]):
                     errs.append(f"{p}.objects[{k}]: {o} is not marked in both view {vs[0]} and view {vs[1]}")
-        for i, e in enumerate(answer["edges"]):
-            p = f"$.edges[{i}]"
-            a, b = e["a"], e["b"]
-            bad_area = [x for x in (a, b) if x not in layout.areas]
-            if bad_area:
-                errs.append(f"{p}: there is no {bad_area[0]} (the areas are {area_list})")
-                continue
-            if a == b:
-                errs.append(f"{p}: an edge joins two different areas, got {a} twice")
-                continue
-            vs = e["views"]
-            missing = [v for v in vs if v not in marked]
-            if missing:
-                errs.append(f"{p}.views: there is no view {missing[0]} (the views are {view_list})")
-                continue
-            if len(set(vs)) != len(vs):
-                errs.append(f"{p}.views: a view is named twice")
-                continue
-            shown_here = set().union(*(marked[v] for v in vs))
-            sides = {a: 0, b: 0}
-            for k, o in enumerate(e["objects"]):
-                q = f"{p}.objects[{k}]"
-                bad = obj_problem(o)
-                if bad:
-                    errs.append(f"{q}: {bad}")
-                elif area_of[o] not in sides:
-                    errs.append(f"{q}: {o} belongs to {area_of[o]}, which is neither {a} nor {b}")
-                elif o not in shown_here:
-                    errs.append(f"{q}: {o} is not marked in view{'s' if len(vs) > 1 else ''} {' or '.join(map(str, vs))}")
-                else:
-                    sides[area_of[o]] += 1
-            for side, n in sides.items():
-                if n == 0:
-                    errs.append(f"{p}.objects: the evidence names no object of {side} that view"
-                                f"{'s' if len(vs) > 1 else ''} {' or '.join(map(str, vs))} mark{'' if len(vs) > 1 else 's'}")
-            lacking = [v for v in vs if not (shows(v, a) and shows(v, b))]
-            if lacking and len(vs) == 2:
-                common = marked[vs[0]] & marked[vs[1]]
-                if not any(area_of.get(o) in (a, b) for o in common):
-                    errs.append(f"{p}.views: views {vs[0]} and {vs[1]} share no object of {a} or {b}, so together they "
-                                f"do not show the two areas side by side — give a view that shows both")
-            elif lacking:
-                errs.append(f"{p}.views: view {lacking[0]} does not show both {a} and {b} — list the views that "
-                            f"each show both, or two views that share an object of one of them")
         return errs
 
-    return check
+    def _edge(self, p: str, e: dict) -> list[str]:
+        area_of, marked = self.area_of, self.marked
+        a, b = e["a"], e["b"]
+        bad_area = [x for x in (a, b) if x not in self.layout.areas]
+        if bad_area:
+            return [f"{p}: there is no {bad_area[0]} (the areas are {self.area_list})"]
+        if a == b:
+            return [f"{p}: an edge joins two different areas, got {a} twice"]
+        vs = e["views"]
+        missing = [v for v in vs if v not in marked]
+        if missing:
+            return [f"{p}.views: there is no view {missing[0]} (the views are {self.view_list})"]
+        if len(set(vs)) != len(vs):
+            return [f"{p}.views: a view is named twice"]
+        errs: list[str] = []
+        shown_here = set().union(*(marked[v] for v in vs))
+        sides = {a: 0, b: 0}
+        for k, o in enumerate(e["objects"]):
+            q = f"{p}.objects[{k}]"
+            bad = self.obj_problem(o)
+            if bad:
+                errs.append(f"{q}: {bad}")
+            elif area_of[o] not in sides:
+                errs.append(f"{q}: {o} belongs to {area_of[o]}, which is neither {a} nor {b}")
+            elif o not in shown_here:
+                errs.append(f"{q}: {o} is not marked in view{'s' if len(vs) > 1 else ''} {' or '.join(map(str, vs))}")
+            else:
+                sides[area_of[o]] += 1
+        for side, n in sides.items():
+            if n == 0:
+                errs.append(f"{p}.objects: the evidence names no object of {side} that view"
+                            f"{'s' if len(vs) > 1 else ''} {' or '.join(map(str, vs))} mark{'' if len(vs) > 1 else 's'}")
+        lacking = [v for v in vs if not (self.shows(v, a) and self.shows(v, b))]
+        if lacking and len(vs) == 2:
+            common = marked[vs[0]] & marked[vs[1]]
+            if not any(area_of.get(o) in (a, b) for o in common):
+                errs.append(f"{p}.views: views {vs[0]} and {vs[1]} share no object of {a} or {b}, so together they "
+                            f"do not show the two areas side by side — give a view that shows both")
+        elif lacking:
+            errs.append(f"{p}.views: view {lacking[0]} does not show both {a} and {b} — list the views that "
+                        f"each show both, or two views that share an object of one of them")
+        return errs
 
 
 def view_images(work: Workdir, views_json: dict, layout: Layout) -> list[llm.Image]:
@@ -346,8 +363,18 @@ def area_links(layout: Layout, pairs: list[tuple[str, str]], positions: dict[str
     beyond its doorway, not to the rooms beyond that one. Pairs without such a border (and every
     pair when there is no grid) get a straight line between object centres, ranked after walks.
     """
-    from skimage.graph import MCP_Geometric
+    out = _straight_links(layout, pairs, positions)
+    if floor is None or not boxes:
+        return out
+    names, runs, fields = _territories(layout, boxes, floor)
+    if len(names) < 2:
+        return out
+    out.update(_border_walks(names, runs, np.array(fields), floor, set(pairs)))
+    return out
 
+
+def _straight_links(layout: Layout, pairs: list[tuple[str, str]], positions: dict[str, np.ndarray]) -> dict:
+    """Per area pair, the nearest two objects' centres and the straight line between them."""
     out: dict[tuple[str, str], dict] = {}
     for a, b in pairs:
         oa, ob = layout.areas[a], layout.areas[b]
@@ -356,8 +383,14 @@ def area_links(layout: Layout, pairs: list[tuple[str, str]], positions: dict[str
         d = np.linalg.norm(pa[:, None, :] - pb[None, :, :], axis=2)
         i, j = np.unravel_index(int(np.argmin(d)), d.shape)
         out[(a, b)] = {"objects": [oa[i], ob[j]], "distance": float(d[i, j]), "measure": "straight"}
-    if floor is None or not boxes:
-        return out
+    return out
+
+
+def _territories(layout: Layout, boxes: dict[str, Box], floor: Floor) -> tuple[list, list, list]:
+    """Per area with free cells under its objects: its name, (its walk, the object owning each
+    start cell) and the walking distance field from its objects (other areas' rooms closed)."""
+    from skimage.graph import MCP_Geometric
+
     h, w = floor.free.shape
     costs = np.where(floor.free, 1.0, np.inf)
     cells = {o: floor.cells_of(boxes[o], floor.res) for o in layout.area_of}
@@ -386,9 +419,13 @@ def area_links(layout: Layout, pairs: list[tuple[str, str]], positions: dict[str
         names.append(a)
         runs.append((mcp, owner))
         fields.append(cum.ravel())
-    if len(names) < 2:
-        return out
-    field = np.array(fields)
+    return names, runs, fields
+
+
+def _border_walks(names: list[str], runs: list, field: np.ndarray, floor: Floor,
+                  want: set[tuple[str, str]]) -> dict[tuple[str, str], dict]:
+    """The shortest walk across each border between two areas' territories, for the pairs in ``want``."""
+    h, w = floor.free.shape
     label = np.argmin(field, axis=0)
     near = field[label, np.arange(h * w)]
     label[~np.isfinite(near)] = -1
@@ -408,7 +445,7 @@ def area_links(layout: Layout, pairs: list[tuple[str, str]], positions: dict[str
     order = np.lexsort((walk, key))
     key, walk, border = key[order], walk[order], border[order]
     first = np.r_[True, key[1:] != key[:-1]]
-    want = set(pairs)
+    out: dict[tuple[str, str], dict] = {}
     for k, total, (ca, cb) in zip(key[first], walk[first], border[first]):
         ia, ib = divmod(int(k), n)
         a, b = names[ia], names[ib]
