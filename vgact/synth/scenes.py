@@ -52,6 +52,7 @@ SURFACES = {"table", "desk", "reception_desk", "bar_counter", "counter", "pool_t
 # Decoration nobody stands in front of to use.
 _NO_FRONT = {"lamp", "plant", "painting", "garbage_can", "desk_lamp"}
 _MOUNTED_MIN_Z = 0.3  # an object whose bottom is this high and has no support hangs on a wall
+_STOOL_ROW = tuple(-1.5 + 0.5 * k for k in range(7))  # offsets of the seven stools along a bar counter
 
 
 def _r(v: float) -> float:
@@ -218,6 +219,11 @@ class Layout:
                               "right": (b.right, b.front, b.size[0]), "left": (-b.right, b.front, b.size[0])}[side]
         x, y = np.array(b.center[:2]) + out * (extent / 2 + gap + s[1] / 2) + along * offset
         return self.put(category, surface.room, float(x), float(y), yaw_facing(-out[0], -out[1]), s, 0.0, tags)
+
+    def seats(self, surface: Item, sides: Sequence[str] = ("back", "front"), offsets: Sequence[float] = (0.0,),
+              category: str = "chair", size: Sequence[float] | None = None) -> list[Item]:
+        """A row of seats along each of ``sides`` of ``surface``, one at each offset (see :meth:`seat`)."""
+        return [self.seat(surface, side, off, category, size=size) for side in sides for off in offsets]
 
     # -- output ------------------------------------------------------------------------------
 
@@ -567,8 +573,7 @@ def tiny() -> Layout:
     L.put("tea_table", "living_room", 1.8, sofa.box.center[1] + 0.45 + FRONT_CLEARANCE + 0.3, SOUTH)
     L.against("tv", "living_room", "N", 1.8)
     table = L.put("table", "living_room", 4.6, 2.75, NORTH)
-    L.seat(table, "back")
-    L.seat(table, "front")
+    L.seats(table)
     L.put("lamp", "living_room", 0.35, 0.35)
     L.against("bookshelf", "living_room", "W", 3.0)
     return L
@@ -617,9 +622,7 @@ def apartment() -> Layout:
     L.put("tea_table", "living_room", sofa.center[0] - 0.45 - FRONT_CLEARANCE - 0.3, 2.1, EAST)
     L.put("lamp", "living_room", 3.3, 0.4)
     table = L.put("table", "living_room", 5.9, 2.0, NORTH, size=(1.4, 0.9, 0.75))
-    for side in ("back", "front"):
-        for off in (-0.35, 0.35):
-            L.seat(table, side, off)
+    L.seats(table, offsets=(-0.35, 0.35))
     L.put("plant", "living_room", 7.4, 0.4)
 
     for category, y, size in (("fridge", 0.45, None), ("counter", 1.42, None), ("sink", 2.44, (0.8, 0.6, 1.0)),
@@ -639,8 +642,13 @@ def _restroom(L: Layout, room: str, toilets_x: Sequence[float], sinks_y: Sequenc
     for x in toilets_x:
         L.against("toilet", room, "N", x)
     for y in sinks_y:
-        L.against("sink", room, "E", y)
-        L.against("mirror", room, "E", y, size=(0.5, 0.04, 0.7), z=1.15)
+        _washbasin(L, room, "E", y)
+
+
+def _washbasin(L: Layout, room: str, side: str, at: float) -> None:
+    """A sink against wall ``side`` with a mirror above it."""
+    L.against("sink", room, side, at)
+    L.against("mirror", room, side, at, size=(0.5, 0.04, 0.7), z=1.15)
 
 
 def restaurant() -> Layout:
@@ -658,12 +666,9 @@ def restaurant() -> Layout:
     for y in (1.8, 4.7):
         for x in (1.8, 4.2, 6.6, 9.0):
             table = L.put("table", "dining_room", x, y, NORTH)
-            for side in ("back", "front"):
-                for off in (-0.3, 0.3):
-                    L.seat(table, side, off)
+            L.seats(table, offsets=(-0.3, 0.3))
     bar = L.put("bar_counter", "dining_room", 12.2, 5.0, WEST, size=(3.6, 0.6, 1.1))
-    for k in range(7):
-        L.seat(bar, "front", -1.5 + 0.5 * k, category="stool")
+    L.seats(bar, ("front",), _STOOL_ROW, category="stool")
     L.against("counter", "dining_room", "E", 5.0, size=(3.0, 0.45, 0.9), tags=("back_bar",))
     L.put("plant", "dining_room", 0.4, 7.6)
     L.put("plant", "dining_room", 0.4, 0.4)
@@ -721,9 +726,7 @@ def office() -> Layout:
     L.put("plant", "lobby", 15.45, 0.45)
 
     table = L.put("table", "meeting_room", 17.9, 11.0, NORTH, size=(3.0, 1.2, 0.75), tags=("meeting",))
-    for side in ("back", "front"):
-        for off in (-1.05, -0.35, 0.35, 1.05):
-            L.seat(table, side, off)
+    L.seats(table, offsets=(-1.05, -0.35, 0.35, 1.05))
     L.seat(table, "left")
     L.against("tv", "meeting_room", "E", 11.0)
 
@@ -735,16 +738,13 @@ def office() -> Layout:
     sofa = L.against("sofa", "break_room", "E", 10.5)
     L.put("tea_table", "break_room", sofa.center[0] - 0.45 - FRONT_CLEARANCE - 0.3, 10.5, EAST)
     table = L.put("table", "break_room", 22.9, 10.6, NORTH)
-    for side in ("back", "front"):
-        for off in (-0.3, 0.3):
-            L.seat(table, side, off)
+    L.seats(table, offsets=(-0.3, 0.3))
 
     for room in ("restroom_1", "restroom_2"):
         for x in (25.0, 26.2):
             L.against("toilet", room, "N", x)
         for x in (25.0, 25.9):
-            L.against("sink", room, "S", x)
-            L.against("mirror", room, "S", x, size=(0.5, 0.04, 0.7), z=1.15)
+            _washbasin(L, room, "S", x)
     return L
 
 
@@ -771,8 +771,7 @@ def barbershop() -> Layout:
     L.against("tv", "shop", "E", 4.2)
     L.put("plant", "shop", 0.4, 0.4)
     L.against("toilet", "restroom", "N", 7.4)
-    L.against("sink", "restroom", "W", 7.4)
-    L.against("mirror", "restroom", "W", 7.4, size=(0.5, 0.04, 0.7), z=1.15)
+    _washbasin(L, "restroom", "W", 7.4)
     return L
 
 
@@ -784,24 +783,20 @@ def bar() -> Layout:
     L.entrance("bar_room", "S", 6.8, 1.2)
     L.door("bar_room", "restroom", 7.5)
     counter = L.put("bar_counter", "bar_room", 3.5, 7.2, SOUTH, size=(4.0, 0.6, 1.1))
-    for k in range(7):
-        L.seat(counter, "front", -1.5 + 0.5 * k, category="stool")
+    L.seats(counter, ("front",), _STOOL_ROW, category="stool")
     L.against("counter", "bar_room", "N", 3.5, size=(3.6, 0.45, 0.9), tags=("back_bar",))
     for x in (1.3, 4.2):
         table = L.put("table", "bar_room", x, 1.4, NORTH, size=(0.8, 0.8, 0.75))
-        L.seat(table, "left")
-        L.seat(table, "right")
+        L.seats(table, ("left", "right"))
     for x in (1.4, 4.2):
         table = L.put("table", "bar_room", x, 4.0, NORTH, size=(0.8, 0.8, 0.75))
-        for side in ("front", "back", "left", "right"):
-            L.seat(table, side)
+        L.seats(table, ("front", "back", "left", "right"))
     L.put("pool_table", "bar_room", 9.0, 4.2, NORTH)
     L.against("dartboard", "bar_room", "E", 1.6, z=1.73 - furniture.default_size("dartboard")[2] / 2)
     L.against("tv", "bar_room", "N", 9.5)
     L.put("plant", "bar_room", 11.55, 0.45)
     L.against("toilet", "restroom", "E", 8.3)
-    L.against("sink", "restroom", "S", 13.6)
-    L.against("mirror", "restroom", "S", 13.6, size=(0.5, 0.04, 0.7), z=1.15)
+    _washbasin(L, "restroom", "S", 13.6)
     return L
 
 
@@ -841,8 +836,7 @@ def clinic() -> Layout:
         L.against("sink", room, "S", r.x0 + 2.4)
         L.against("chair", room, "S", r.x0 + 1.0)
     table = L.put("table", "staff", 1.6, 7.9, NORTH, size=(1.2, 0.8, 0.75))
-    for side in ("left", "right", "back"):
-        L.seat(table, side)
+    L.seats(table, ("left", "right", "back"))
     counter = L.against("counter", "staff", "E", 8.45, size=(1.0, 0.6, 0.9))
     L.on("coffee_machine", counter, dx=0.25)
     L.against("fridge", "staff", "W", 6.6, size=(0.7, 0.7, 1.8))
@@ -871,9 +865,7 @@ def library() -> Layout:
         L.put("bookshelf", "hall", x, 6.73, SOUTH)
     for x, y in ((3.5, 4.2), (6.3, 4.2), (3.5, 1.9)):
         table = L.put("table", "hall", x, y, NORTH, size=(1.6, 0.9, 0.75))
-        for side in ("back", "front"):
-            for off in (-0.4, 0.4):
-                L.seat(table, side, off)
+        L.seats(table, offsets=(-0.4, 0.4))
     for y in (1.2, 2.3, 3.4, 4.5):  # study carrels; the last one has the catalogue computer
         desk = L.against("desk", "hall", "E", y, size=(0.9, 0.6, 0.75))
         L.seat(desk)

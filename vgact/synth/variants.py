@@ -57,9 +57,7 @@ def _study(L: Layout, w: float, d: float, rng) -> None:
 
 def _dining(L: Layout, w: float, d: float, rng) -> None:
     table = L.put("table", "room", _c(w / 2 + rng.uniform(-0.4, 0.4)), _c(d / 2 + 0.2), NORTH, size=(1.4, 0.8, 0.75))
-    for side in ("front", "back"):
-        L.seat(table, side, offset=-0.35)
-        L.seat(table, side, offset=0.35)
+    L.seats(table, ("front", "back"), (-0.35, 0.35))
     L.against("cabinet", "room", "N", _c(rng.uniform(0.8, w - 0.8)))
 
 
