@@ -106,6 +106,16 @@ class Parts:
         m.apply_translation([(x0 + x1) / 2, y, z])
         self.add(m, color)
 
+    def legs(self, hx: float, hy: float, side: float, z1: float, color: Color, xs: Sequence[int] = (-1, 1),
+             back_z1: float | None = None) -> None:
+        """Square legs of ``side`` centred at (x * hx, ±hy) for x in ``xs`` (0: a middle pair), from
+        the floor to ``z1``; the back ones (at -y) to ``back_z1`` when given (a chair's back posts)."""
+        for sx in xs:
+            for sy in (-1, 1):
+                x, y = sx * hx, sy * hy
+                top = back_z1 if back_z1 is not None and sy < 0 else z1
+                self.box(x - side / 2, x + side / 2, y - side / 2, y + side / 2, 0, top, color)
+
     def blob(self, center: Sequence[float], radii: Sequence[float], color: Color) -> None:
         """An ellipsoid (foliage, cushions): an 80-face icosphere scaled per axis."""
         m = trimesh.creation.icosphere(subdivisions=1, radius=1.0)
@@ -141,11 +151,8 @@ def chair(w: float, d: float, h: float) -> trimesh.Trimesh:
     p = Parts()
     seat = min(0.46, 0.52 * h)
     t = float(np.clip(0.09 * min(w, d), 0.025, 0.05))
-    for sx in (-1, 1):
-        for sy in (-1, 1):
-            x, y = sx * (w / 2 - t / 2), sy * (d / 2 - t / 2)
-            top = h if sy < 0 else seat - 0.04  # the back legs rise into the backrest posts
-            p.box(x - t / 2, x + t / 2, y - t / 2, y + t / 2, 0, top, DARK_WOOD)
+    # the back legs rise into the backrest posts
+    p.legs(w / 2 - t / 2, d / 2 - t / 2, t, seat - 0.04, DARK_WOOD, back_z1=h)
     p.box(-w / 2, w / 2, -d / 2, d / 2, seat - 0.05, seat, (172, 62, 52))
     back0 = seat + 0.12
     p.box(-w / 2 + t, w / 2 - t, -d / 2, -d / 2 + 0.6 * t, back0, h - 0.02, (172, 62, 52))
@@ -181,9 +188,7 @@ def sofa(w: float, d: float, h: float, body: Color = (68, 92, 140),
     arm_h = min(seat + 0.2, 0.75 * h)
     p.box(-w / 2 + arm, w / 2 - arm, -d / 2, d / 2, 0.06, seat - 0.12, body)
     for sx in (-1, 1):
-        for sy in (-1, 1):
-            x, y = sx * (w / 2 - 0.06), sy * (d / 2 - 0.06)
-            p.box(x - 0.03, x + 0.03, y - 0.03, y + 0.03, 0, 0.06, DARK_WOOD)
+        p.legs(w / 2 - 0.06, d / 2 - 0.06, 0.06, 0.06, DARK_WOOD, xs=(sx,))
         x0, x1 = (w / 2 - arm, w / 2) if sx > 0 else (-w / 2, -w / 2 + arm)
         p.box(x0, x1, -d / 2, d / 2, 0.06, arm_h, body)
     p.box(-w / 2 + arm, w / 2 - arm, -d / 2, -d / 2 + back_d, seat - 0.12, h, body)
@@ -343,10 +348,7 @@ def table(w: float, d: float, h: float, top_color: Color = WOOD, leg_color: Colo
     t = 0.04
     leg = float(np.clip(0.06 * min(w, d), 0.035, 0.06))
     p.box(-w / 2, w / 2, -d / 2, d / 2, h - t, h, top_color)
-    for sx in (-1, 1):
-        for sy in (-1, 1):
-            x, y = sx * (w / 2 - 0.04 - leg / 2), sy * (d / 2 - 0.04 - leg / 2)
-            p.box(x - leg / 2, x + leg / 2, y - leg / 2, y + leg / 2, 0, h - t, leg_color)
+    p.legs(w / 2 - 0.04 - leg / 2, d / 2 - 0.04 - leg / 2, leg, h - t, leg_color)
     return p.mesh()
 
 
@@ -355,10 +357,7 @@ def tea_table(w: float, d: float, h: float) -> trimesh.Trimesh:
     p = Parts()
     leg = 0.04
     p.box(-w / 2, w / 2, -d / 2, d / 2, h - 0.035, h, (112, 74, 46))
-    for sx in (-1, 1):
-        for sy in (-1, 1):
-            x, y = sx * (w / 2 - 0.03 - leg / 2), sy * (d / 2 - 0.03 - leg / 2)
-            p.box(x - leg / 2, x + leg / 2, y - leg / 2, y + leg / 2, 0, h - 0.035, BLACK)
+    p.legs(w / 2 - 0.03 - leg / 2, d / 2 - 0.03 - leg / 2, leg, h - 0.035, BLACK)
     p.box(-w / 2 + 0.07, w / 2 - 0.07, -d / 2 + 0.07, d / 2 - 0.07, 0.1, 0.12, (150, 104, 66))
     return p.mesh()
 
@@ -711,10 +710,7 @@ def pool_table(w: float, d: float, h: float) -> trimesh.Trimesh:
     felt = h - 0.06
     body = felt - 0.16
     leg = 0.12
-    for sx in (-1, 0, 1):
-        for sy in (-1, 1):
-            x, y = sx * (w / 2 - 0.2), sy * (d / 2 - 0.16)
-            p.box(x - leg / 2, x + leg / 2, y - leg / 2, y + leg / 2, 0, body, DARK_WOOD)
+    p.legs(w / 2 - 0.2, d / 2 - 0.16, leg, body, DARK_WOOD, xs=(-1, 0, 1))
     p.box(-w / 2 + 0.03, w / 2 - 0.03, -d / 2 + 0.03, d / 2 - 0.03, body, felt - 0.02, (104, 60, 34))
     p.box(-w / 2 + rail, w / 2 - rail, -d / 2 + rail, d / 2 - rail, felt - 0.02, felt, (28, 112, 56))
     top = h - 0.02
