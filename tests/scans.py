@@ -20,7 +20,8 @@ import trimesh
 FLOOR_Z = 0.061
 
 
-def _floor(size, holes, step=0.2):
+def grid_floor(size, holes=(), step=0.2):
+    """A horizontal grid of triangles at z = 0, like a scanned floor, with ``holes`` (x0, y0, x1, y1) cut out."""
     nx, ny = int(math.ceil(size[0] / step)) + 1, int(math.ceil(size[1] / step)) + 1
     xs, ys = np.linspace(-size[0] / 2, size[0] / 2, nx), np.linspace(-size[1] / 2, size[1] / 2, ny)
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
@@ -35,19 +36,25 @@ def _floor(size, holes, step=0.2):
     return v, f[keep]
 
 
+def box_surface(size, step=0.2):
+    """A box standing on z = 0, its faces subdivided to edges of ``step`` at most, like a scanned surface."""
+    box = trimesh.creation.box(extents=size)
+    v, f = trimesh.remesh.subdivide_to_size(box.vertices, box.faces, max_edge=step)
+    return v + [0, 0, size[2] / 2], f
+
+
 def _part(xy, size, yaw, holes=()):
     if size[2] == 0:
-        v, f = _floor(size, [(x0 - xy[0], y0 - xy[1], x1 - xy[0], y1 - xy[1]) for x0, y0, x1, y1 in holes])
+        v, f = grid_floor(size, [(x0 - xy[0], y0 - xy[1], x1 - xy[0], y1 - xy[1]) for x0, y0, x1, y1 in holes])
     else:
-        box = trimesh.creation.box(extents=size)
-        v, f = trimesh.remesh.subdivide_to_size(box.vertices, box.faces, max_edge=0.2)
-        v = v + [0, 0, size[2] / 2]
+        v, f = box_surface(size)
     a = math.radians(yaw)
     rot = np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])
     return v @ rot.T + [xy[0], xy[1], 0], f
 
 
-def _write_ply(path: Path, vertices, colors, faces) -> None:
+def write_ply(path: Path, vertices, colors, faces) -> None:
+    """Binary little-endian PLY with x, y, z, red, green, blue, alpha, as ScanNet's vh_clean_2."""
     header = (f"ply\nformat binary_little_endian 1.0\ncomment VCGLIB generated\nelement vertex {len(vertices)}\n"
               "property float x\nproperty float y\nproperty float z\nproperty uchar red\n"
               "property uchar green\nproperty uchar blue\nproperty uchar alpha\n"
@@ -81,22 +88,33 @@ def write_scan(folder: Path, name: str, instances: list[tuple[str, list, tuple]]
             ids += sorted(set(s.tolist()))
             n += len(v)
         groups.append({"id": oid, "objectId": oid, "segments": ids, "label": label})
-    v = np.vstack(verts) + [0, 0, FLOOR_Z]
-    a = math.radians(align_yaw_deg)
-    m = np.eye(4)
-    m[:3, :3] = [[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]]
-    m[:3, 3] = align_t
-    v = (v - m[:3, 3]) @ m[:3, :3]
-    (d / f"{name}.txt").write_text("axisAlignment = " + " ".join(f"{x:.9f}" for x in m.ravel())
-                                   + "\nsceneType = Apartment\n")
-    _write_ply(d / f"{name}_vh_clean_2.ply", v, np.vstack(cols).astype(np.uint8), np.vstack(faces))
+    write_scan_files(d, name, np.vstack(verts) + [0, 0, FLOOR_Z], np.vstack(cols), np.vstack(faces),
+                     np.concatenate(segs), groups, "Apartment", math.radians(align_yaw_deg), align_t)
+    return d
+
+
+def write_scan_files(d: Path, name: str, vertices, colors, faces, seg_indices, groups: list[dict],
+                     scene_type: str, align_yaw: float | None = 0.0, align_t=(0.0, 0.0, 0.0)) -> None:
+    """ScanNet's files for a scan given in the aligned frame: ``<name>.txt`` with the axisAlignment
+    (yaw in radians, translation; the vertices are stored with its inverse applied, as ScanNet
+    stores them; ``align_yaw=None``: no .txt, vertices stored as given), the vh_clean_2 PLY, the
+    over-segmentation (``seg_indices``, one per vertex) and the aggregation (``groups``)."""
+    v = np.asarray(vertices, float)
+    if align_yaw is not None:
+        c, s = math.cos(align_yaw), math.sin(align_yaw)
+        m = np.eye(4)
+        m[:3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
+        m[:3, 3] = align_t
+        v = (v - m[:3, 3]) @ m[:3, :3]  # R^T (v - t)
+        (d / f"{name}.txt").write_text("axisAlignment = " + " ".join(f"{x:.9f}" for x in m.ravel())
+                                       + f"\nsceneType = {scene_type}\n")
+    write_ply(d / f"{name}_vh_clean_2.ply", v, np.asarray(colors).astype(np.uint8), faces)
     (d / f"{name}_vh_clean_2.0.010000.segs.json").write_text(json.dumps(
         {"params": {"kThresh": "0.0001", "segMinVerts": "20"}, "sceneId": name,
-         "segIndices": np.concatenate(segs).tolist()}))
+         "segIndices": np.asarray(seg_indices).tolist()}))
     (d / f"{name}.aggregation.json").write_text(json.dumps(
         {"sceneId": f"scannet.{name}", "appId": "Aggregator.v2", "segGroups": groups,
          "segmentsFile": f"scannet.{name}_vh_clean_2.0.010000.segs.json"}))
-    return d
 
 
 def _walls(w: float, d: float, door: tuple[float, float] | None = None) -> list:

@@ -30,6 +30,28 @@ def graph_only_work(folder: Path, name: str) -> Path:
     return work
 
 
+def lazy_works(root: Path):
+    """Fixture name -> its :func:`graph_only_work` under ``root``, made on first use."""
+    made: dict[str, Path] = {}
+
+    def get(name: str) -> Path:
+        if name not in made:
+            made[name] = graph_only_work(root / name, name)
+        return made[name]
+
+    return get
+
+
+def make_activity(work: Path, seed: int = 0, **kw) -> dict:
+    """activity.json as the built-in reasoner writes it for ``work`` (``kw``: ActivityConfig settings)."""
+    from vgact.llm import ModelConfig
+    from vgact.stages import Context
+    from vgact.stages import activity as stage
+
+    [path] = stage.run(work, stage.ActivityConfig(**kw), Context(seed=seed, model=ModelConfig(), force=True))
+    return io.read_json(path, "activity")
+
+
 def studio_work(folder: Path) -> Path:
     """The paper's studio (tests/studio.py) with its scene graph."""
     import studio

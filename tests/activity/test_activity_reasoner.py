@@ -11,35 +11,14 @@ import random
 import pytest
 
 from activity_worlds import FIXTURES_NAMES, graph_only_work, procthor_scene, world_of
+from activity_worlds import make_activity as make
 
-from vgact import io
 from vgact.activity import cast as castmod
 from vgact.activity import knowledge
 from vgact.activity.check import check_activity, state_key
 from vgact.activity.reasoner import Reasoner, St
 from vgact.activity.seats import Seats as Ledger
-from vgact.llm import ModelConfig
-from vgact.stages import Context
 from vgact.stages import activity as stage
-
-
-@pytest.fixture(scope="module")
-def works(tmp_path_factory):
-    """Fixture name -> a work dir with areas and a scene graph (made on first use)."""
-    root = tmp_path_factory.mktemp("fx")
-    made = {}
-
-    def get(name):
-        if name not in made:
-            made[name] = graph_only_work(root / name, name)
-        return made[name]
-
-    return get
-
-
-def make(work, seed=0, **kw):
-    [path] = stage.run(work, stage.ActivityConfig(**kw), Context(seed=seed, model=ModelConfig(), force=True))
-    return io.read_json(path, "activity")
 
 
 def role_verbs(kb, stype, role_key) -> set[str]:

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from activity_worlds import FIXTURES_NAMES, graph_only_work
+from activity_worlds import FIXTURES_NAMES
+from activity_worlds import make_activity as _make
 
 from vgact import io
 from vgact.evaluation import Run, story
@@ -17,24 +18,6 @@ from vgact.llm import ModelConfig
 from vgact.stages import Context
 from vgact.stages import activity as stage
 from vgact.workdir import Workdir
-
-
-@pytest.fixture(scope="module")
-def works(tmp_path_factory):
-    root = tmp_path_factory.mktemp("story")
-    made = {}
-
-    def get(name):
-        if name not in made:
-            made[name] = graph_only_work(root / name, name)
-        return made[name]
-
-    return get
-
-
-def _make(work, **kw):
-    [path] = stage.run(work, stage.ActivityConfig(**kw), Context(seed=0, model=ModelConfig(), force=True))
-    return io.read_json(path, "activity")
 
 
 @pytest.mark.parametrize("name", FIXTURES_NAMES)

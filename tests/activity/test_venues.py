@@ -15,15 +15,13 @@ from pathlib import Path
 import pytest
 
 from activity_worlds import graph_only_work, world_of
+from activity_worlds import make_activity as _make
 
 from vgact import io, vocabulary
 from vgact.activity import cast as castmod
 from vgact.activity import knowledge
 from vgact.activity.check import check_activity
 from vgact.activity.fit import VenueFit
-from vgact.llm import ModelConfig
-from vgact.stages import Context
-from vgact.stages import activity as stage
 from vgact.synth.scenes import EAST, NORTH, SOUTH, WEST, Layout
 
 
@@ -74,11 +72,6 @@ def _scene(tmp_path: Path, L: Layout, strip_rooms: str = "") -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "scene.json").write_text(json.dumps(data))
     return folder
-
-
-def _make(work, **kw):
-    [path] = stage.run(work, stage.ActivityConfig(**kw), Context(seed=0, model=ModelConfig(), force=True))
-    return io.read_json(path, "activity")
 
 
 def _roles(data, kb):

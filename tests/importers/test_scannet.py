@@ -14,6 +14,8 @@ from vgact.errors import BadInput
 from vgact.importers import scannet
 from vgact.scene import load_scene
 
+import scans
+
 # --------------------------------------------------------------------------- synthetic ScanNet scene
 
 FLOOR_Z = 0.083  # the scan's floor height before the importer shifts it to 0
@@ -34,36 +36,8 @@ INSTANCES = [
 ]
 
 
-def _plane(size, step=0.25):
-    """A horizontal grid of triangles at z = 0, like a scanned floor."""
-    nx, ny = int(math.ceil(size[0] / step)) + 1, int(math.ceil(size[1] / step)) + 1
-    xs, ys = np.linspace(-size[0] / 2, size[0] / 2, nx), np.linspace(-size[1] / 2, size[1] / 2, ny)
-    gx, gy = np.meshgrid(xs, ys, indexing="ij")
-    v = np.c_[gx.ravel(), gy.ravel(), np.zeros(gx.size)]
-    i = np.arange(nx * ny).reshape(nx, ny)
-    a, b, c, d = i[:-1, :-1].ravel(), i[1:, :-1].ravel(), i[1:, 1:].ravel(), i[:-1, 1:].ravel()
-    return v, np.r_[np.c_[a, b, c], np.c_[a, c, d]]
-
-
 def _instance_mesh(size, step=0.25):
-    if size[2] == 0:
-        return _plane(size, step)
-    box = trimesh.creation.box(extents=size)
-    v, f = trimesh.remesh.subdivide_to_size(box.vertices, box.faces, max_edge=step)
-    return v + [0, 0, size[2] / 2], f
-
-
-def write_ply(path: Path, vertices: np.ndarray, colors: np.ndarray, faces: np.ndarray) -> None:
-    """Binary little-endian PLY with x, y, z, red, green, blue, alpha, as ScanNet's vh_clean_2."""
-    header = (f"ply\nformat binary_little_endian 1.0\ncomment VCGLIB generated\nelement vertex {len(vertices)}\n"
-              "property float x\nproperty float y\nproperty float z\nproperty uchar red\n"
-              "property uchar green\nproperty uchar blue\nproperty uchar alpha\n"
-              f"element face {len(faces)}\nproperty list uchar int vertex_indices\nend_header\n")
-    vt = np.zeros(len(vertices), dtype=[("p", "<f4", 3), ("c", "u1", 4)])
-    vt["p"], vt["c"] = vertices, colors
-    ft = np.zeros(len(faces), dtype=[("n", "u1"), ("v", "<i4", 3)])
-    ft["n"], ft["v"] = 3, faces
-    path.write_bytes(header.encode() + vt.tobytes() + ft.tobytes())
+    return scans.grid_floor(size, step=step) if size[2] == 0 else scans.box_surface(size, step)
 
 
 def write_scannet_scene(folder: Path, name: str = "scene0999_00", seed: int = 0,
@@ -98,22 +72,9 @@ def write_scannet_scene(folder: Path, name: str = "scene0999_00", seed: int = 0,
             groups.append({"id": oid, "objectId": oid, "segments": sorted(set(s.tolist())), "label": label})
             truth[oid] = {"label": label, "center": [xy[0], xy[1], size[2] / 2], "size": list(size),
                           "yaw": a, "color": col, "n_segments": len(set(s.tolist()))}
-    v = np.vstack(verts) + [0, 0, FLOOR_Z]
-    if with_alignment:  # stored scan = inverse(alignment) applied to the aligned scene
-        c, s = math.cos(ALIGN_YAW), math.sin(ALIGN_YAW)
-        m = np.eye(4)
-        m[:3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
-        m[:3, 3] = ALIGN_T
-        v = (v - m[:3, 3]) @ m[:3, :3]  # R^T (v - t)
-        (d / f"{name}.txt").write_text(
-            "axisAlignment = " + " ".join(f"{x:.9f}" for x in m.ravel()) + "\nsceneType = Living room / Lounge\n")
-    write_ply(d / f"{name}_vh_clean_2.ply", v, np.vstack(cols).astype(np.uint8), np.vstack(faces))
-    (d / f"{name}_vh_clean_2.0.010000.segs.json").write_text(json.dumps(
-        {"params": {"kThresh": "0.0001", "segMinVerts": "20"}, "sceneId": name,
-         "segIndices": np.concatenate(segs).tolist()}))
-    (d / f"{name}.aggregation.json").write_text(json.dumps(
-        {"sceneId": f"scannet.{name}", "appId": "Aggregator.v2", "segGroups": groups,
-         "segmentsFile": f"scannet.{name}_vh_clean_2.0.010000.segs.json"}))
+    scans.write_scan_files(d, name, np.vstack(verts) + [0, 0, FLOOR_Z], np.vstack(cols), np.vstack(faces),
+                           np.concatenate(segs), groups, "Living room / Lounge",
+                           ALIGN_YAW if with_alignment else None, ALIGN_T)
     return {"folder": d, "objects": truth}
 
 
