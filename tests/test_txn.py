@@ -10,6 +10,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -215,3 +216,43 @@ def test_a_failed_first_command_leaves_no_work_dir(tmp_path):
         with txn.stage_transaction(work, "areas"):
             raise BadInput("bad scene")
     assert not work.exists()
+
+
+def test_readers_share_the_lock_and_stages_and_readers_exclude_each_other(tmp_path):
+    from vgact import viewer
+    from vgact.stages import Context, areas
+
+    work = tmp_path / "w"
+    areas.run(work, areas.AreasConfig(), Context(force=True, options={"scene": ROOT / "fixtures" / "tiny"}))
+    with txn.reading(work, "vgact view --export A"):
+        with txn.reading(work, "vgact view --export B"):  # readers share it
+            with pytest.raises(BadInput, match=rf"in use by pid {os.getpid()} \(vgact view --export A, since"):
+                with txn.locked(work, "vgact areas"):
+                    pass
+        assert (work / txn.LOCK_FILE).exists()  # A still reads
+    assert not (work / txn.LOCK_FILE).exists()  # the last reader out removes it
+    with txn.locked(work, "vgact animate W"):
+        with ThreadPoolExecutor(1) as other:  # another thread: as another process would
+            with pytest.raises(BadInput, match=r"in use by pid \d+ \(vgact animate W, since .*\) — wait for it"):
+                other.submit(viewer.export, work, tmp_path / "page").result()
+        assert not (tmp_path / "page").exists()
+        with txn.reading(work):  # the stage's own thread reads freely
+            pass
+    assert viewer.export(work, tmp_path / "page") == [tmp_path / "page" / "index.html"]
+    assert not (work / txn.LOCK_FILE).exists()
+
+
+def test_the_server_reads_a_manifest_between_commits(tmp_path):
+    from vgact import viewer
+    from vgact.stages import Context, areas
+    from vgact.workdir import Workdir
+
+    work = tmp_path / "w"
+    areas.run(work, areas.AreasConfig(), Context(force=True, options={"scene": ROOT / "fixtures" / "tiny"}))
+    wd = Workdir(work)
+    (work / txn.JOURNAL).write_text("{}")  # a commit under way: no manifest until it ends
+    t0 = time.monotonic()
+    assert viewer._settled_manifest(wd, tries=5)["name"] == "tiny"  # then read anyway, never hung
+    assert time.monotonic() - t0 >= 0.08
+    (work / txn.JOURNAL).unlink()
+    assert viewer._settled_manifest(wd)["schema"] == "vgact.viewer_run/1"

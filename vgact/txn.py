@@ -15,6 +15,8 @@ directly, so that a failed stage keeps the record of what happened.
 
 A second process on the same work dir fails at once with one line naming the holder. The kernel
 drops an ``fcntl`` lock when its holder dies, so the lock of a killed run is simply taken over.
+A reader that needs the whole work dir at one moment (``vgact view --export``) holds the same
+lock shared (:func:`reading`): readers share it, stages wait for none of them but are refused.
 
 ``VGACT_FAULT_KILL_AT=N`` / ``VGACT_FAULT_ENOSPC_AT=N`` (tests only) stop the process with
 SIGKILL, or fail with ENOSPC, at the N-th write point (each file written, each commit step), or
@@ -159,13 +161,43 @@ def locked(root: Path, command: str | None = None, create: bool = True) -> Itera
             shutil.rmtree(root, ignore_errors=True)
 
 
-def _acquire(root: Path) -> int:
+@contextmanager
+def reading(root: Path, command: str | None = None) -> Iterator[None]:
+    """Hold the work dir's lock shared while reading a consistent work dir (a viewer export).
+
+    Readers do not exclude each other; a stage (which takes the lock exclusively) is refused while
+    one reads, and a reader is refused, with one line naming the holder, while a stage runs. The
+    first reader names itself in the lock file; the last one out removes it (as a stage does), so a
+    finished read leaves no lock file behind. Nothing is recovered: a reader never writes."""
+    root = Path(root)
+    if not root.is_dir() or holds_lock(root):
+        yield  # nothing to guard (the caller says what is missing), or this thread runs a stage
+        return
+    fd = _acquire(root, fcntl.LOCK_SH)
+    old = _holder(fd)
+    if not old.get("pid") or not _alive(old["pid"]):
+        os.ftruncate(fd, 0)
+        me = {"pid": os.getpid(), "command": command or " ".join(["vgact"] + sys.argv[1:]),
+              "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+        os.pwrite(fd, json.dumps(me).encode("utf-8"), 0)
+    try:
+        yield
+    finally:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # the last reader out: nobody else holds it
+            (root / LOCK_FILE).unlink()
+        except OSError:
+            pass
+        os.close(fd)
+
+
+def _acquire(root: Path, mode: int = fcntl.LOCK_EX) -> int:
     """An open, flock-ed descriptor of ``root``'s lock file; BadInput naming the holder if busy."""
     path = root / LOCK_FILE
     for _ in range(20):
         fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
         try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(fd, mode | fcntl.LOCK_NB)
         except BlockingIOError:
             h = _holder(fd)
             os.close(fd)

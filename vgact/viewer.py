@@ -36,11 +36,12 @@ import struct
 import sys
 import tempfile
 import threading
+import time
 import urllib.parse
 from importlib import resources
 from pathlib import Path
 
-from . import io, stages
+from . import io, stages, txn
 from .errors import BadInput
 from .workdir import Workdir
 
@@ -299,7 +300,7 @@ class ViewerHandler(http.server.BaseHTTPRequestHandler):
             return self._file(self.static / "index.html", head)
         if path == "/run.js":
             try:
-                body = run_script(manifest(self.work))
+                body = run_script(_settled_manifest(self.work))
             except BadInput as e:  # MissingArtifact included: show it on the page
                 body = error_script(str(e))
             return self._send(200, body, _TYPES[".js"], head)
@@ -329,6 +330,33 @@ class ViewerHandler(http.server.BaseHTTPRequestHandler):
 
     def log_message(self, format, *args):  # noqa: A002 — http.server's signature
         print(f"view: {self.command} {self.path} {args[1] if len(args) > 1 else ''}", file=sys.stderr)
+
+
+def _settled_manifest(wd: Workdir, tries: int = 50) -> dict:
+    """The manifest read between two stage commits: read again while a commit's journal is there.
+
+    The server takes no lock: held for as long as the page is open, even shared, it would refuse
+    every stage run meanwhile. A stage writes nothing into place until its commit, whose few
+    renames run while WORK/.vgact-journal.json exists and end with the ledger's: a manifest read
+    with no journal and the same ledger file before and after it shows one state of the run (each
+    file the page fetches later is whole, being renamed into place)."""
+    def mark():
+        if (wd.root / txn.JOURNAL).exists():
+            return None
+        try:
+            st = os.stat(wd.ledger_json)
+        except FileNotFoundError:
+            return ()
+        return st.st_ino, st.st_mtime_ns
+
+    for _ in range(tries):
+        before = mark()
+        if before is not None:
+            data = manifest(wd)
+            if mark() == before:
+                return data
+        time.sleep(0.02)
+    return manifest(wd)
 
 
 class _Server(http.server.ThreadingHTTPServer):
@@ -383,10 +411,15 @@ def export(work: Path, out: Path) -> list[Path]:
 
     ``out`` must be new, empty, or an earlier export (which is replaced whole). The page is built
     in a temporary folder beside ``out`` and renamed into place, so a failure leaves nothing.
-    Returns [out/index.html].
+    Returns [out/index.html]. The work dir's lock is held shared meanwhile (vgact/txn.py), so
+    the page shows one state of the run: a stage running now is named and the export refused.
     """
     wd = Workdir(Path(work))
-    out = Path(out)
+    with txn.reading(wd.root, "vgact view --export"):
+        return _export(wd, Path(out))
+
+
+def _export(wd: Workdir, out: Path) -> list[Path]:
     data = manifest(wd, inline=True)
     if out.resolve() == wd.root.resolve() or wd.root.resolve().is_relative_to(out.resolve()):
         raise BadInput(f"{out}: would hold the work dir itself — export to a new folder, e.g. {out / 'viewer'}")
