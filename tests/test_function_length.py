@@ -1,4 +1,4 @@
-"""No function over 80 lines (synth data tables excepted); the ones left are listed here, each with why.
+"""No function over 80 lines (synth data tables excepted); any left would be listed here, each with why.
 
 Run ``python tests/test_function_length.py`` to list every function over the limit.
 """
@@ -13,11 +13,8 @@ ROOT = Path(__file__).resolve().parents[1]
 LIMIT = 80
 
 # (module path, qualified name): functions over the limit that are left as they are, with why.
-KNOWN: dict[tuple[str, str], str] = {
-    ("vgact/activity/check.py", "check_keyframes"): "one pass of checks over every state, each a few lines",
-    ("vgact/stages/activity.py", "run"): "the chunked query loop with the user's states and --extend",
-    ("vgact/placement/problem.py", "compile_keyframe"): "a keyframe's constraint rows, built in one pass",
-}
+# None are left; an entry needs a reason a reviewer accepts (synth data tables are the one kind).
+KNOWN: dict[tuple[str, str], str] = {}
 
 
 def long_functions(root: Path = ROOT, limit: int = LIMIT) -> list[tuple[str, str, int]]:

@@ -103,41 +103,8 @@ def check_keyframes(world: World, characters: list[dict], keyframes: list[dict],
             ref = s.get("reference")
             pose = s.get("pose")
             obj = world.objects.get(ref) if isinstance(ref, str) else None
-            if obj is None:
-                errs.append(f"{q}.reference: {ref} is not an object of this scene — name one of the objects listed "
-                            "in the areas, exactly as written")
-            elif pose == "sitting" and obj.sit == 0:
-                errs.append(f"{q}.pose: {c} cannot sit on {ref} (nobody sits on a {obj.category}) — make the "
-                            f"reference a seat near it{_seat_hint(world, ref)}, or stand")
-            elif pose == "lying" and obj.lie == 0:
-                errs.append(f"{q}.pose: {c} cannot lie on {ref} (only beds and sofas are for lying) — stand, sit, "
-                            "or lie on a bed or sofa")
-            elif pose == "sitting":
-                sitting.setdefault(ref, []).append(c)
-                if len(sitting[ref]) > obj.sit:
-                    who = ", ".join(sitting[ref][:-1])
-                    errs.append(f"{q}.reference: {c} sits on {ref}, where {who} already sit"
-                                f"{'s' if len(sitting[ref]) == 2 else ''} ({ref} holds {obj.sit}) — choose a free seat"
-                                f"{_seat_hint_free(world, ref, sitting)}")
-            elif pose == "lying":
-                lying.setdefault(ref, []).append(c)
-                if len(lying[ref]) > obj.lie:
-                    errs.append(f"{q}.reference: {c} lies on {ref} with {', '.join(lying[ref][:-1])} ({ref} holds "
-                                f"{obj.lie} lying) — choose another place")
-            inter = s.get("interaction") or {}
-            t = inter.get("target")
-            if t is not None:
-                if isinstance(t, str) and CHAR_RE.match(t):
-                    if t not in known:
-                        errs.append(f"{q}.interaction.target: {t} is not one of the characters ({', '.join(ids)})")
-                    elif t == c:
-                        errs.append(f"{q}.interaction.target: {c} cannot interact with itself — give another "
-                                    "character, an object, or null")
-                elif not (isinstance(t, str) and t in world.objects):
-                    errs.append(f"{q}.interaction.target: {t!r} is neither an object of this scene nor a character — "
-                                "give an object name, a character id, or null")
-            if not str(inter.get("verb") or "").strip():
-                errs.append(f"{q}.interaction.verb: give the verb of the interaction (sit, cook, talk, ...)")
+            errs += _place_errors(world, q, c, ref, pose, obj, sitting, lying)
+            errs += _interaction_errors(world, q, c, s.get("interaction") or {}, ids)
             want = fixed.get((idx, c))
             if want is not None and fixed_mismatch(s, want):
                 wi = want.get("interaction") or {}
@@ -167,6 +134,53 @@ def check_keyframes(world: World, characters: list[dict], keyframes: list[dict],
             errs.append(f"{p}: keyframe {idx} repeats the keyframe before it — a new keyframe needs someone's state "
                         "to change (or leave it out)")
         prev = {**prev, **now}
+    return errs
+
+
+def _place_errors(world: World, q: str, c: str, ref, pose, obj, sitting: dict[str, list[str]],
+                  lying: dict[str, list[str]]) -> list[str]:
+    """A state's reference and pose: an object of the scene that takes the pose, with room left on it
+    (``sitting`` and ``lying``, who sits and lies where in this keyframe so far, gain ``c``)."""
+    if obj is None:
+        return [f"{q}.reference: {ref} is not an object of this scene — name one of the objects listed "
+                "in the areas, exactly as written"]
+    if pose == "sitting" and obj.sit == 0:
+        return [f"{q}.pose: {c} cannot sit on {ref} (nobody sits on a {obj.category}) — make the "
+                f"reference a seat near it{_seat_hint(world, ref)}, or stand"]
+    if pose == "lying" and obj.lie == 0:
+        return [f"{q}.pose: {c} cannot lie on {ref} (only beds and sofas are for lying) — stand, sit, "
+                "or lie on a bed or sofa"]
+    if pose == "sitting":
+        sitting.setdefault(ref, []).append(c)
+        if len(sitting[ref]) > obj.sit:
+            who = ", ".join(sitting[ref][:-1])
+            return [f"{q}.reference: {c} sits on {ref}, where {who} already sit"
+                    f"{'s' if len(sitting[ref]) == 2 else ''} ({ref} holds {obj.sit}) — choose a free seat"
+                    f"{_seat_hint_free(world, ref, sitting)}"]
+    elif pose == "lying":
+        lying.setdefault(ref, []).append(c)
+        if len(lying[ref]) > obj.lie:
+            return [f"{q}.reference: {c} lies on {ref} with {', '.join(lying[ref][:-1])} ({ref} holds "
+                    f"{obj.lie} lying) — choose another place"]
+    return []
+
+
+def _interaction_errors(world: World, q: str, c: str, inter: Mapping, ids: list[str]) -> list[str]:
+    """A state's interaction: a verb, and a target that is an object of the scene, another character or null."""
+    errs = []
+    t = inter.get("target")
+    if t is not None:
+        if isinstance(t, str) and CHAR_RE.match(t):
+            if t not in ids:
+                errs.append(f"{q}.interaction.target: {t} is not one of the characters ({', '.join(ids)})")
+            elif t == c:
+                errs.append(f"{q}.interaction.target: {c} cannot interact with itself — give another "
+                            "character, an object, or null")
+        elif not (isinstance(t, str) and t in world.objects):
+            errs.append(f"{q}.interaction.target: {t!r} is neither an object of this scene nor a character — "
+                        "give an object name, a character id, or null")
+    if not str(inter.get("verb") or "").strip():
+        errs.append(f"{q}.interaction.verb: give the verb of the interaction (sit, cook, talk, ...)")
     return errs
 
 

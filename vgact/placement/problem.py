@@ -235,89 +235,14 @@ def compile_keyframe(site: Site, kf: dict, spots: dict, cfg, only: set[str] | No
     cidx = {c: i for i, c in enumerate(chars)}
     group_ids = [g["id"] for g in kf["groups"] if only is None or g["id"] in only]
     gidx = {g: i for i, g in enumerate(group_ids)}
-    n = len(chars)
     pose = np.array([POSE_CODE[c["pose"]] for c in entries], np.int64)
     group = np.array([gidx[c["group"]] for c in entries], np.int64)
     pinned = np.array([bool(c.get("pinned")) for c in entries], bool)
-    opt_start = np.zeros(n, np.int64)
-    opt_count = np.zeros(n, np.int64)
-    opt_xy, opt_z, opt_yaw = [], [], []
-    block: dict[tuple[str, str], int] = {}
-    for i, c in enumerate(entries):
-        if pose[i] == STAND:
-            continue
-        key = (c["reference"], "sitting" if pose[i] == SIT else "lying")
-        pts = spots[key[0]][key[1]]
-        if key not in block:
-            block[key] = len(opt_xy)
-            for p in pts:
-                opt_xy.append(p["position"][:2])
-                opt_z.append(p["position"][2])
-                opt_yaw.append(p["yaw"])
-        opt_start[i] = block[key]
-        opt_count[i] = len(pts)
-    opt_xy = np.array(opt_xy, float).reshape(-1, 2)
-    opt_z = np.array(opt_z, float)
-    opt_yaw = np.array(opt_yaw, float)
-
-    rb, rs = cfg.body_radius, cfg.seated_radius
-    disc_off = np.zeros((n, 3))
-    disc_r = np.zeros((n, 3))
-    disc_r[pose == STAND, 0] = rb
-    disc_off[pose == SIT, 1] = KNEE_AHEAD
-    disc_r[pose == SIT, 0] = rs
-    disc_r[pose == SIT, 1] = 0.8 * rs
-    disc_off[pose == LIE] = LIE_DISCS
-    disc_r[pose == LIE] = rs
-    radius = np.where(pose == STAND, rb, rs)
-
-    pos, rot, front = [], [], []
-    has_body = np.zeros(n, bool)
-    has_head = np.zeros(n, bool)
-    for i, c in enumerate(entries):
-        for row in c["constraints"]:
-            to = row["to"]
-            to_char = to.startswith("character_")
-            t = cidx[to] if to_char else site.index[to]
-            w = float(row.get("weight", 1.0))
-            if row["kind"] == "positional":
-                sign = 1.0 if row.get("mode", "within") == "within" else -1.0
-                pos.append((i, t, float(row["D"]), sign, w, False, 2 if to_char else 0, row["id"]))
-            elif row["kind"] == "rotational":
-                head = row["facing"] == "head"
-                if pose[i] != STAND and not head:
-                    continue  # a seat or a bed fixes the body
-                if pose[i] == LIE:
-                    continue  # head_yaw of a lying character is 0
-                (has_head if head else has_body)[i] = True
-                tkind = 2 if to_char else (1 if row.get("aim") == "center" else 0)
-                rot.append((i, t, 0.0, 1.0, w, head, tkind, row["id"]))
-            elif row["kind"] == "front" and pose[i] == STAND and not to_char:
-                side = -1.0 if row.get("side") == "back" else 1.0  # staff work a bar counter from behind
-                front.append((i, t, 0.0, side, w, False, 0, row["id"]))
-    anchors, anchor_center = [], np.zeros((n, 2))
-    for i, c in enumerate(entries):
-        k = site.index[c["reference"]]
-        anchor_center[i] = site.center[k]
-        if pose[i] != STAND or pinned[i]:
-            anchors.append(np.zeros((0, 2)))
-            continue
-        cells = site.cells_near(c["reference"], cfg.stand_search)
-        if len(cells) == 0:
-            cells = site.cells_near(c["reference"], 2 * cfg.stand_search)
-        if len(cells) == 0:
-            cells = site.nearest_free(site.center[k][None])
-        anchors.append(cells)
-
-    iu, ju = [], []
-    for g in range(len(group_ids)):
-        m = np.flatnonzero(group == g)
-        if len(m) > 1:
-            a, b = np.triu_indices(len(m), 1)
-            iu.append(m[a])
-            ju.append(m[b])
-    pair_i = np.concatenate(iu) if iu else np.zeros(0, np.int64)
-    pair_j = np.concatenate(ju) if ju else np.zeros(0, np.int64)
+    opt_start, opt_count, opt_xy, opt_z, opt_yaw = _spot_options(entries, pose, spots)
+    disc_off, disc_r, radius = _discs(pose, cfg)
+    pos, rot, front, has_body, has_head = _constraint_rows(site, entries, pose, cidx)
+    anchors, anchor_center = _anchors(site, entries, pose, pinned, cfg)
+    pair_i, pair_j = _group_pairs(group, len(group_ids))
 
     # a sitter whose spots another character of the problem also uses (spot blocks are per reference and pose)
     seated = pose != STAND
@@ -345,6 +270,111 @@ def compile_keyframe(site: Site, kf: dict, spots: dict, cfg, only: set[str] | No
         prob.base_obstacles = (idx, q, np.full(len(idx), avatar.radius))
         prob = prob.with_obstacles(np.zeros(0, np.int64), np.zeros((0, 2)), np.zeros(0))
     return prob
+
+
+def _spot_options(entries: list[dict], pose: np.ndarray, spots: dict):
+    """Each sitter's and lier's block of options (its reference's spots for its pose, one block
+    per reference and pose, shared by all who use it): starts, counts, and the spots' xy, z, yaw."""
+    n = len(entries)
+    opt_start = np.zeros(n, np.int64)
+    opt_count = np.zeros(n, np.int64)
+    opt_xy, opt_z, opt_yaw = [], [], []
+    block: dict[tuple[str, str], int] = {}
+    for i, c in enumerate(entries):
+        if pose[i] == STAND:
+            continue
+        key = (c["reference"], "sitting" if pose[i] == SIT else "lying")
+        pts = spots[key[0]][key[1]]
+        if key not in block:
+            block[key] = len(opt_xy)
+            for p in pts:
+                opt_xy.append(p["position"][:2])
+                opt_z.append(p["position"][2])
+                opt_yaw.append(p["yaw"])
+        opt_start[i] = block[key]
+        opt_count[i] = len(pts)
+    return (opt_start, opt_count, np.array(opt_xy, float).reshape(-1, 2), np.array(opt_z, float),
+            np.array(opt_yaw, float))
+
+
+def _discs(pose: np.ndarray, cfg):
+    """Each body's discs (offsets along the body's direction and radii: standing one, sitting a
+    seat and knees, lying three) and its radius."""
+    n = len(pose)
+    rb, rs = cfg.body_radius, cfg.seated_radius
+    disc_off = np.zeros((n, 3))
+    disc_r = np.zeros((n, 3))
+    disc_r[pose == STAND, 0] = rb
+    disc_off[pose == SIT, 1] = KNEE_AHEAD
+    disc_r[pose == SIT, 0] = rs
+    disc_r[pose == SIT, 1] = 0.8 * rs
+    disc_off[pose == LIE] = LIE_DISCS
+    disc_r[pose == LIE] = rs
+    return disc_off, disc_r, np.where(pose == STAND, rb, rs)
+
+
+def _constraint_rows(site: Site, entries: list[dict], pose: np.ndarray, cidx: dict[str, int]):
+    """The positional, rotational and front rows of constraints.json as tuples for Rows, and who
+    has a body or a head facing to keep."""
+    n = len(entries)
+    pos, rot, front = [], [], []
+    has_body = np.zeros(n, bool)
+    has_head = np.zeros(n, bool)
+    for i, c in enumerate(entries):
+        for row in c["constraints"]:
+            to = row["to"]
+            to_char = to.startswith("character_")
+            t = cidx[to] if to_char else site.index[to]
+            w = float(row.get("weight", 1.0))
+            if row["kind"] == "positional":
+                sign = 1.0 if row.get("mode", "within") == "within" else -1.0
+                pos.append((i, t, float(row["D"]), sign, w, False, 2 if to_char else 0, row["id"]))
+            elif row["kind"] == "rotational":
+                head = row["facing"] == "head"
+                if pose[i] != STAND and not head:
+                    continue  # a seat or a bed fixes the body
+                if pose[i] == LIE:
+                    continue  # head_yaw of a lying character is 0
+                (has_head if head else has_body)[i] = True
+                tkind = 2 if to_char else (1 if row.get("aim") == "center" else 0)
+                rot.append((i, t, 0.0, 1.0, w, head, tkind, row["id"]))
+            elif row["kind"] == "front" and pose[i] == STAND and not to_char:
+                side = -1.0 if row.get("side") == "back" else 1.0  # staff work a bar counter from behind
+                front.append((i, t, 0.0, side, w, False, 0, row["id"]))
+    return pos, rot, front, has_body, has_head
+
+
+def _anchors(site: Site, entries: list[dict], pose: np.ndarray, pinned: np.ndarray, cfg):
+    """Per character the free cells it may stand on near its reference (none for the seated and
+    the pinned), and its reference's centre."""
+    anchors, anchor_center = [], np.zeros((len(entries), 2))
+    for i, c in enumerate(entries):
+        k = site.index[c["reference"]]
+        anchor_center[i] = site.center[k]
+        if pose[i] != STAND or pinned[i]:
+            anchors.append(np.zeros((0, 2)))
+            continue
+        cells = site.cells_near(c["reference"], cfg.stand_search)
+        if len(cells) == 0:
+            cells = site.cells_near(c["reference"], 2 * cfg.stand_search)
+        if len(cells) == 0:
+            cells = site.nearest_free(site.center[k][None])
+        anchors.append(cells)
+    return anchors, anchor_center
+
+
+def _group_pairs(group: np.ndarray, n_groups: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every pair of characters in one group (i < j), whose bodies must not collide."""
+    iu, ju = [], []
+    for g in range(n_groups):
+        m = np.flatnonzero(group == g)
+        if len(m) > 1:
+            a, b = np.triu_indices(len(m), 1)
+            iu.append(m[a])
+            ju.append(m[b])
+    pair_i = np.concatenate(iu) if iu else np.zeros(0, np.int64)
+    pair_j = np.concatenate(ju) if ju else np.zeros(0, np.int64)
+    return pair_i, pair_j
 
 
 def prepare_rows(R: Rows, site: Site, radius: np.ndarray) -> Rows:

@@ -124,19 +124,7 @@ def run(work_dir: Path, cfg: ActivityConfig, ctx: Context) -> list[Path]:
     if extend < 0:
         raise BadInput(f"--extend {extend}: give the number of keyframes to add (1 or more)")
 
-    existing = None
-    if extend:
-        existing = work.read(work.activity_json, "activity")
-        errs = check_activity(world, existing)
-        if errs:
-            more = f" (and {len(errs) - 1} more)" if len(errs) > 1 else ""
-            raise BadInput(f"{work.activity_json}: {errs[0]}{more} — fix it before extending, or make a new one with "
-                           f"'vgact activity {work.root} --force'")
-        last = existing["keyframes"][-1]["index"]
-        indices = list(range(last + 1, last + 1 + extend))
-    else:
-        work.guard_edits(STAGE, force)
-        indices = list(range(cfg.keyframes))
+    existing, indices = _existing(work, world, cfg, extend, force)
 
     override = cfg.scene_type or (existing.get("scene_type") if existing and existing.get("scene_type") in kb.scene_types
                                   else None)
@@ -146,7 +134,75 @@ def run(work_dir: Path, cfg: ActivityConfig, ctx: Context) -> list[Path]:
     brief = castmod.read_brief(brief_text, kb, stype)
     roles_opt = castmod.parse_roles(cfg.roles)
 
-    # the user's avatar
+    plan, user_id, user_role = _user_avatar(work, world, stype, existing, user, indices)
+
+    # the cast: fixed when extending; else the built-in reasoner's or the model's first answer
+    n = cfg.characters or None
+    cast, estimate = _cast(world, kb, stype, brief, guess, existing, model_cfg.backend == "builtin", n, roles_opt,
+                           seed, plan, user_role)
+    characters = list(existing["characters"]) if existing else (
+        [m.as_json() for m in cast.members] if cast is not None else None)
+
+    history = list(existing["keyframes"]) if existing else []
+    fixed = plan.states if plan is not None else {}
+    builtin = None
+    if cast is not None:
+        reasoner = Reasoner(world, kb, cast, stype, seed, brief.boosted, cfg.max_change_share,
+                            user_states=fixed, guess=guess)
+        builtin = _builtin_answer(reasoner, cast, guess, brief, characters)
+    images = _view_images(work, areas, views) if views is not None and want_views else []
+
+    thoughts = []
+    new_keyframes: list[dict] = []
+    with llm.connect(model_cfg, work, STAGE, seed=seed) as model:
+        for k, chunk in enumerate(_chunks(indices, cfg.keyframes_per_query)):
+            q = task.Query(chunk, history, characters, first=(k == 0 and existing is None), n_characters=n,
+                           roles=roles_opt, user_id=user_id, user_role=user_role, fixed=fixed, brief=brief_text)
+            solve = (lambda q=q: builtin(q)) if builtin else None
+            shown = images if (cfg.views == "every" or (cfg.views == "first" and k == 0)) else []
+            t = task.build(world, graph, guess, stype.description, q, shown, solve, estimate, cfg.history)
+            answer = model.ask(t).data
+            if characters is None:
+                characters = _answer_characters(answer, user_id)
+            span = f"keyframes {chunk[0]}-{chunk[-1]}" if len(chunk) > 1 else f"keyframe {chunk[0]}"
+            thoughts.append(f"[{span}] {answer['thought'].strip()}")
+            kfs = _with_user_thoughts(answer["keyframes"], user_id, fixed)
+            history = history + kfs
+            new_keyframes += kfs
+    before = {s["character"]: s for s in existing["keyframes"][-1]["states"]} if existing else {}
+    keyframes = (list(existing["keyframes"]) if existing else []) + _with_paths(world, new_keyframes, before)
+    out = _activity_json(existing, guess, brief_text, brief, cast, thoughts, characters, keyframes)
+    errs = check_activity(world, out)
+    if errs:
+        raise RuntimeError(f"the activity fails its own checks (a bug in vgact): {'; '.join(errs[:3])}")
+    io.write_json(work.activity_json, out, "activity")
+    inputs = [work.scene_json, work.areas_json, work.scene_graph_json]
+    if views is not None and want_views:
+        inputs += [work.views_json] + ([i.path for i in images] if model_cfg.images else [])
+    if user is not None:
+        inputs.append(Path(user))
+    work.ledger.record(STAGE, cfg, ctx, inputs, [work.activity_json], details={"knowledge": list(kb.sources)})
+    return [work.activity_json]
+
+
+def _existing(work: Workdir, world: World, cfg: ActivityConfig, extend: int, force: bool):
+    """The activity being extended (None for a new one) and the indices of the keyframes to make."""
+    if not extend:
+        work.guard_edits(STAGE, force)
+        return None, list(range(cfg.keyframes))
+    existing = work.read(work.activity_json, "activity")
+    errs = check_activity(world, existing)
+    if errs:
+        more = f" (and {len(errs) - 1} more)" if len(errs) > 1 else ""
+        raise BadInput(f"{work.activity_json}: {errs[0]}{more} — fix it before extending, or make a new one with "
+                       f"'vgact activity {work.root} --force'")
+    last = existing["keyframes"][-1]["index"]
+    return existing, list(range(last + 1, last + 1 + extend))
+
+
+def _user_avatar(work: Workdir, world: World, stype, existing: dict | None, user: Path | None,
+                 indices: list[int]) -> tuple[UserPlan | None, str | None, str | None]:
+    """The user's avatar: its states in the new keyframes, its character id and (new activity) its role."""
     plan = None
     user_id = None
     if existing is not None:
@@ -167,73 +223,71 @@ def run(work_dir: Path, cfg: ActivityConfig, ctx: Context) -> list[Path]:
     user_role = None
     if user_id is not None and existing is None:
         user_role = plan.role or stype.user_role or "user"
+    return plan, user_id, user_role
 
-    # the cast: fixed when extending; else the built-in reasoner's or the model's first answer
+
+def _view_images(work: Workdir, areas: dict, views: dict) -> list[llm.Image]:
+    """The selected views' Set-of-Mark images for the model, each with its marks as text."""
+    from ..scenegraph.layout import Layout, view_images
+
+    return view_images(work, views, Layout.from_artifacts(areas, views))
+
+
+def _cast(world: World, kb, stype, brief, guess, existing: dict | None, builtin: bool, n: int | None, roles_opt,
+          seed: int, plan: UserPlan | None, user_role: str | None):
+    """The cast (fixed when extending; the built-in reasoner's; None: the model's first answer makes
+    it) and, without one, the number of characters the scene's plan expects (for the prompt)."""
     rng = random.Random(f"vgact-cast:{seed}")
-    n = cfg.characters or None
     cast = None
     if existing is not None:
         cast = castmod.cast_from_activity(world, kb, stype, existing)
-    elif model_cfg.backend == "builtin":
+    elif builtin:
         seats = sorted({(s["reference"], s["pose"]) for s in plan.states.values()}) if plan is not None else []
         cast = castmod.build_cast(world, kb, stype, brief, n, roles_opt, rng, user_role, seats, guess.also)
     estimate = None
     if cast is None:
         rows, _ = castmod.plan_counts(world, kb, stype, brief, None, [])
         estimate = sum(k for _, _, k in rows)
-    characters = list(existing["characters"]) if existing else (
-        [m.as_json() for m in cast.members] if cast is not None else None)
+    return cast, estimate
 
-    history = list(existing["keyframes"]) if existing else []
-    fixed = plan.states if plan is not None else {}
-    reasoner = None
-    if cast is not None:
-        reasoner = Reasoner(world, kb, cast, stype, seed, brief.boosted, cfg.max_change_share,
-                            user_states=fixed, guess=guess)
-    images = []
-    if views is not None and want_views:
-        from ..scenegraph.layout import Layout, view_images
 
-        images = view_images(work, views, Layout.from_artifacts(areas, views))
+def _builtin_answer(reasoner: Reasoner, cast, guess, brief, characters: list[dict] | None):
+    """The built-in reasoner's answer to a query, in the form a model answers in."""
+    def solve(q: task.Query) -> dict:
+        kfs = reasoner.solve(q.history, q.indices)
+        prev = q.history[-1] if q.history else None
+        text = summary(cast, guess, brief.notes, kfs, q.first, prev)
+        return {"thought": text, "scene_type": guess.name,
+                "characters": [{"id": c["id"], "role": c["role"], "party": c.get("party")}
+                               for c in (characters or [])], "keyframes": kfs}
 
-    thoughts = []
-    new_keyframes: list[dict] = []
-    with llm.connect(model_cfg, work, STAGE, seed=seed) as model:
-        for k, chunk in enumerate(_chunks(indices, cfg.keyframes_per_query)):
-            q = task.Query(chunk, history, characters, first=(k == 0 and existing is None), n_characters=n,
-                           roles=roles_opt, user_id=user_id, user_role=user_role, fixed=fixed, brief=brief_text)
+    return solve
 
-            def solve(q=q):
-                kfs = reasoner.solve(q.history, q.indices)
-                prev = q.history[-1] if q.history else None
-                text = summary(cast, guess, brief.notes, kfs, q.first, prev)
-                return {"thought": text, "scene_type": guess.name,
-                        "characters": [{"id": c["id"], "role": c["role"], "party": c.get("party")}
-                                       for c in (characters or [])], "keyframes": kfs}
 
-            shown = images if (cfg.views == "every" or (cfg.views == "first" and k == 0)) else []
-            t = task.build(world, graph, guess, stype.description, q, shown, solve if reasoner else None, estimate,
-                           cfg.history)
-            answer = model.ask(t).data
-            if characters is None:
-                characters = [{k2: v for k2, v in (("id", c["id"]), ("role", c["role"]), ("party", c.get("party")))
-                               if v is not None} for c in answer["characters"]]
-                if user_id:
-                    for c in characters:
-                        if c["id"] == user_id:
-                            c["user"] = True
-            span = f"keyframes {chunk[0]}-{chunk[-1]}" if len(chunk) > 1 else f"keyframe {chunk[0]}"
-            thoughts.append(f"[{span}] {answer['thought'].strip()}")
-            kfs = answer["keyframes"]
-            if user_id:  # the avatar's own words stay its own
-                for kf in kfs:
-                    for s in kf["states"]:
-                        if s["character"] == user_id and kf["index"] in fixed:
-                            s["thought"] = fixed[kf["index"]].get("thought") or s["thought"]
-            history = history + kfs
-            new_keyframes += kfs
-    before = {s["character"]: s for s in existing["keyframes"][-1]["states"]} if existing else {}
-    keyframes = (list(existing["keyframes"]) if existing else []) + _with_paths(world, new_keyframes, before)
+def _answer_characters(answer: dict, user_id: str | None) -> list[dict]:
+    """activity.json's characters from the first answer of a model (the avatar marked as the user)."""
+    characters = [{k: v for k, v in (("id", c["id"]), ("role", c["role"]), ("party", c.get("party")))
+                   if v is not None} for c in answer["characters"]]
+    if user_id:
+        for c in characters:
+            if c["id"] == user_id:
+                c["user"] = True
+    return characters
+
+
+def _with_user_thoughts(kfs: list[dict], user_id: str | None, fixed: dict) -> list[dict]:
+    """The answer's keyframes with the avatar's own words kept its own where its state is fixed."""
+    if user_id:
+        for kf in kfs:
+            for s in kf["states"]:
+                if s["character"] == user_id and kf["index"] in fixed:
+                    s["thought"] = fixed[kf["index"]].get("thought") or s["thought"]
+    return kfs
+
+
+def _activity_json(existing: dict | None, guess, brief_text: str, brief, cast, thoughts: list[str],
+                   characters: list[dict], keyframes: list[dict]) -> dict:
+    """activity.json: scene type, venues, brief and scenario (kept from an extended one), thoughts, cast, keyframes."""
     out = {"schema": "vgact.activity/1", "scene_type": guess.name}
     if guess.also or (existing and existing.get("venues")):
         out["venues"] = (existing.get("venues") if existing and existing.get("venues")
@@ -248,17 +302,7 @@ def run(work_dir: Path, cfg: ActivityConfig, ctx: Context) -> list[Path]:
     out["thought"] = "\n".join(x for x in [prior] + thoughts if x)
     out["characters"] = characters
     out["keyframes"] = keyframes
-    errs = check_activity(world, out)
-    if errs:
-        raise RuntimeError(f"the activity fails its own checks (a bug in vgact): {'; '.join(errs[:3])}")
-    io.write_json(work.activity_json, out, "activity")
-    inputs = [work.scene_json, work.areas_json, work.scene_graph_json]
-    if views is not None and want_views:
-        inputs += [work.views_json] + ([i.path for i in images] if model_cfg.images else [])
-    if user is not None:
-        inputs.append(Path(user))
-    work.ledger.record(STAGE, cfg, ctx, inputs, [work.activity_json], details={"knowledge": list(kb.sources)})
-    return [work.activity_json]
+    return out
 
 
 def changed_share(data: dict) -> float:
