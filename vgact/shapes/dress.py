@@ -205,13 +205,7 @@ def _local_mesh(category: str, size: tuple[float, float, float]) -> trimesh.Trim
 
 def dressed_mesh(category: str, center, size, yaw: float) -> trimesh.Trimesh:
     """``category``'s shape posed by a box (centre, size, yaw) in world coordinates."""
-    mesh = local_mesh(category, size)
-    c, s = math.cos(yaw), math.sin(yaw)
-    pose = np.eye(4)
-    pose[:2, :2] = [[c, -s], [s, c]]
-    pose[:3, 3] = [center[0], center[1], center[2] - size[2] / 2]
-    mesh.apply_transform(pose)
-    return mesh
+    return fu.posed(local_mesh(category, size), center, size, yaw)
 
 
 def object_mesh(obj) -> trimesh.Trimesh:

@@ -853,7 +853,11 @@ def fit(mesh: trimesh.Trimesh, size: Sequence[float]) -> trimesh.Trimesh:
 
 def world_mesh(category: str, center: Sequence[float], size: Sequence[float], yaw: float) -> trimesh.Trimesh:
     """The mesh of ``category`` posed by a scene box (centre, size, yaw) in world coordinates."""
-    mesh = make(category, size)
+    return posed(make(category, size), center, size, yaw)
+
+
+def posed(mesh: trimesh.Trimesh, center: Sequence[float], size: Sequence[float], yaw: float) -> trimesh.Trimesh:
+    """A local mesh (standing on z = 0, front along +y) moved onto a scene box, in place."""
     c, s = math.cos(yaw), math.sin(yaw)
     pose = np.eye(4)
     pose[:2, :2] = [[c, -s], [s, c]]
