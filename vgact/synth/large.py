@@ -24,24 +24,24 @@ def _walls(nx: int, ny: int, room: float) -> list[dict]:
     out = []
     for j in range(ny + 1):  # walls along x at y = j * room
         for i in range(nx):
-            x0, y = i * room, j * room
-            inner = 0 < j < ny
-            pieces = [(x0, x0 + room / 2 - DOOR / 2), (x0 + room / 2 + DOOR / 2, x0 + room)] if inner else [(x0, x0 + room)]
-            for a, b in pieces:
-                out.append({"kind": "wall", "box": _box([(a + b) / 2, y, HEIGHT / 2], [b - a, WALL, HEIGHT])})
-            if inner:
-                out.append({"kind": "door", "box": _box([x0 + room / 2, y, 1.0], [DOOR, WALL, 2.0]),
-                            "rooms": [f"room_{i}_{j - 1}", f"room_{i}_{j}"]})
+            out += _edge(i * room, j * room, room, 0 < j < ny, 0, [f"room_{i}_{j - 1}", f"room_{i}_{j}"])
     for i in range(nx + 1):  # walls along y at x = i * room
         for j in range(ny):
-            y0, x = j * room, i * room
-            inner = 0 < i < nx
-            pieces = [(y0, y0 + room / 2 - DOOR / 2), (y0 + room / 2 + DOOR / 2, y0 + room)] if inner else [(y0, y0 + room)]
-            for a, b in pieces:
-                out.append({"kind": "wall", "box": _box([x, (a + b) / 2, HEIGHT / 2], [WALL, b - a, HEIGHT])})
-            if inner:
-                out.append({"kind": "door", "box": _box([x, y0 + room / 2, 1.0], [WALL, DOOR, 2.0]),
-                            "rooms": [f"room_{i - 1}_{j}", f"room_{i}_{j}"]})
+            out += _edge(j * room, i * room, room, 0 < i < nx, 1, [f"room_{i - 1}_{j}", f"room_{i}_{j}"])
+    return out
+
+
+def _edge(s0: float, c: float, room: float, inner: bool, axis: int, rooms: list[str]) -> list[dict]:
+    """One room edge from ``s0`` to ``s0 + room`` along ``axis`` (0: x, 1: y) at ``c`` on the other
+    axis: a wall, or on an inner edge two walls with a door between them."""
+    def xy(along: float, across: float) -> list[float]:
+        return [along, across] if axis == 0 else [across, along]
+
+    pieces = [(s0, s0 + room / 2 - DOOR / 2), (s0 + room / 2 + DOOR / 2, s0 + room)] if inner else [(s0, s0 + room)]
+    out = [{"kind": "wall", "box": _box([*xy((a + b) / 2, c), HEIGHT / 2], [*xy(b - a, WALL), HEIGHT])}
+           for a, b in pieces]
+    if inner:
+        out.append({"kind": "door", "box": _box([*xy(s0 + room / 2, c), 1.0], [*xy(DOOR, WALL), 2.0]), "rooms": rooms})
     return out
 
 
