@@ -383,3 +383,47 @@ def test_the_builtin_activity_of_every_fixture_is_placed(tmp_path, cli, fixture)
     placement = check_placement(work)
     rows = [v["value"] for k in placement["keyframes"] for c in k["characters"] for v in c["constraints"]]
     assert sum(v < 0.05 for v in rows) / len(rows) >= 0.95
+
+
+def _pose_of(entry: dict) -> str:
+    """A placed character's pose as bytes: where it is, how its body and head face, its spot."""
+    return json.dumps({k: entry[k] for k in ("pose", "reference", "position", "body_yaw", "head_yaw", "spot")})
+
+
+@pytest.mark.parametrize("user, others", [
+    (("sitting", "object_1-sofa", "watch tv", "object_0-tv"),  # the others join it on the sofa, then talk to it
+     [[state(1, "sitting", "object_1-sofa", "watch tv", "object_0-tv"), state(2, "standing", "object_13-stove", "cook")],
+      [state(1, "sitting", "object_1-sofa", "watch tv", "object_0-tv"), state(2, "sitting", "object_1-sofa", "sit")],
+      [state(1, "standing", "object_2-tea_table", "talk", "character_0"), state(2, "sitting", "object_1-sofa", "sit")],
+      [state(1, "standing", "object_13-stove", "cook"), state(2, "sitting", "object_1-sofa", "talk", "character_0")]]),
+    (("lying", "object_15-bed", "sleep", None),
+     [[state(1, "standing", "object_17-wardrobe", "get clothes"), state(2, "standing", "object_13-stove", "cook")],
+      [state(1, "lying", "object_15-bed", "sleep"), state(2, "standing", "object_16-nightstand", "talk", "character_0")],
+      [state(1, "standing", "object_15-bed", "talk", "character_0"), state(2, "standing", "object_13-stove", "cook")]]),
+    (("standing", "object_13-stove", "cook", "object_13-stove"),
+     [[state(1, "standing", "object_12-sink", "wash dishes", "object_12-sink"), state(2, "sitting", "object_1-sofa", "sit")],
+      [state(1, "standing", "object_13-stove", "help out", "character_0"), state(2, "sitting", "object_1-sofa", "sit")],
+      [state(1, "standing", "object_13-stove", "talk", "character_0"), state(2, "standing", "object_13-stove", "talk", "character_0")]]),
+])
+def test_a_users_pose_is_held_while_its_state_holds(tmp_path, cli, user, others):
+    """The user's avatar keeps its exact pose, byte for byte, while others join, talk and leave
+    around it (its group changes; it is not placed again)."""
+    pose, ref, verb, target = user
+    keyframes = [[state(0, pose, ref, verb, target)] + rest for rest in others]
+    a = activity_of(*keyframes)
+    a["characters"][0]["user"] = True
+    work = make_work(tmp_path, "apartment", a)
+    r = cli("place", work, "--no-plans")
+    assert r.exit_code == 0, r.output
+    kfs = io.read_json(work / "placement.json", "placement")["keyframes"]
+    groups = set()
+    for kf in kfs:
+        u = next(c for c in kf["characters"] if c["character"] == "character_0")
+        groups.add(frozenset(c["character"] for c in kf["characters"] if c["group"] == u["group"]))
+        assert _pose_of(u) == _pose_of(next(c for c in kfs[0]["characters"] if c["character"] == "character_0"))
+        assert kf["index"] == kfs[0]["index"] or u.get("pinned")
+    assert len(groups) > 1  # (its company did change)
+    # and the others still make room: nobody overlaps the held avatar
+    for kf in kfs[1:]:
+        u = next(c for c in kf["characters"] if c["character"] == "character_0")
+        assert u["terms"]["collision"] == 0.0, kf["warnings"]

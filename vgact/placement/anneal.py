@@ -153,6 +153,7 @@ def propose(P: Problem, s: State, ci: np.ndarray, typ: np.ndarray, u: np.ndarray
             start, count = P.opt_start[cs], P.opt_count[cs]
             step = 1 + np.minimum((u[m, 1][~st] * np.maximum(count - 1, 1)).astype(np.int64), np.maximum(count - 2, 0))
             nxt = np.where(count > 1, start + (cur - start + step) % np.maximum(count, 1), cur)
+            nxt = np.where(P.pinned[np.maximum(holder[nxt], 0)] & (holder[nxt] >= 0), cur, nxt)  # a pinned one stays
             partner = holder[nxt]
             new.opt[cs] = nxt
             swap = (partner >= 0) & (partner != cs)

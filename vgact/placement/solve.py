@@ -10,7 +10,9 @@
    satisfaction threshold is reported as a warning (best effort), never hidden.
 
 A character whose state (pose, reference, verb, target) and group did not change since the
-previous keyframe keeps its place: nobody shuffles on the sofa between two keyframes.
+previous keyframe keeps its place: nobody shuffles on the sofa between two keyframes. A user's
+avatar whose state did not change keeps its exact pose even when its group changes (someone
+joins it): it is pinned there, and the others make room around it.
 """
 
 from __future__ import annotations
@@ -68,6 +70,41 @@ def carried_groups(spec: dict, prev: Placed | None) -> set[str]:
         if ok:
             out.add(g["id"])
     return out
+
+
+def held_users(spec: dict, prev: Placed | None, users: frozenset[str] | set[str]) -> set[str]:
+    """The users' avatars whose state is exactly as in the previous keyframe: their pose is held."""
+    if prev is None or not users:
+        return set()
+    old = {c["character"]: c for c in prev.spec["characters"]}
+    return {c["character"] for c in spec["characters"]
+            if c["character"] in users and c["character"] in old and _signature(c) == _signature(old[c["character"]])}
+
+
+def _pinned_spec(spec: dict, held: set[str]) -> dict:
+    """``spec`` with the held characters marked ``pinned`` (the annealer leaves them where they are)."""
+    if not held:
+        return spec
+    chars = [{**c, "pinned": True} if c["character"] in held else c for c in spec["characters"]]
+    return {**spec, "characters": chars}
+
+
+def _hold(P: Problem, s: State, prev: Placed, held: set[str]) -> State:
+    """Put the held characters where they were in ``prev``; a sitter on a held one's spot takes
+    the spot the held one had (so no two start on one spot)."""
+    for i, c in enumerate(P.chars):
+        if c not in held:
+            continue
+        was = int(s.opt[i])
+        _copy_from(P, s, prev, {c})
+        now = int(s.opt[i])
+        if now < 0 or was == now:
+            continue
+        for j in np.flatnonzero((s.opt == now) & (np.arange(P.n) != i)):
+            s.opt[j] = was
+            s.xy[j] = P.opt_xy[was]
+            s.body[j] = P.opt_yaw[was]
+    return s
 
 
 def _copy_from(P: Problem, s: State, prev: Placed, chars: set[str]) -> None:
@@ -140,16 +177,21 @@ def _priority(P: Problem, carried: set[str]) -> list[int]:
 
 
 def place_keyframe(site: Site, spec: dict, spots: dict, cfg, seed: int, avatar: Avatar | None = None,
-                   prev: Placed | None = None) -> Placed:
-    """Place every character of one keyframe of constraints.json."""
+                   prev: Placed | None = None, users: frozenset[str] = frozenset()) -> Placed:
+    """Place every character of one keyframe of constraints.json (``users``: the users' avatars,
+    held where they were while their state holds)."""
     t0 = time.perf_counter()
     rng = np.random.default_rng([int(seed), int(spec["index"])])
+    held = held_users(spec, prev, users)
+    spec = _pinned_spec(spec, held)
     P = compile_keyframe(site, spec, spots, cfg, avatar=avatar)
     pins = {avatar.character: (avatar.x, avatar.y, avatar.yaw)} if avatar and avatar.character else {}
     s = pin(P, initial_state(P, rng), pins)
     carried = carried_groups(spec, prev)
     if carried:
         _copy_from(P, s, prev, {c for g in spec["groups"] if g["id"] in carried for c in g["characters"]})
+    if held:
+        s = _hold(P, s, prev, held)
     active = np.array([g not in carried for g in P.group_ids], bool)
     t1 = time.perf_counter()
     s, independent, st = anneal(P, s, rng, cfg, active)
@@ -175,7 +217,7 @@ def place_keyframe(site: Site, spec: dict, spots: dict, cfg, seed: int, avatar: 
         redo = [g for g in redo if (P.move_xy[P.group == g] | P.move_hop[P.group == g]).any()]
         if not redo:
             break
-        s = _replace(site, spec, spots, cfg, rng, avatar, pins, P, s, taken, redo, stats)
+        s = _replace(site, spec, spots, cfg, rng, avatar, pins, P, s, taken, redo, stats, (prev, held))
     t3 = time.perf_counter()
     final = scored_problem(P, s)
     scores = detail(final, s)
@@ -185,8 +227,9 @@ def place_keyframe(site: Site, spec: dict, spots: dict, cfg, seed: int, avatar: 
 
 
 def _replace(site, spec, spots, cfg, rng, avatar, pins, P: Problem, s: State, taken: set[int], redo: list[int],
-             stats: list) -> State:
-    """Anneal the ``redo`` groups again from fresh starts, with the ``taken`` groups' discs fixed."""
+             stats: list, held: tuple = (None, set())) -> State:
+    """Anneal the ``redo`` groups again from fresh starts, with the ``taken`` groups' discs fixed
+    (``held``: the keyframe before and the avatars held as they were there)."""
     ids = {P.group_ids[g] for g in redo}
     R = compile_keyframe(site, spec, spots, cfg, only=ids, avatar=avatar)
     c, r, owner = _discs(P, s)
@@ -203,6 +246,8 @@ def _replace(site, spec, spots, cfg, rng, avatar, pins, P: Problem, s: State, ta
             orad += [r[h] for h in hit]
     R = R.with_obstacles(np.array(oc, np.int64), np.array(oq, float).reshape(-1, 2), np.array(orad, float))
     rs = pin(R, initial_state(R, rng), pins)
+    if held[1] & set(R.chars):
+        rs = _hold(R, rs, held[0], held[1])
     rs, _, st = anneal(R, rs, rng, cfg)
     stats.append(st)
     idx = {ch: i for i, ch in enumerate(P.chars)}

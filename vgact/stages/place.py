@@ -119,8 +119,9 @@ def run(work_dir: Path, cfg: PlaceConfig, ctx: Context) -> list[Path]:
 
     t0 = time.perf_counter()
     placed, prev = [], None
+    users = frozenset(c["id"] for c in activity["characters"] if c.get("user"))
     for kf in cons["keyframes"]:
-        prev = place_keyframe(site, kf, cons["spots"], cfg, seed, avatar, prev)
+        prev = place_keyframe(site, kf, cons["spots"], cfg, seed, avatar, prev, users)
         # what place had to reroute is said where the keyframe's other shortfalls are
         prev.warnings[:0] = [n for n in unreachable if n.startswith(f"keyframe {prev.index}:")]
         placed.append(prev)
