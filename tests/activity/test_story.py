@@ -123,25 +123,87 @@ def test_a_brief_that_matches_nothing_says_so(works):
     assert len(line) == 1 and "no scenario of the knowledge base matches the brief" in line[0]
 
 
-def test_a_user_on_the_sofa_gets_company(works, tmp_path):
+def _with_user(work, tmp_path, state: dict, role: str | None = None, seed: int = 0, keyframes: int = 4) -> dict:
     from vgact.stages import Context
 
+    user = tmp_path / f"user_{seed}.json"
+    io.write_json(user, {"schema": "vgact.activity_user/1", **({"role": role} if role else {}),
+                         "states": [{"index": 0, **state}]}, "activity_user")
+    [path] = stage.run(work, stage.ActivityConfig(keyframes=keyframes),
+                       Context(seed=seed, model=ModelConfig(), force=True, options={"user": user}))
+    return io.read_json(path, "activity")
+
+
+def _responders(data: dict, world, within: int = 2) -> dict[str, str]:
+    """Who came to the user (character_0) within ``within`` keyframes, having been elsewhere at
+    keyframe 0: turned to it or came to its place, with a thought that names it. -> their thought."""
+    kfs = data["keyframes"]
+    u0 = next(s for s in kfs[0]["states"] if s["character"] == "character_0")
+    anchor = world.anchor(u0["reference"])
+    before = {s["character"]: s for s in kfs[0]["states"]}
+    out = {}
+    for kf in kfs[1:within + 1]:
+        for s in kf["states"]:
+            c, b = s["character"], before[s["character"]]
+            if c == "character_0" or b["interaction"]["target"] == "character_0" or c in out:
+                continue
+            if world.anchor(b["reference"]) == anchor and s["interaction"]["target"] != "character_0":
+                continue  # (already there, and not turning to the user)
+            came = s["interaction"]["target"] == "character_0" or world.anchor(s["reference"]) == anchor
+            if came and "character_0" in s["thought"]:
+                out[c] = s["thought"]
+    return out
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_user_on_the_sofa_gets_company(works, tmp_path, seed):
+    """The paper's shared sofa: someone who was elsewhere sits down beside the user within two
+    keyframes, saying why; the user's role is one of the cast and its state never changes."""
+    from activity_worlds import world_of
+
     work = works("apartment")
-    user = tmp_path / "user.json"
-    io.write_json(user, {"schema": "vgact.activity_user/1", "role": "father",
-                         "states": [{"index": 0, "pose": "sitting", "reference": "object_1-sofa",
-                                     "interaction": {"verb": "watch tv", "target": "object_0-tv"}}]}, "activity_user")
-    [path] = stage.run(work, stage.ActivityConfig(), Context(seed=0, model=ModelConfig(), force=True,
-                                                                options={"user": user}))
-    data = io.read_json(path, "activity")
+    sofa = {"pose": "sitting", "reference": "object_1-sofa", "interaction": {"verb": "watch tv", "target": "object_0-tv"}}
+    data = _with_user(work, tmp_path, sofa, role="father", seed=seed)
     roles = [c["role"] for c in data["characters"]]
     assert roles.count("father") == 1 and data["characters"][0]["user"]  # the user is the father
-    joined = [kf["index"] for kf in data["keyframes"][1:3] for s in kf["states"]
-              if s["interaction"]["target"] == "character_0" or (s["reference"] == "object_1-sofa" and s["character"] != "character_0")]
-    assert joined, "nobody joins the user on the sofa within two keyframes"
+    away = {s["character"] for s in data["keyframes"][0]["states"] if s["reference"] != "object_1-sofa"}
+    joined = [(kf["index"], s["character"]) for kf in data["keyframes"][1:3] for s in kf["states"]
+              if s["character"] in away and s["reference"] == "object_1-sofa" and s["pose"] == "sitting"
+              and "character_0" in s["thought"]]
+    assert joined, f"nobody who was elsewhere sits down beside the user within two keyframes (seed {seed})"
+    assert len(_responders(data, world_of(work))) >= 2  # and another one comes too (a talk, a cup of tea)
     for kf in data["keyframes"]:
         u = next(s for s in kf["states"] if s["character"] == "character_0")
-        assert (u["pose"], u["reference"]) == ("sitting", "object_1-sofa")
+        assert (u["pose"], u["reference"], u["interaction"]) == ("sitting", "object_1-sofa", sofa["interaction"])
+
+
+@pytest.mark.parametrize("fixture, state, who", [
+    ("apartment", {"pose": "lying", "reference": "object_15-bed", "interaction": {"verb": "rest", "target": None}},
+     "family"),
+    ("apartment", {"pose": "standing", "reference": "object_13-stove",
+                   "interaction": {"verb": "cook", "target": "object_13-stove"}}, "family"),
+    ("restaurant", {"pose": "standing", "reference": "object_40-bar_counter",
+                    "interaction": {"verb": "wait", "target": None}}, "bartender"),
+    ("restaurant", {"pose": "sitting", "reference": "object_1-chair",
+                    "interaction": {"verb": "read menu", "target": None}}, "waiter"),
+    ("clinic", {"pose": "sitting", "reference": "object_10-bench", "interaction": {"verb": "wait", "target": None}},
+     "nurse"),
+    ("clinic", {"pose": "lying", "reference": "object_12-exam_table",
+                "interaction": {"verb": "get examined", "target": None}}, "doctor"),
+    ("clinic", {"pose": "standing", "reference": "object_0-reception_desk",
+                "interaction": {"verb": "check in", "target": None}}, "receptionist"),
+])
+def test_the_others_respond_to_a_user_in_any_pose(works, tmp_path, fixture, state, who):
+    """A user lying, standing or sitting, at home and in public venues: within two keyframes
+    someone of the role that answers there comes to it, and the thought says what they saw."""
+    from activity_worlds import world_of
+
+    work = works(fixture)
+    data = _with_user(work, tmp_path, state)
+    got = _responders(data, world_of(work))
+    roles = {c["id"]: c for c in data["characters"]}
+    assert any(roles[c]["role"] == who or roles[c].get("party") == "family" == who for c in got), (got, data["keyframes"][1:3])
+    assert all(t.startswith("sees character_0") or "character_0" in t for t in got.values())
 
 
 def test_vgact_run_takes_the_activity_options(cli, tmp_path):

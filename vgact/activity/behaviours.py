@@ -183,8 +183,10 @@ def serve(r: "Reasoner", step: Step) -> bool:
         if a.with_ == "celebrant" and o.id != r.cast.celebrant:
             continue
         st = new.get(o.id) if (start or o.user) else r.cur.get(o.id)
-        if st is None or st.pose == "standing" or (o.id in new and not start and not o.user):
+        if st is None or (o.id in new and not start and not o.user):
             continue
+        if st.pose == "standing" and not (o.user and partner == o.id):
+            continue  # (a user standing at the bar is served there)
         if o.id in r.lead or o.id in r.lead.values() or (o.id in r.had_service and not o.user):
             continue
         if not o.user and not r.answer_allowed(o.id, a.verb):
@@ -192,8 +194,9 @@ def serve(r: "Reasoner", step: Step) -> bool:
         if start and st.target and CHAR_RE.match(st.target):
             continue
         anchor = r.world.anchor(st.ref)
-        if a.client_at and r.world.objects[anchor].kind not in a.client_at:
-            continue
+        if a.client_at and r.world.objects[anchor].kind not in a.client_at \
+                and r.world.objects[st.ref].kind not in a.client_at:
+            continue  # (a table's guest, or one on a bench of the waiting room)
         if r.served_now(anchor, c, new):
             continue
         recent = r.served.get(o.id, -99) >= t - 3
@@ -358,6 +361,31 @@ def _group_place(r: "Reasoner", step: Step, g, pose, tk, lead_obj, members, seat
         new[who] = St(pose, seat, a.verb, tgt, text + ("" if start else r.path(b.ref, seat)), a.name)
 
 
+def join(r: "Reasoner", step: Step) -> bool:
+    """Come to ``step.partner`` and be with them: on a free seat beside them doing what they do
+    with the same object (the tv they watch), else beside them talking to them."""
+    m, a, origin, led, new, t, start, partner = step.parts()
+    c = m.id
+    pst = new.get(partner) if partner else None
+    if pst is None:
+        return False
+    spot = r.beside(c, pst, led)
+    if spot is None:
+        return False
+    place, pose = spot
+    share = (pose == pst.pose == "sitting" and pst.target is not None and pst.target in r.world.objects
+             and pst.target != pst.ref and r.world.unmet(pst.verb, place, pst.target) is None)
+    led.put(place, pose, c)
+    moved = r.path(origin, place)
+    if share:
+        new[c] = St(pose, place, pst.verb, pst.target, f"sits down beside {partner} on {place} to {pst.verb} "
+                    f"together" + moved, a.name)
+    else:
+        how = "sits down beside" if pose == "sitting" else "comes over to"
+        new[c] = St(pose, place, "talk", partner, f"{how} {partner} at {place} for a talk" + moved, a.name)
+    return True
+
+
 KINDS: dict[str, Callable[["Reasoner", Step], bool]] = {
-    "use": use, "stay": stay, "talk": talk, "serve": serve, "station": station, "group": group}
+    "use": use, "stay": stay, "talk": talk, "serve": serve, "station": station, "group": group, "join": join}
 """activities.toml ``kind`` -> its behaviour."""

@@ -463,6 +463,8 @@ def build_cast(world: World, kb: Knowledge, stype: SceneType, brief: BriefInfo, 
         for i, (r, display, k) in enumerate(rows):
             if r.key == role.key and k > 1 and not roles_opt:
                 rows[i] = (r, display, k - 1)
+                if _norm(user_role) == _norm(r.key) and r.names:  # a plain "family": the household's first name
+                    user_role = members[0].role_name = r.name_for(0, k)
                 taken = (r.key, _norm(user_role), k)
                 notes.append(f"the user's avatar is one {r.key} ({user_role})")
                 break
@@ -487,7 +489,7 @@ def build_cast(world: World, kb: Knowledge, stype: SceneType, brief: BriefInfo, 
     parties = 0
     for role, group, zone in per_role:
         if role.party == "all":
-            for m in group:
+            for m in group + [u for u in members if u.user and u.role.key == role.key]:  # (the user is family too)
                 m.party = role.key if role.key != "family" else "family"
         here = world.only(zone) if zone else world
         _assign_homes(here, role, group, places, rng, notes)

@@ -29,7 +29,7 @@ FILES = ("affordances.toml", "activities.toml", "roles.toml", "social.toml", "ro
 # top-level tables of each file, for a user's single --knowledge FILE that adds to any of them
 TABLES = {"categories": 0, "needs": 0, "activities": 1, "scene_types": 5, "brief": 2, "social": 3, "rooms": 4, "scripts": 6, "scenarios": 7}
 POSES = ("standing", "sitting", "lying")
-KINDS = ("use", "stay", "talk", "serve", "station", "group")
+KINDS = ("use", "stay", "talk", "serve", "station", "group", "join")
 WHERE = ("nearest", "home", "zone")
 
 
@@ -185,6 +185,8 @@ class Response:
     role: str
     activity: str
     when_at: tuple[str, ...] = ()
+    when_pose: tuple[str, ...] = ()
+    """The user's poses it answers (empty: any)."""
 
 
 @dataclass(frozen=True)
@@ -520,7 +522,7 @@ def _activities(data: dict, src: str, cats: Mapping[str, Category]) -> dict[str,
             raise r.fail(f"target {a.target!r} is not one of object, none, party")
         if a.kind in ("use", "station", "group") and not a.at:
             raise r.fail(f"a {a.kind} activity needs 'at' (the categories it uses)")
-        if a.kind in ("talk", "serve", "station", "group") and not a.with_:
+        if a.kind in ("talk", "serve", "station", "group", "join") and not a.with_:
             raise r.fail(f"a {a.kind} activity needs 'with' (party, colleague, anyone or role:<names>)")
         if a.with_ and not (a.with_ in ("party", "colleague", "anyone", "celebrant") or a.partner_roles()):
             raise r.fail(f"with {a.with_!r} must be party, colleague, anyone or role:<a>,<b>")
@@ -609,8 +611,10 @@ def _scene_types(data: dict, src: str, cats: Mapping[str, Category], acts: Mappi
         responses = []
         for i, resp in enumerate(ur.get("responses", list, [])):
             pr = _Reader(resp, f"scene_types.{tname}.user.responses[{i}]", src)
-            x = Response(pr.get("role", str, ""), pr.get("activity", str, ""), pr.strs("when_at"))
+            x = Response(pr.get("role", str, ""), pr.get("activity", str, ""), pr.strs("when_at"), pr.strs("when_pose"))
             pr.done()
+            if set(x.when_pose) - {"sitting", "lying", "standing"}:
+                raise pr.fail(f"when_pose {list(x.when_pose)} names a pose other than sitting, lying, standing")
             if x.role not in roles or x.activity not in acts:
                 raise pr.fail(f"role {x.role!r} or activity {x.activity!r} does not exist here")
             responses.append(x)

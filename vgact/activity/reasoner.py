@@ -52,7 +52,8 @@ _STILL = {"phone": "stays on the phone", "use toilet": "is still on the toilet",
 
 
 _WITH = {"listen": "to", "present": "to", "cut hair": "of", "take order": "of", "order": "from",
-         "get a haircut": "from", "serve food": "to", "serve drinks": "to", "thank": "", "greet": ""}
+         "get a haircut": "from", "serve food": "to", "serve drinks": "to", "thank": "", "greet": "",
+         "examine": "", "check on": "", "help": "", "bring a drink": "to", "help out": ""}
 
 
 class Reasoner:
@@ -161,6 +162,7 @@ class Reasoner:
 
     # --- the planning state, rebuilt from the keyframes so far ---------------------------------
     def _rebuild(self, history: list[dict]) -> None:
+        self.history = history
         self.cur: dict[str, St] = {}
         self.dwell: dict[str, int] = {}
         self.resume: dict[str, St | None] = {}
@@ -425,12 +427,15 @@ class Reasoner:
                 led.drop(self.cur[u].ref, self.cur[u].pose, u)
                 led.put(st.ref, st.pose, u)
             new[u] = st
-        # a seated or lying avatar nobody is with invites company: someone comes over (as to a move)
+        # the others answer a state that holds, too: two of them within two keyframes of its
+        # start, and later someone comes over to an avatar nobody is with (every other keyframe)
         for u in user_ids:
-            us = new[u]
+            if u in user_moved:
+                continue
+            since, came = self.user_company(u)
             alone = not any(x.target == u for x in self.cur.values()) and not any(
                 x.target == u for x in new.values())
-            if u not in user_moved and us.pose in ("sitting", "lying") and alone and t % 2 == 1:
+            if (t - since <= 2 and len(came) < 2) or (alone and t % 2 == 1):
                 user_moved.append(u)
         # 0. someone where the avatar just sat down makes room
         bumped = []
@@ -490,6 +495,10 @@ class Reasoner:
             other = self.cur.get(st.target)
             prep = _WITH.get(st.verb, "with")
             who = f"{prep} {st.target}".strip() if prep else st.target
+            act = self.activity(st.act) or self.activity(self.match(self.members[c], st) if c else None)
+            if other is not None and act is not None and act.duration[1] <= 1 and act.kind in ("serve", "talk"):
+                # (a cup brought, a gift handed over: done once; one stays on with them)
+                return f"stays with {st.target} after {gerund(st.verb)}, while {st.target} is {gerund(other.verb)}"
             if other is not None and other.target == c:
                 return f"goes on {gerund(st.verb)} {who}, who {third(other.verb)} back"
             if other is not None:
@@ -503,7 +512,9 @@ class Reasoner:
             mates = sorted(o.id for o in self.cast.members if o.id != c and o.party == m.party and o.id in now
                            and self.world.anchor(now[o.id].ref) == anchor)
             if mates:
-                return f"stays with {', '.join(mates[:3])} at {anchor}, {gerund(st.verb)}"
+                same = all(now[o].ref == st.ref for o in mates)  # (on the one sofa, not "at the tea table")
+                where = f"on {st.ref}" if same and st.pose != "standing" else f"at {anchor}"
+                return f"stays with {', '.join(mates[:3])} {where}, {gerund(st.verb)}"
         if st.verb in _STILL and d <= 2:
             return _STILL[st.verb]
         if m is not None and m.home in (st.ref, place):
@@ -741,8 +752,8 @@ class Reasoner:
             if led.free(anchor, "standing", c, soft=True):
                 return anchor, "standing"
             return None
-        if led.free(st.ref, "standing", c, soft=True):
-            return st.ref, "standing"
+        if led.free(st.ref, "standing", c, soft=True) or len(led.holders(st.ref, "standing") - {c}) < 3:
+            return st.ref, "standing"  # (a third may join two who stand at a stove, to talk)
         return None
 
     def served_now(self, anchor: str, me: str, new: dict[str, St]) -> bool:
@@ -758,8 +769,44 @@ class Reasoner:
         return False
 
     # --- the user --------------------------------------------------------------------------------
+    def user_company(self, u: str) -> tuple[int, set[str]]:
+        """The keyframe the user's current state began in, and who came to it since: turned to
+        it, or came to its place (its sofa, its table) from elsewhere."""
+        hist = getattr(self, "history", [])
+        now = self.cur.get(u)
+        if now is None or not hist:
+            return (hist[-1]["index"] + 1 if hist else 0), set()
+        since = hist[-1]["index"]
+        for kf in reversed(hist):
+            s = next((x for x in kf["states"] if x["character"] == u), None)
+            if s is None or St.from_json(s).key() != now.key():
+                break
+            since = kf["index"]
+        anchor = self.world.anchor(now.ref)
+        first = next(kf for kf in hist if kf["index"] == since)
+        there = {s["character"] for s in first["states"] if self.world.anchor(s["reference"]) == anchor}
+        came = set()
+        for kf in hist:
+            if kf["index"] <= since:
+                continue
+            for s in kf["states"]:
+                c = s["character"]
+                if c != u and ((s["interaction"] or {}).get("target") == u or
+                               (c not in there and self.world.anchor(s["reference"]) == anchor)):
+                    came.add(c)
+        return since, came
+
+    def _user_seen(self, u: str, ust: St) -> str:
+        """How the others see the user's avatar: ``character_0 lying on object_15-bed, resting``."""
+        where = {"sitting": "sitting on", "lying": "lying on"}.get(ust.pose, "at")
+        doing = gerund(ust.verb) if ust.verb else ""
+        if ust.target and CHAR_RE.match(ust.target):
+            doing += f" with {ust.target}"
+        return f"{u} {where} {ust.ref}" + (f", {doing}" if doing and ust.verb not in ("sit", "stand by") else "")
+
     def _respond_to_user(self, u: str, ust: St, led: Seats, new: dict[str, St], t: int) -> None:
-        """Someone answers what the user's avatar just did."""
+        """Someone answers what the user's avatar does (the next response, by someone who has
+        not come yet)."""
         tgt = ust.target
         if tgt and CHAR_RE.match(tgt) and tgt in self.members and tgt not in new and not self.members[tgt].user \
                 and math.isfinite(self.world.walk(self.cur[tgt].ref, ust.ref)):
@@ -779,18 +826,25 @@ class Reasoner:
                               self.path(st.ref, spot[0]), None)
             return
         ref_kind = self.world.objects[ust.ref].kind
-        for resp in self.stype.responses:
-            if resp.when_at and ref_kind not in resp.when_at:
-                continue
+        fits = [r for r in self.stype.responses if (not r.when_at or ref_kind in r.when_at)
+                and (not r.when_pose or ust.pose in r.when_pose)]
+        came = self.user_company(u)[1] if ust.key() == self.cur[u].key() else set()
+        k = len(came) % len(fits) if fits else 0
+        anchor = self.world.anchor(ust.ref)
+        for resp in fits[k:] + fits[:k]:
             a = self.activity(resp.activity)
             cands = [o for o in self.cast.members if o.role.key == resp.role and not o.user and o.id not in new
-                     and o.id not in self.lead]  # (staff busy with another guest may come over next)
-            cands.sort(key=lambda o: (self.cost(self.cur[o.id].ref, ust.ref), o.id))
+                     and o.id not in self.lead and o.id not in came]  # (staff busy with another guest may come next)
+            if a.kind == "join":  # (who is there already does not come to join)
+                cands = [o for o in cands if self.world.anchor(self.cur[o.id].ref) != anchor]
+            # someone from elsewhere brings the tea; who sits beside the user may turn to talk
+            cands.sort(key=lambda o: (a.kind == "serve" and self.world.anchor(self.cur[o.id].ref) == anchor,
+                                      self.cost(self.cur[o.id].ref, ust.ref), o.id))
             for o in cands[:3]:
                 st = self.cur[o.id]
                 led.drop(st.ref, st.pose, o.id)
                 if self._realize(o, a, st.ref, led, new, t, partner=u):
-                    new[o.id] = replace(new[o.id], thought=f"notices {u}: " + new[o.id].thought)
+                    new[o.id] = replace(new[o.id], thought=f"sees {self._user_seen(u, ust)}: " + new[o.id].thought)
                     return
                 led.put(st.ref, st.pose, o.id)
 
