@@ -95,9 +95,19 @@ def test_the_story_section_counts_what_breaks_it(works):
     assert sec["keeps_share"] == 1.0
 
 
-def test_a_birthday_party_in_the_apartment(works):
+@pytest.mark.parametrize("seed", range(5))
+def test_a_birthday_party_in_the_apartment(works, seed):
+    """Guests arrive through the entrance, a child is celebrated, the cake is brought to the
+    table where the celebrant sits (who blows out the candles), and the party gathers: every seed."""
+    from collections import Counter
+
+    from activity_worlds import world_of
+
     work = works("apartment")
-    data = _make(work, brief="a birthday party for the kids", keyframes=10)
+    [path] = stage.run(work, stage.ActivityConfig(brief="a birthday party for the kids", keyframes=10),
+                       Context(seed=seed, model=ModelConfig(), force=True))
+    data = io.read_json(path, "activity")
+    world = world_of(work)
     assert data["scenario"]["name"] == "birthday_party" and "scenario birthday_party" in data["thought"]
     hero = data["scenario"]["celebrant"]
     assert hero and any(c["id"] == hero and c["role"] in ("son", "daughter") for c in data["characters"])
@@ -105,15 +115,15 @@ def test_a_birthday_party_in_the_apartment(works):
     first = {s["character"]: s for s in data["keyframes"][0]["states"]}
     assert len(guests) >= 2 and all(first[g]["interaction"]["verb"] == "arrive" for g in guests)
     assert all("entrance" in first[g]["thought"] for g in guests)
-    states = [(kf["index"], s) for kf in data["keyframes"] for s in kf["states"]]
-    cake = [s for _, s in states if s["interaction"]["verb"] == "bring the cake"]
-    assert cake and all(s["interaction"]["target"] == hero for s in cake)
+    cakes = [(kf, s) for kf in data["keyframes"] for s in kf["states"] if s["interaction"]["verb"] == "bring the cake"]
+    assert len(cakes) == 1, f"seed {seed}: {len(cakes)} cakes"
+    kf, cake = cakes[0]
+    assert cake["interaction"]["target"] == hero and world.objects[cake["reference"]].kind in ("table", "tea_table")
+    h = next(s for s in kf["states"] if s["character"] == hero)
+    assert h["pose"] == "sitting" and world.anchor(h["reference"]) == cake["reference"]  # the cake comes to the celebrant
+    assert h["interaction"]["target"] == cake["character"] and "candles" in h["thought"]
     # a gathering: three or more at one table in one keyframe
-    from activity_worlds import world_of
-
-    world = world_of(work)
-    assert any(max(__import__("collections").Counter(world.anchor(s["reference"]) for s in kf["states"]
-                                                      if s["pose"] == "sitting").values() or [0]) >= 3
+    assert any(max(Counter(world.anchor(s["reference"]) for s in kf["states"] if s["pose"] == "sitting").values() or [0]) >= 3
                for kf in data["keyframes"])
 
 

@@ -70,6 +70,7 @@ class Reasoner:
         self.boosted = frozenset(boosted)
         self.favour = tuple(a for a in self.boosted if kb.activities.get(a) is not None
                             and kb.activities[a].with_ == "celebrant")
+        self.favour_all = tuple(sorted(a for a in self.boosted if kb.activities.get(a) is not None))
         self.share = max_change_share
         self.user_states = user_states or {}
         self.guess = guess
@@ -372,9 +373,10 @@ class Reasoner:
         if not wants and not user_moved and free:
             longest = max(self.dwell.get(c, 1) for c in free)
             wants = [self.rng.choice([c for c in free if self.dwell.get(c, 1) == longest])]
-        # 2. the user acted: someone answers
+        # 2. the user acted: someone answers; a scenario's celebration comes when it is due
         for u in user_moved:
             self._respond_to_user(u, new[u], led, new, t)
+        self._celebrate(t, led, new)
         # 3. the ones who want to change
         for c in wants:
             if c in new:
@@ -499,7 +501,7 @@ class Reasoner:
             if other is not None and act is not None and act.duration[1] <= 1 and act.kind in ("serve", "talk"):
                 # (a cup brought, a gift handed over: done once; one stays on with them)
                 return f"stays with {st.target} after {gerund(st.verb)}, while {st.target} is {gerund(other.verb)}"
-            if other is not None and other.target == c:
+            if other is not None and other.target == c and other.verb == st.verb:
                 return f"goes on {gerund(st.verb)} {who}, who {third(other.verb)} back"
             if other is not None:
                 return f"goes on {gerund(st.verb)} {who}, who is {gerund(other.verb)}"
@@ -767,6 +769,57 @@ class Reasoner:
                 if a is not None and a.kind == "serve":
                     return True
         return False
+
+    # --- a scenario's celebrant -----------------------------------------------------------------
+    def _celebrate(self, t: int, led: Seats, new: dict[str, St]) -> None:
+        """The brief's celebration as a plan: once the guests are in (keyframe 2 on), the
+        celebrant sits down at a table with the party around (a meal); at the next keyframe
+        someone of the house brings the cake there (once), and the celebrant blows out the candles."""
+        hero = self.cast.celebrant
+        cake = next((n for n in self.favour if self.kb.activities[n].kind == "serve"), None)
+        if not hero or cake is None or cake in self.done_once or hero in new or t < 2:
+            return
+        if any(st.verb == "arrive" for st in self.cur.values()) or hero in self.lead or hero in self.lead.values():
+            return
+        a, hst = self.kb.activities[cake], self.cur[hero]
+        anchor = self.world.anchor(hst.ref)
+        if hst.pose == "sitting" and self.world.objects[anchor].kind in a.client_at:
+            hosts = [m for m in self.cast.members if m.id != hero and not m.user and not m.role.client
+                     and m.id not in new and m.id not in self.lead and m.id not in self.lead.values()]
+            hosts.sort(key=lambda m: (self.world.anchor(self.cur[m.id].ref) == anchor,
+                                      self.cost(self.cur[m.id].ref, anchor), m.id))
+            for m in hosts[:4]:
+                st = self.cur[m.id]
+                led.drop(st.ref, st.pose, m.id)
+                if self._realize(m, a, st.ref, led, new, t, partner=hero):
+                    new[m.id] = replace(new[m.id], thought=f"it is {hero}'s birthday and {hero} sits at {anchor}: "
+                                        + new[m.id].thought)
+                    return
+                led.put(st.ref, st.pose, m.id)
+            return
+        meals = [n for n in self.favour_all if self.kb.activities[n].kind == "group"
+                 and set(self.kb.activities[n].at) & set(a.client_at)]
+        m = self.members[hero]
+        led.drop(hst.ref, hst.pose, hero)
+        for name in meals:
+            if self._realize(m, self.kb.activities[name], hst.ref, led, new, t):
+                new[hero] = replace(new[hero], thought=f"sits down at the table for their birthday: {new[hero].thought}")
+                return
+        # no meal to gather (the table is full, a meal is on): a free seat at the table where
+        # most of the party is, else at another one (the sofa by the tea table)
+        tables = sorted(self.world.of_kind(*a.client_at),
+                        key=lambda o: (-sum(self.world.anchor(x.ref) == o.name for x in self.cur.values()),
+                                       self.cost(hst.ref, o.name), o.name))
+        for g in tables:
+            there = sum(self.world.anchor(x.ref) == g.name for x in self.cur.values())
+            for seat in self.world.seats_of(g.name):
+                if self.world.objects[seat].kind in SEAT_KINDS_NOT_FOR_SITTING_AROUND or not led.free(seat, "sitting", hero):
+                    continue
+                led.put(seat, "sitting", hero)
+                new[hero] = St("sitting", seat, "sit", None, f"sits down at {g.name} for their birthday"
+                               + (", where the party is" if there >= 2 else "") + self.path(hst.ref, seat), None)
+                return
+        led.put(hst.ref, hst.pose, hero)
 
     # --- the user --------------------------------------------------------------------------------
     def user_company(self, u: str) -> tuple[int, set[str]]:
