@@ -59,7 +59,7 @@ def role_verbs(kb, stype, role_key) -> set[str]:
     return verbs
 
 
-COUNTS = {"tiny": (2, 2), "apartment": (4, 4), "restaurant": (26, 34), "office": (38, 42), "barbershop": (6, 10),
+COUNTS = {"tiny": (2, 2), "apartment": (3, 3), "restaurant": (26, 34), "office": (38, 42), "barbershop": (6, 10),
           "bar": (10, 18), "clinic": (8, 16), "library": (6, 14), "classroom": (20, 30), "gym": (8, 18)}
 
 
@@ -85,7 +85,8 @@ def test_every_fixture(works, name):
     if name == "bar":
         assert by_role["bartender"] >= 1 and by_role["patron"] >= 8, by_role
     if name == "apartment":
-        assert sorted(c["role"] for c in chars) == ["daughter", "father", "mother", "son"]
+        # two double beds: the parents share one, the daughter has the other (siblings would not share)
+        assert sorted(c["role"] for c in chars) == ["daughter", "father", "mother"]
         assert {c.get("party") for c in chars} == {"family"}
     # every role does something its role does
     for c in chars:

@@ -276,8 +276,32 @@ def default_count(role: Role, world: World) -> int:
     if c.workstations:
         n += c.workstations * len(workstations(world))
     if c.sleep:
-        n += c.sleep * sum(o.lie for o in world.of_kind("bed"))
+        n += c.sleep * sleeping_places(role, world)
     return int(min(max(math.floor(n + 0.5), c.min), c.max))
+
+
+def sleeping_places(role: Role, world: World) -> int:
+    """People of ``role`` the beds sleep: one per bed, a second on a double bed for each couple
+    a household of that size has (two beds and one double: a couple and a child)."""
+    beds = world.of_kind("bed")
+    n = sum(1 for o in beds if o.lie)
+    couples = 0
+    for _ in (o for o in beds if o.lie >= 2):
+        if role.couples_among(n + 1) > couples:
+            n += 1
+            couples += 1
+    return n
+
+
+def sharing_rule(members: list["Member"]):
+    """Who may lie beside whom: a couple of one party (Seats' ``may_share``)."""
+    by_id = {m.id: m for m in members}
+
+    def may_share(a: str, b: str) -> bool:
+        ma, mb = by_id.get(a), by_id.get(b)
+        return (ma is not None and mb is not None and ma.party is not None and ma.party == mb.party
+                and ma.role.key == mb.role.key and ma.role.couple(ma.role_name, mb.role_name))
+    return may_share
 
 
 def _apportion(weights: dict[str, float], total: int, keep_one: list[str]) -> dict[str, int]:
@@ -483,14 +507,16 @@ def build_cast(world: World, kb: Knowledge, stype: SceneType, brief: BriefInfo, 
         members.extend(group)
         per_role.append((role, group, zone))
     places = Seats(world)
+    for role, group, zone in per_role:  # (parties first: a couple shares a bed)
+        if role.party == "all":
+            for m in group + [u for u in members if u.user and u.role.key == role.key]:  # (the user is family too)
+                m.party = role.key if role.key != "family" else "family"
+    places.may_share = sharing_rule(members)
     for ref, pose in user_places:
         if pose in ("sitting", "lying") and ref in world.objects and places.room_left(ref, pose) > 0:
             places.put(ref, pose, "character_0")
     parties = 0
     for role, group, zone in per_role:
-        if role.party == "all":
-            for m in group + [u for u in members if u.user and u.role.key == role.key]:  # (the user is family too)
-                m.party = role.key if role.key != "family" else "family"
         here = world.only(zone) if zone else world
         _assign_homes(here, role, group, places, rng, notes)
         if role.party == "groups":
@@ -553,7 +579,7 @@ def _assign_homes(world: World, role: Role, group: list[Member], places: Seats, 
     homeless = 0
     for m in group:
         for place, pose, _ in cands:
-            if places.room_left(place, pose) > 0:
+            if places.room_left(place, pose) > 0 and places.free(place, pose, m.id):
                 places.put(place, pose, m.id)
                 m.home = place
                 break

@@ -5,7 +5,7 @@ editing activity.json):
 * every reference is an object of the scene, and the pose fits it: sitting on something one can
   sit on, lying on a bed or a sofa, standing anywhere;
 * no seat holds more people than it can (a chair, a stool, a toilet: one; a sofa by its width;
-  the same for lying);
+  the same for lying), and only a couple lies on one bed together;
 * an interaction's target is an object of the scene or another character (or null);
 * a character whose reference moves to another area writes the walk in ``thought``, as a chain
   of adjacent areas of the scene graph (``area_1:object_5-bed -> area_2 -> area_0:object_0-sink``);
@@ -152,6 +152,7 @@ def check_keyframes(world: World, characters: list[dict], keyframes: list[dict],
                     errs.append(f"{q}.thought: {c} moves from {before['reference']} ({a0}) to {ref} ({obj.area}); write "
                                 f"the walk through adjacent areas of the scene graph in the thought, like "
                                 f"'{world.path_text(before['reference'], ref)}'")
+        errs += _shared_beds(world, characters, lying, p)
         for ref in sorted(set(sitting) | set(lying)):
             obj = world.objects[ref]
             if obj.sit and obj.lie and lying.get(ref) and len(sitting.get(ref, [])) + len(lying[ref]) * world.lie_room(ref) > obj.sit:
@@ -167,6 +168,23 @@ def check_keyframes(world: World, characters: list[dict], keyframes: list[dict],
             errs.append(f"{p}: keyframe {idx} repeats the keyframe before it — a new keyframe needs someone's state "
                         "to change (or leave it out)")
         prev = {**prev, **now}
+    return errs
+
+
+def _shared_beds(world: World, characters: list[dict], lying: Mapping[str, list[str]], p: str) -> list[str]:
+    """Two lying on one bed must be a couple (roles.toml ``couples``, one party): a sibling, a
+    guest or a colleague gets a bed of their own."""
+    pairs = {c for st in world.kb.scene_types.values() for r in st.roles.values() for c in r.couples}
+    who = {c.get("id"): c for c in characters}
+    errs = []
+    for ref, names in sorted(lying.items()):
+        for i, a in enumerate(names):
+            for b in names[i + 1:]:
+                ca, cb = who.get(a, {}), who.get(b, {})
+                ok = frozenset((ca.get("role"), cb.get("role"))) in pairs and ca.get("party") == cb.get("party")
+                if not ok:
+                    errs.append(f"{p}.states: {a} ({ca.get('role')}) and {b} ({cb.get('role')}) lie on {ref} together "
+                                "— only a couple shares a bed; give one of them another bed, a sofa, or another pose")
     return errs
 
 

@@ -166,6 +166,23 @@ class Role:
     """Activity -> the role names that do it (only the children do homework)."""
     after: Mapping[str, float] = field(default_factory=dict)
     """What a client does once served."""
+    couples: tuple[frozenset, ...] = ()
+    """Pairs of role names that are a couple (who may share a double bed)."""
+
+    def couple(self, a: str, b: str) -> bool:
+        """Whether role names ``a`` and ``b`` are a couple of this role (a mother and a father)."""
+        return frozenset((a, b)) in self.couples
+
+    def couples_among(self, n: int) -> int:
+        """How many couples a household of ``n`` of this role has (by its names)."""
+        names = [self.name_for(i, n) for i in range(n)]
+        used, k = set(), 0
+        for i, a in enumerate(names):
+            for b in names[i + 1:]:
+                if a not in used and b not in used and self.couple(a, b):
+                    used |= {a, b}
+                    k += 1
+        return k
 
     def name_for(self, i: int, n: int) -> str:
         """The role name of the ``i``-th of ``n`` characters of this role."""
@@ -563,6 +580,13 @@ def _count(r: _Reader, cats: Mapping[str, Category]) -> Count:
     return count
 
 
+def _couples(rr) -> tuple[frozenset, ...]:
+    pairs = rr.get("couples", list, [])
+    if not all(isinstance(p, list) and len(p) == 2 and all(isinstance(x, str) for x in p) for p in pairs):
+        raise rr.fail("couples must be a list of [name, name] pairs")
+    return tuple(frozenset(p) for p in pairs)
+
+
 def _scene_types(data: dict, src: str, cats: Mapping[str, Category], acts: Mapping[str, Activity]) -> dict[str, SceneType]:
     out = {}
     for tname, body in _reader_table(data, "scene_types", src).items():
@@ -585,7 +609,8 @@ def _scene_types(data: dict, src: str, cats: Mapping[str, Category], acts: Mappi
                         tuple(float(x) for x in rr.get("party_sizes", list, [1.0])), home_at, home_pose,
                         rr.get("zone", str, ""), rr.weights("activities"), rr.weights("start"),
                         rr.get("client", bool, False), rr.get("auto", bool, False),
-                        {k: tuple(v) for k, v in rr.get("only", dict, {}).items()}, rr.weights("after"))
+                        {k: tuple(v) for k, v in rr.get("only", dict, {}).items()}, rr.weights("after"),
+                        _couples(rr))
             rr.done()
             if role.party not in ("", "all", "groups"):
                 raise rr.fail(f"party {role.party!r} must be 'all' or 'groups'")

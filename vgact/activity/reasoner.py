@@ -35,7 +35,7 @@ import random
 from dataclasses import replace
 from typing import Iterable
 
-from .cast import Cast, Member, TypeGuess
+from .cast import Cast, Member, TypeGuess, sharing_rule
 from .check import CHAR_RE, state_key
 from .knowledge import Activity, Knowledge, SceneType
 from .behaviours import KINDS, Step
@@ -45,6 +45,8 @@ from .state import St, gerund, third
 from .world import World
 
 SEAT_KINDS_NOT_FOR_SITTING_AROUND = ("toilet", "bed", "barber_chair")
+PRIVATE_KINDS = ("toilet", "shower", "bathtub", "urinal")
+"""Where nobody comes over to talk, help or bring something (one waits until they are out)."""
 
 
 _STILL = {"phone": "stays on the phone", "use toilet": "is still on the toilet", "take a shower": "is still in the shower",
@@ -244,6 +246,12 @@ class Reasoner:
         soc = self.kb.answer_of(st.verb)
         return bool(st.target and CHAR_RE.match(st.target) and soc is not None and soc.answer == soc.verb)
 
+    def _one_off(self, c: str) -> bool:
+        """A one-keyframe act for someone (the cake brought, a gift handed over): it ends on time."""
+        a = self.activity(self.cur[c].act)
+        return a is not None and a.duration[1] <= 1 and a.kind in ("serve", "talk") and \
+            bool(self.cur[c].target and CHAR_RE.match(self.cur[c].target))
+
     def _temporary(self, m: Member, st: St) -> bool:
         a = self.activity(st.act)
         if st.verb in self.answers and st.target and CHAR_RE.match(st.target):
@@ -273,7 +281,7 @@ class Reasoner:
         return St.from_json({**s, "character": c})
 
     def _ledger(self, keep_resume: bool = True) -> Seats:
-        led = Seats(self.world)
+        led = Seats(self.world, sharing_rule(self.cast.members))
         for c, st in self.cur.items():
             if st.ref in self.world.objects:
                 led.put(st.ref, st.pose, c)
@@ -367,7 +375,7 @@ class Reasoner:
         n_free = len([c for c in self.ids if c not in user_ids])
         cap = max(1, int(math.floor(self.share * n_free)))
         # a short trip or a chain (the toilet, then the sink) ends on time; others may wait a keyframe
-        trips = [c for c in due if self._temporary(self.members[c], self.cur[c])]
+        trips = [c for c in due if self._temporary(self.members[c], self.cur[c]) or self._one_off(c)]
         due = trips + [c for c in due if c not in trips]
         wants = bumped + (due + maybe)[:max(cap, len(trips))]
         if not wants and not user_moved and free:
@@ -725,6 +733,8 @@ class Reasoner:
             st = new.get(o.id) if start else self.cur.get(o.id)
             if st is None or (a.kind == "talk" and a.pose and st.pose != a.pose):
                 continue  # (a hand is lent to someone standing at a task, not to someone at dinner)
+            if self.world.objects[st.ref].kind in PRIVATE_KINDS:
+                continue  # (nobody talks to someone on the toilet or in the shower)
             if a.kind == "talk" and not start and self.hazard(o.id) <= 0 and self.cur[o.id].act is not None:
                 continue  # who has just settled into something is not talked out of it at once
             if a.kind == "talk" and not start and CHAR_RE.match(self.cur[o.id].target or ""):

@@ -11,10 +11,12 @@ from .world import World
 class Seats:
     """(object, pose) -> the characters there now (``at``) and those it is kept for (``kept``)."""
 
-    def __init__(self, world: World):
+    def __init__(self, world: World, may_share=None):
         self.world = world
         self.at: dict[tuple[str, str], set[str]] = {}
         self.kept: dict[tuple[str, str], set[str]] = {}
+        self.may_share = may_share
+        """(a, b) -> whether a may lie beside b on one bed (a couple); None: anyone may."""
 
     def put(self, ref: str, pose: str, who: str) -> None:
         """``who`` is at ``ref`` in ``pose``."""
@@ -47,6 +49,9 @@ class Seats:
             return False
         if len(self.holders(ref, pose) - {who}) >= cap:
             return False
+        if pose == "lying" and self.may_share is not None and who != "?" and \
+                not all(self.may_share(who, h) for h in self.holders(ref, pose) - {who}):
+            return False  # (siblings, guests: a bed each; a couple may share a double bed)
         if pose in ("sitting", "lying") and o.sit and o.lie:
             sit = self.holders(ref, "sitting") - {who}
             lie = self.holders(ref, "lying") - {who}
