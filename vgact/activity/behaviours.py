@@ -21,6 +21,10 @@ if TYPE_CHECKING:
     from .reasoner import Reasoner
 
 
+PRIVATE_KINDS = ("toilet", "shower", "bathtub", "urinal")
+"""Where nobody comes over to talk, help or bring something, and nothing else is done there."""
+
+
 @dataclass
 class Step:
     """One character's next state being planned."""
@@ -123,6 +127,8 @@ def stay(r: "Reasoner", step: Step) -> bool:
         return False
     if a.verb == st.verb and a.target != "party":
         return False
+    if r.world.objects[st.ref].kind in PRIVATE_KINDS:
+        return False  # (nobody reads the menu or makes a call on the toilet: one goes back first)
     target = None
     if a.target == "party":
         mates = [o for o in r.cast.members if o.id != c and o.party and o.party == m.party and not o.user]

@@ -38,15 +38,13 @@ from typing import Iterable
 from .cast import Cast, Member, TypeGuess, sharing_rule
 from .check import CHAR_RE, state_key
 from .knowledge import Activity, Knowledge, SceneType
-from .behaviours import KINDS, Step
+from .behaviours import KINDS, PRIVATE_KINDS, Step
 from .seats import Seats
 from . import story
 from .state import St, gerund, third
 from .world import World
 
 SEAT_KINDS_NOT_FOR_SITTING_AROUND = ("toilet", "bed", "barber_chair")
-PRIVATE_KINDS = ("toilet", "shower", "bathtub", "urinal")
-"""Where nobody comes over to talk, help or bring something (one waits until they are out)."""
 
 
 _STILL = {"phone": "stays on the phone", "use toilet": "is still on the toilet", "take a shower": "is still in the shower",
@@ -55,7 +53,8 @@ _STILL = {"phone": "stays on the phone", "use toilet": "is still on the toilet",
 
 _WITH = {"listen": "to", "present": "to", "cut hair": "of", "take order": "of", "order": "from",
          "get a haircut": "from", "serve food": "to", "serve drinks": "to", "thank": "", "greet": "",
-         "examine": "", "check on": "", "help": "", "bring a drink": "to", "help out": ""}
+         "examine": "", "check on": "", "help": "", "bring a drink": "to", "help out": "",
+         "get examined": "by", "reply": "to", "ask for help": "", "check in": "with", "check in visitor": ""}
 
 
 class Reasoner:
@@ -210,6 +209,8 @@ class Reasoner:
                 self.dwell[c] = n
                 if len(runs[c]) > 1 and runs[c][-2][0].ref == st.ref:
                     self.stayed.add(c)
+                if len(runs[c]) > 2 and runs[c][-3][0].key() == st.key() and runs[c][-2][1] == 1:
+                    self.dwell[c] += runs[c][-3][1]  # (back to the meal after a word: it has lasted that long)
         self.lead: dict[str, str] = {}
         for c, st in self.cur.items():
             t = st.target
@@ -245,6 +246,20 @@ class Reasoner:
         """A conversation (talk, greet) with someone: when it ends, one goes back to what one was doing."""
         soc = self.kb.answer_of(st.verb)
         return bool(st.target and CHAR_RE.match(st.target) and soc is not None and soc.answer == soc.verb)
+
+    def _around(self, c: str | None, st: St) -> str:
+        """What changes around ``c`` this keyframe, as the setting of a state it holds
+        (", while character_12 takes a phone call nearby"), or nothing."""
+        planned = getattr(self, "_planned", {})
+        area = self.world.objects[st.ref].area
+        for o in sorted(planned, key=lambda x: int(x.rsplit("_", 1)[1])):
+            ns, was = planned[o], self.cur.get(o)
+            if o == c or was is None or ns.key() == was.key() or ns.target == c or ns.verb == st.verb:
+                continue
+            if self.world.objects[ns.ref].area == area:
+                doing = gerund(ns.verb) + (f" with {ns.target}" if ns.target and CHAR_RE.match(ns.target) else "")
+                return f", while {o} is {doing} nearby"
+        return ""
 
     def _one_off(self, c: str) -> bool:
         """A one-keyframe act for someone (the cake brought, a gift handed over): it ends on time."""
@@ -495,6 +510,8 @@ class Reasoner:
         named = set(story.AREA_OR_NAME.findall(st.thought))
         if named & {prev.ref, prev.target} or (st.target and CHAR_RE.match(st.target)):
             return st
+        if prev.verb in ("wait", "stand by", "sit") and prev.ref == st.ref:
+            return replace(st, thought=f"{st.thought}, tired of {gerund(prev.verb)}")  # (not "done waiting")
         what = prev.target if prev.target else prev.ref
         return replace(st, thought=f"{st.thought}, done {gerund(prev.verb)} {'with' if CHAR_RE.match(what) else 'at'} {what}")
 
@@ -526,9 +543,12 @@ class Reasoner:
                 where = f"on {st.ref}" if same and st.pose != "standing" else f"at {anchor}"
                 return f"stays with {', '.join(mates[:3])} {where}, {gerund(st.verb)}"
         if st.verb in _STILL and d <= 2:
-            return _STILL[st.verb]
+            return _STILL[st.verb] + self._around(c, st)
         if m is not None and m.home in (st.ref, place):
-            return f"is at {'their own ' + self.world.objects[place].category.replace('_', ' ')} for keyframe {d}, {gerund(st.verb)}"
+            own = "their own " + self.world.objects[self.world.anchor(m.home)].category.replace("_", " ")
+            if d <= 2:
+                return f"is still {gerund(st.verb)} at {own}" + self._around(c, st)
+            return f"has been {gerund(st.verb)} at {own} for {d} keyframes" + self._around(c, st)
         return f"has been {gerund(st.verb)} at {place} for {d} keyframes"
 
     def _change(self, m: Member, led: Seats, new: dict[str, St], t: int, released_by: str | None = None) -> None:
