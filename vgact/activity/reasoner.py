@@ -753,8 +753,8 @@ class Reasoner:
             st = new.get(o.id) if start else self.cur.get(o.id)
             if st is None or (a.kind == "talk" and a.pose and st.pose != a.pose):
                 continue  # (a hand is lent to someone standing at a task, not to someone at dinner)
-            if self.world.objects[st.ref].kind in PRIVATE_KINDS:
-                continue  # (nobody talks to someone on the toilet or in the shower)
+            if self.world.objects[st.ref].kind in PRIVATE_KINDS or (a.kind == "talk" and st.pose == "lying"):
+                continue  # (nobody talks to someone on the toilet, in the shower, or lying in bed)
             if a.kind == "talk" and not start and self.hazard(o.id) <= 0 and self.cur[o.id].act is not None:
                 continue  # who has just settled into something is not talked out of it at once
             if a.kind == "talk" and not start and CHAR_RE.match(self.cur[o.id].target or ""):
