@@ -617,11 +617,14 @@ class Reasoner:
 
     def go_back(self, m: Member, back: St, led: Seats, new: dict[str, St]) -> bool:
         c = m.id
+        target, verb = back.target, back.verb
         if not self.allowed(c, back.verb):
-            return False
+            # its script is past that step (the menu is read): back to the seat all the same, to wait
+            if back.pose != "sitting" or back.ref == self.cur[c].ref or not self.allowed(c, "wait"):
+                return False
+            target, verb = None, "wait"
         if back.ref not in self.world.objects or not led.free(back.ref, back.pose, c, soft=True):
             return False
-        target, verb = back.target, back.verb
         if target and CHAR_RE.match(target):
             other = new.get(target) or self.cur.get(target)
             if other is None or (other.ref != back.ref and self.world.anchor(other.ref) != self.world.anchor(back.ref)) \
