@@ -29,7 +29,7 @@ FILES = ("affordances.toml", "activities.toml", "roles.toml", "social.toml", "ro
 # top-level tables of each file, for a user's single --knowledge FILE that adds to any of them
 TABLES = {"categories": 0, "needs": 0, "activities": 1, "scene_types": 5, "brief": 2, "social": 3, "rooms": 4, "scripts": 6, "scenarios": 7}
 POSES = ("standing", "sitting", "lying")
-KINDS = ("use", "stay", "talk", "serve", "station", "group")
+KINDS = ("use", "stay", "talk", "serve", "station", "group", "join")
 WHERE = ("nearest", "home", "zone")
 
 
@@ -166,6 +166,23 @@ class Role:
     """Activity -> the role names that do it (only the children do homework)."""
     after: Mapping[str, float] = field(default_factory=dict)
     """What a client does once served."""
+    couples: tuple[frozenset, ...] = ()
+    """Pairs of role names that are a couple (who may share a double bed)."""
+
+    def couple(self, a: str, b: str) -> bool:
+        """Whether role names ``a`` and ``b`` are a couple of this role (a mother and a father)."""
+        return frozenset((a, b)) in self.couples
+
+    def couples_among(self, n: int) -> int:
+        """How many couples a household of ``n`` of this role has (by its names)."""
+        names = [self.name_for(i, n) for i in range(n)]
+        used, k = set(), 0
+        for i, a in enumerate(names):
+            for b in names[i + 1:]:
+                if a not in used and b not in used and self.couple(a, b):
+                    used |= {a, b}
+                    k += 1
+        return k
 
     def name_for(self, i: int, n: int) -> str:
         """The role name of the ``i``-th of ``n`` characters of this role."""
@@ -185,6 +202,8 @@ class Response:
     role: str
     activity: str
     when_at: tuple[str, ...] = ()
+    when_pose: tuple[str, ...] = ()
+    """The user's poses it answers (empty: any)."""
 
 
 @dataclass(frozen=True)
@@ -520,7 +539,7 @@ def _activities(data: dict, src: str, cats: Mapping[str, Category]) -> dict[str,
             raise r.fail(f"target {a.target!r} is not one of object, none, party")
         if a.kind in ("use", "station", "group") and not a.at:
             raise r.fail(f"a {a.kind} activity needs 'at' (the categories it uses)")
-        if a.kind in ("talk", "serve", "station", "group") and not a.with_:
+        if a.kind in ("talk", "serve", "station", "group", "join") and not a.with_:
             raise r.fail(f"a {a.kind} activity needs 'with' (party, colleague, anyone or role:<names>)")
         if a.with_ and not (a.with_ in ("party", "colleague", "anyone", "celebrant") or a.partner_roles()):
             raise r.fail(f"with {a.with_!r} must be party, colleague, anyone or role:<a>,<b>")
@@ -561,6 +580,13 @@ def _count(r: _Reader, cats: Mapping[str, Category]) -> Count:
     return count
 
 
+def _couples(rr) -> tuple[frozenset, ...]:
+    pairs = rr.get("couples", list, [])
+    if not all(isinstance(p, list) and len(p) == 2 and all(isinstance(x, str) for x in p) for p in pairs):
+        raise rr.fail("couples must be a list of [name, name] pairs")
+    return tuple(frozenset(p) for p in pairs)
+
+
 def _scene_types(data: dict, src: str, cats: Mapping[str, Category], acts: Mapping[str, Activity]) -> dict[str, SceneType]:
     out = {}
     for tname, body in _reader_table(data, "scene_types", src).items():
@@ -583,7 +609,8 @@ def _scene_types(data: dict, src: str, cats: Mapping[str, Category], acts: Mappi
                         tuple(float(x) for x in rr.get("party_sizes", list, [1.0])), home_at, home_pose,
                         rr.get("zone", str, ""), rr.weights("activities"), rr.weights("start"),
                         rr.get("client", bool, False), rr.get("auto", bool, False),
-                        {k: tuple(v) for k, v in rr.get("only", dict, {}).items()}, rr.weights("after"))
+                        {k: tuple(v) for k, v in rr.get("only", dict, {}).items()}, rr.weights("after"),
+                        _couples(rr))
             rr.done()
             if role.party not in ("", "all", "groups"):
                 raise rr.fail(f"party {role.party!r} must be 'all' or 'groups'")
@@ -609,8 +636,10 @@ def _scene_types(data: dict, src: str, cats: Mapping[str, Category], acts: Mappi
         responses = []
         for i, resp in enumerate(ur.get("responses", list, [])):
             pr = _Reader(resp, f"scene_types.{tname}.user.responses[{i}]", src)
-            x = Response(pr.get("role", str, ""), pr.get("activity", str, ""), pr.strs("when_at"))
+            x = Response(pr.get("role", str, ""), pr.get("activity", str, ""), pr.strs("when_at"), pr.strs("when_pose"))
             pr.done()
+            if set(x.when_pose) - {"sitting", "lying", "standing"}:
+                raise pr.fail(f"when_pose {list(x.when_pose)} names a pose other than sitting, lying, standing")
             if x.role not in roles or x.activity not in acts:
                 raise pr.fail(f"role {x.role!r} or activity {x.activity!r} does not exist here")
             responses.append(x)
