@@ -11,35 +11,14 @@ import random
 import pytest
 
 from activity_worlds import FIXTURES_NAMES, graph_only_work, procthor_scene, world_of
+from activity_worlds import make_activity as make
 
-from vgact import io
 from vgact.activity import cast as castmod
 from vgact.activity import knowledge
 from vgact.activity.check import check_activity, state_key
 from vgact.activity.reasoner import Reasoner, St
 from vgact.activity.seats import Seats as Ledger
-from vgact.llm import ModelConfig
-from vgact.stages import Context
 from vgact.stages import activity as stage
-
-
-@pytest.fixture(scope="module")
-def works(tmp_path_factory):
-    """Fixture name -> a work dir with areas and a scene graph (made on first use)."""
-    root = tmp_path_factory.mktemp("fx")
-    made = {}
-
-    def get(name):
-        if name not in made:
-            made[name] = graph_only_work(root / name, name)
-        return made[name]
-
-    return get
-
-
-def make(work, seed=0, **kw):
-    [path] = stage.run(work, stage.ActivityConfig(**kw), Context(seed=seed, model=ModelConfig(), force=True))
-    return io.read_json(path, "activity")
 
 
 def role_verbs(kb, stype, role_key) -> set[str]:
@@ -59,7 +38,7 @@ def role_verbs(kb, stype, role_key) -> set[str]:
     return verbs
 
 
-COUNTS = {"tiny": (2, 2), "apartment": (4, 4), "restaurant": (26, 34), "office": (38, 42), "barbershop": (6, 10),
+COUNTS = {"tiny": (2, 2), "apartment": (3, 3), "restaurant": (26, 34), "office": (38, 42), "barbershop": (6, 10),
           "bar": (10, 18), "clinic": (8, 16), "library": (6, 14), "classroom": (20, 30), "gym": (8, 18)}
 
 
@@ -85,7 +64,8 @@ def test_every_fixture(works, name):
     if name == "bar":
         assert by_role["bartender"] >= 1 and by_role["patron"] >= 8, by_role
     if name == "apartment":
-        assert sorted(c["role"] for c in chars) == ["daughter", "father", "mother", "son"]
+        # two double beds: the parents share one, the daughter has the other (siblings would not share)
+        assert sorted(c["role"] for c in chars) == ["daughter", "father", "mother"]
         assert {c.get("party") for c in chars} == {"family"}
     # every role does something its role does
     for c in chars:

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from activity_worlds import FIXTURES_NAMES, graph_only_work
+from activity_worlds import FIXTURES_NAMES
+from activity_worlds import make_activity as _make
 
 from vgact import io
 from vgact.evaluation import Run, story
@@ -17,24 +18,6 @@ from vgact.llm import ModelConfig
 from vgact.stages import Context
 from vgact.stages import activity as stage
 from vgact.workdir import Workdir
-
-
-@pytest.fixture(scope="module")
-def works(tmp_path_factory):
-    root = tmp_path_factory.mktemp("story")
-    made = {}
-
-    def get(name):
-        if name not in made:
-            made[name] = graph_only_work(root / name, name)
-        return made[name]
-
-    return get
-
-
-def _make(work, **kw):
-    [path] = stage.run(work, stage.ActivityConfig(**kw), Context(seed=0, model=ModelConfig(), force=True))
-    return io.read_json(path, "activity")
 
 
 @pytest.mark.parametrize("name", FIXTURES_NAMES)
@@ -95,9 +78,19 @@ def test_the_story_section_counts_what_breaks_it(works):
     assert sec["keeps_share"] == 1.0
 
 
-def test_a_birthday_party_in_the_apartment(works):
+@pytest.mark.parametrize("seed", range(5))
+def test_a_birthday_party_in_the_apartment(works, seed):
+    """Guests arrive through the entrance, a child is celebrated, the cake is brought to the
+    table where the celebrant sits (who blows out the candles), and the party gathers: every seed."""
+    from collections import Counter
+
+    from activity_worlds import world_of
+
     work = works("apartment")
-    data = _make(work, brief="a birthday party for the kids", keyframes=10)
+    [path] = stage.run(work, stage.ActivityConfig(brief="a birthday party for the kids", keyframes=10),
+                       Context(seed=seed, model=ModelConfig(), force=True))
+    data = io.read_json(path, "activity")
+    world = world_of(work)
     assert data["scenario"]["name"] == "birthday_party" and "scenario birthday_party" in data["thought"]
     hero = data["scenario"]["celebrant"]
     assert hero and any(c["id"] == hero and c["role"] in ("son", "daughter") for c in data["characters"])
@@ -105,15 +98,15 @@ def test_a_birthday_party_in_the_apartment(works):
     first = {s["character"]: s for s in data["keyframes"][0]["states"]}
     assert len(guests) >= 2 and all(first[g]["interaction"]["verb"] == "arrive" for g in guests)
     assert all("entrance" in first[g]["thought"] for g in guests)
-    states = [(kf["index"], s) for kf in data["keyframes"] for s in kf["states"]]
-    cake = [s for _, s in states if s["interaction"]["verb"] == "bring the cake"]
-    assert cake and all(s["interaction"]["target"] == hero for s in cake)
+    cakes = [(kf, s) for kf in data["keyframes"] for s in kf["states"] if s["interaction"]["verb"] == "bring the cake"]
+    assert len(cakes) == 1, f"seed {seed}: {len(cakes)} cakes"
+    kf, cake = cakes[0]
+    assert cake["interaction"]["target"] == hero and world.objects[cake["reference"]].kind in ("table", "tea_table")
+    h = next(s for s in kf["states"] if s["character"] == hero)
+    assert h["pose"] == "sitting" and world.anchor(h["reference"]) == cake["reference"]  # the cake comes to the celebrant
+    assert h["interaction"]["target"] == cake["character"] and "candles" in h["thought"]
     # a gathering: three or more at one table in one keyframe
-    from activity_worlds import world_of
-
-    world = world_of(work)
-    assert any(max(__import__("collections").Counter(world.anchor(s["reference"]) for s in kf["states"]
-                                                      if s["pose"] == "sitting").values() or [0]) >= 3
+    assert any(max(Counter(world.anchor(s["reference"]) for s in kf["states"] if s["pose"] == "sitting").values() or [0]) >= 3
                for kf in data["keyframes"])
 
 
@@ -123,25 +116,87 @@ def test_a_brief_that_matches_nothing_says_so(works):
     assert len(line) == 1 and "no scenario of the knowledge base matches the brief" in line[0]
 
 
-def test_a_user_on_the_sofa_gets_company(works, tmp_path):
+def _with_user(work, tmp_path, state: dict, role: str | None = None, seed: int = 0, keyframes: int = 4) -> dict:
     from vgact.stages import Context
 
+    user = tmp_path / f"user_{seed}.json"
+    io.write_json(user, {"schema": "vgact.activity_user/1", **({"role": role} if role else {}),
+                         "states": [{"index": 0, **state}]}, "activity_user")
+    [path] = stage.run(work, stage.ActivityConfig(keyframes=keyframes),
+                       Context(seed=seed, model=ModelConfig(), force=True, options={"user": user}))
+    return io.read_json(path, "activity")
+
+
+def _responders(data: dict, world, within: int = 2) -> dict[str, str]:
+    """Who came to the user (character_0) within ``within`` keyframes, having been elsewhere at
+    keyframe 0: turned to it or came to its place, with a thought that names it. -> their thought."""
+    kfs = data["keyframes"]
+    u0 = next(s for s in kfs[0]["states"] if s["character"] == "character_0")
+    anchor = world.anchor(u0["reference"])
+    before = {s["character"]: s for s in kfs[0]["states"]}
+    out = {}
+    for kf in kfs[1:within + 1]:
+        for s in kf["states"]:
+            c, b = s["character"], before[s["character"]]
+            if c == "character_0" or b["interaction"]["target"] == "character_0" or c in out:
+                continue
+            if world.anchor(b["reference"]) == anchor and s["interaction"]["target"] != "character_0":
+                continue  # (already there, and not turning to the user)
+            came = s["interaction"]["target"] == "character_0" or world.anchor(s["reference"]) == anchor
+            if came and "character_0" in s["thought"]:
+                out[c] = s["thought"]
+    return out
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_user_on_the_sofa_gets_company(works, tmp_path, seed):
+    """The paper's shared sofa: someone who was elsewhere sits down beside the user within two
+    keyframes, saying why; the user's role is one of the cast and its state never changes."""
+    from activity_worlds import world_of
+
     work = works("apartment")
-    user = tmp_path / "user.json"
-    io.write_json(user, {"schema": "vgact.activity_user/1", "role": "father",
-                         "states": [{"index": 0, "pose": "sitting", "reference": "object_1-sofa",
-                                     "interaction": {"verb": "watch tv", "target": "object_0-tv"}}]}, "activity_user")
-    [path] = stage.run(work, stage.ActivityConfig(), Context(seed=0, model=ModelConfig(), force=True,
-                                                                options={"user": user}))
-    data = io.read_json(path, "activity")
+    sofa = {"pose": "sitting", "reference": "object_1-sofa", "interaction": {"verb": "watch tv", "target": "object_0-tv"}}
+    data = _with_user(work, tmp_path, sofa, role="father", seed=seed)
     roles = [c["role"] for c in data["characters"]]
     assert roles.count("father") == 1 and data["characters"][0]["user"]  # the user is the father
-    joined = [kf["index"] for kf in data["keyframes"][1:3] for s in kf["states"]
-              if s["interaction"]["target"] == "character_0" or (s["reference"] == "object_1-sofa" and s["character"] != "character_0")]
-    assert joined, "nobody joins the user on the sofa within two keyframes"
+    away = {s["character"] for s in data["keyframes"][0]["states"] if s["reference"] != "object_1-sofa"}
+    joined = [(kf["index"], s["character"]) for kf in data["keyframes"][1:3] for s in kf["states"]
+              if s["character"] in away and s["reference"] == "object_1-sofa" and s["pose"] == "sitting"
+              and "character_0" in s["thought"]]
+    assert joined, f"nobody who was elsewhere sits down beside the user within two keyframes (seed {seed})"
+    assert len(_responders(data, world_of(work))) >= 2  # and another one comes too (a talk, a cup of tea)
     for kf in data["keyframes"]:
         u = next(s for s in kf["states"] if s["character"] == "character_0")
-        assert (u["pose"], u["reference"]) == ("sitting", "object_1-sofa")
+        assert (u["pose"], u["reference"], u["interaction"]) == ("sitting", "object_1-sofa", sofa["interaction"])
+
+
+@pytest.mark.parametrize("fixture, state, who", [
+    ("apartment", {"pose": "lying", "reference": "object_15-bed", "interaction": {"verb": "rest", "target": None}},
+     "family"),
+    ("apartment", {"pose": "standing", "reference": "object_13-stove",
+                   "interaction": {"verb": "cook", "target": "object_13-stove"}}, "family"),
+    ("restaurant", {"pose": "standing", "reference": "object_40-bar_counter",
+                    "interaction": {"verb": "wait", "target": None}}, "bartender"),
+    ("restaurant", {"pose": "sitting", "reference": "object_1-chair",
+                    "interaction": {"verb": "read menu", "target": None}}, "waiter"),
+    ("clinic", {"pose": "sitting", "reference": "object_10-bench", "interaction": {"verb": "wait", "target": None}},
+     "nurse"),
+    ("clinic", {"pose": "lying", "reference": "object_12-exam_table",
+                "interaction": {"verb": "get examined", "target": None}}, "doctor"),
+    ("clinic", {"pose": "standing", "reference": "object_0-reception_desk",
+                "interaction": {"verb": "check in", "target": None}}, "receptionist"),
+])
+def test_the_others_respond_to_a_user_in_any_pose(works, tmp_path, fixture, state, who):
+    """A user lying, standing or sitting, at home and in public venues: within two keyframes
+    someone of the role that answers there comes to it, and the thought says what they saw."""
+    from activity_worlds import world_of
+
+    work = works(fixture)
+    data = _with_user(work, tmp_path, state)
+    got = _responders(data, world_of(work))
+    roles = {c["id"]: c for c in data["characters"]}
+    assert any(roles[c]["role"] == who or roles[c].get("party") == "family" == who for c in got), (got, data["keyframes"][1:3])
+    assert all(t.startswith("sees character_0") or "character_0" in t for t in got.values())
 
 
 def test_vgact_run_takes_the_activity_options(cli, tmp_path):

@@ -5,7 +5,7 @@ editing activity.json):
 * every reference is an object of the scene, and the pose fits it: sitting on something one can
   sit on, lying on a bed or a sofa, standing anywhere;
 * no seat holds more people than it can (a chair, a stool, a toilet: one; a sofa by its width;
-  the same for lying);
+  the same for lying), and only a couple lies on one bed together;
 * an interaction's target is an object of the scene or another character (or null);
 * a character whose reference moves to another area writes the walk in ``thought``, as a chain
   of adjacent areas of the scene graph (``area_1:object_5-bed -> area_2 -> area_0:object_0-sink``);
@@ -103,41 +103,8 @@ def check_keyframes(world: World, characters: list[dict], keyframes: list[dict],
             ref = s.get("reference")
             pose = s.get("pose")
             obj = world.objects.get(ref) if isinstance(ref, str) else None
-            if obj is None:
-                errs.append(f"{q}.reference: {ref} is not an object of this scene — name one of the objects listed "
-                            "in the areas, exactly as written")
-            elif pose == "sitting" and obj.sit == 0:
-                errs.append(f"{q}.pose: {c} cannot sit on {ref} (nobody sits on a {obj.category}) — make the "
-                            f"reference a seat near it{_seat_hint(world, ref)}, or stand")
-            elif pose == "lying" and obj.lie == 0:
-                errs.append(f"{q}.pose: {c} cannot lie on {ref} (only beds and sofas are for lying) — stand, sit, "
-                            "or lie on a bed or sofa")
-            elif pose == "sitting":
-                sitting.setdefault(ref, []).append(c)
-                if len(sitting[ref]) > obj.sit:
-                    who = ", ".join(sitting[ref][:-1])
-                    errs.append(f"{q}.reference: {c} sits on {ref}, where {who} already sit"
-                                f"{'s' if len(sitting[ref]) == 2 else ''} ({ref} holds {obj.sit}) — choose a free seat"
-                                f"{_seat_hint_free(world, ref, sitting)}")
-            elif pose == "lying":
-                lying.setdefault(ref, []).append(c)
-                if len(lying[ref]) > obj.lie:
-                    errs.append(f"{q}.reference: {c} lies on {ref} with {', '.join(lying[ref][:-1])} ({ref} holds "
-                                f"{obj.lie} lying) — choose another place")
-            inter = s.get("interaction") or {}
-            t = inter.get("target")
-            if t is not None:
-                if isinstance(t, str) and CHAR_RE.match(t):
-                    if t not in known:
-                        errs.append(f"{q}.interaction.target: {t} is not one of the characters ({', '.join(ids)})")
-                    elif t == c:
-                        errs.append(f"{q}.interaction.target: {c} cannot interact with itself — give another "
-                                    "character, an object, or null")
-                elif not (isinstance(t, str) and t in world.objects):
-                    errs.append(f"{q}.interaction.target: {t!r} is neither an object of this scene nor a character — "
-                                "give an object name, a character id, or null")
-            if not str(inter.get("verb") or "").strip():
-                errs.append(f"{q}.interaction.verb: give the verb of the interaction (sit, cook, talk, ...)")
+            errs += _place_errors(world, q, c, ref, pose, obj, sitting, lying)
+            errs += _interaction_errors(world, q, c, s.get("interaction") or {}, ids)
             want = fixed.get((idx, c))
             if want is not None and fixed_mismatch(s, want):
                 wi = want.get("interaction") or {}
@@ -152,6 +119,7 @@ def check_keyframes(world: World, characters: list[dict], keyframes: list[dict],
                     errs.append(f"{q}.thought: {c} moves from {before['reference']} ({a0}) to {ref} ({obj.area}); write "
                                 f"the walk through adjacent areas of the scene graph in the thought, like "
                                 f"'{world.path_text(before['reference'], ref)}'")
+        errs += _shared_beds(world, characters, lying, p)
         for ref in sorted(set(sitting) | set(lying)):
             obj = world.objects[ref]
             if obj.sit and obj.lie and lying.get(ref) and len(sitting.get(ref, [])) + len(lying[ref]) * world.lie_room(ref) > obj.sit:
@@ -167,6 +135,70 @@ def check_keyframes(world: World, characters: list[dict], keyframes: list[dict],
             errs.append(f"{p}: keyframe {idx} repeats the keyframe before it — a new keyframe needs someone's state "
                         "to change (or leave it out)")
         prev = {**prev, **now}
+    return errs
+
+
+def _shared_beds(world: World, characters: list[dict], lying: Mapping[str, list[str]], p: str) -> list[str]:
+    """Two lying on one bed must be a couple (roles.toml ``couples``, one party): a sibling, a
+    guest or a colleague gets a bed of their own."""
+    pairs = {c for st in world.kb.scene_types.values() for r in st.roles.values() for c in r.couples}
+    who = {c.get("id"): c for c in characters}
+    errs = []
+    for ref, names in sorted(lying.items()):
+        for i, a in enumerate(names):
+            for b in names[i + 1:]:
+                ca, cb = who.get(a, {}), who.get(b, {})
+                ok = frozenset((ca.get("role"), cb.get("role"))) in pairs and ca.get("party") == cb.get("party")
+                if not ok:
+                    errs.append(f"{p}.states: {a} ({ca.get('role')}) and {b} ({cb.get('role')}) lie on {ref} together "
+                                "— only a couple shares a bed; give one of them another bed, a sofa, or another pose")
+    return errs
+
+
+def _place_errors(world: World, q: str, c: str, ref, pose, obj, sitting: dict[str, list[str]],
+                  lying: dict[str, list[str]]) -> list[str]:
+    """A state's reference and pose: an object of the scene that takes the pose, with room left on it
+    (``sitting`` and ``lying``, who sits and lies where in this keyframe so far, gain ``c``)."""
+    if obj is None:
+        return [f"{q}.reference: {ref} is not an object of this scene — name one of the objects listed "
+                "in the areas, exactly as written"]
+    if pose == "sitting" and obj.sit == 0:
+        return [f"{q}.pose: {c} cannot sit on {ref} (nobody sits on a {obj.category}) — make the "
+                f"reference a seat near it{_seat_hint(world, ref)}, or stand"]
+    if pose == "lying" and obj.lie == 0:
+        return [f"{q}.pose: {c} cannot lie on {ref} (only beds and sofas are for lying) — stand, sit, "
+                "or lie on a bed or sofa"]
+    if pose == "sitting":
+        sitting.setdefault(ref, []).append(c)
+        if len(sitting[ref]) > obj.sit:
+            who = ", ".join(sitting[ref][:-1])
+            return [f"{q}.reference: {c} sits on {ref}, where {who} already sit"
+                    f"{'s' if len(sitting[ref]) == 2 else ''} ({ref} holds {obj.sit}) — choose a free seat"
+                    f"{_seat_hint_free(world, ref, sitting)}"]
+    elif pose == "lying":
+        lying.setdefault(ref, []).append(c)
+        if len(lying[ref]) > obj.lie:
+            return [f"{q}.reference: {c} lies on {ref} with {', '.join(lying[ref][:-1])} ({ref} holds "
+                    f"{obj.lie} lying) — choose another place"]
+    return []
+
+
+def _interaction_errors(world: World, q: str, c: str, inter: Mapping, ids: list[str]) -> list[str]:
+    """A state's interaction: a verb, and a target that is an object of the scene, another character or null."""
+    errs = []
+    t = inter.get("target")
+    if t is not None:
+        if isinstance(t, str) and CHAR_RE.match(t):
+            if t not in ids:
+                errs.append(f"{q}.interaction.target: {t} is not one of the characters ({', '.join(ids)})")
+            elif t == c:
+                errs.append(f"{q}.interaction.target: {c} cannot interact with itself — give another "
+                            "character, an object, or null")
+        elif not (isinstance(t, str) and t in world.objects):
+            errs.append(f"{q}.interaction.target: {t!r} is neither an object of this scene nor a character — "
+                        "give an object name, a character id, or null")
+    if not str(inter.get("verb") or "").strip():
+        errs.append(f"{q}.interaction.verb: give the verb of the interaction (sit, cook, talk, ...)")
     return errs
 
 
