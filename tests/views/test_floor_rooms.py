@@ -7,6 +7,7 @@ rooms off it through 0.9 m doorways, an L-shaped flat with a door structure, a c
 from __future__ import annotations
 
 import copy
+import json
 
 import numpy as np
 import pytest
@@ -78,3 +79,14 @@ def test_a_crowded_small_room_still_gets_cameras(tmp_path):
     g2 = floorplan.build(corridor)
     d2 = floorplan.ndimage.distance_transform_edt(g2.inside & ~g2.blocked) * g2.resolution
     assert all(d2[tuple(p.T)].min() >= 0.35 - 1e-9 for p in camera_floor(corridor, g2, 0.35))
+
+
+@pytest.mark.slow
+def test_corridor_views_join_its_rooms(cli, tmp_path):
+    """render-views on the corridor: five rooms found on the floor grid, at most five components."""
+    src = write_scene(tmp_path / "corridor", room_scenes.corridor(4))
+    work = tmp_path / "work"
+    assert cli("areas", src, "-o", work).exit_code == 0
+    assert cli("render-views", work, "--seed", "0").exit_code == 0
+    s = json.loads((work / "views.json").read_text())["summary"]
+    assert s["rooms"] == 5 and s["components"] <= s["rooms"] and s["covered"] == s["coverable"] == s["objects"], s
