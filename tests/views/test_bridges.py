@@ -68,3 +68,20 @@ def test_far_apart_objects_join_through_stepping_stones(tmp_path):
     assert (bed, wardrobe) not in tried and tuple(sorted((bed, wardrobe))) not in tried
     assert any("sofa" in a or "sofa" in b or "bookshelf" in a or "bookshelf" in b for a, b in tried), tried
     assert len(bridges.candidate_components(cover)) == 1, bridges.candidate_components(cover)
+
+
+def test_an_object_seen_but_too_small_is_framed_beside_a_neighbour(tmp_path):
+    folder = write_scene(tmp_path / "hall", long_room())
+    scene = load_scene(folder / "scene.json")
+    grid, walls = floorplan.build(scene), floorplan.build(scene, include_objects=False)
+    sofa, shelf = "object_2-sofa", "object_3-bookshelf"
+    args = (scene, [{sofa}], grid.free(0.22), grid, walls, INTR, 1.6)
+    assert len(bridges.bridge_cameras(*args, {})[0]) == 0  # one component: nothing to join
+    tried: dict = {}
+    xy, head, pitch = bridges.bridge_cameras(*args, tried, seen={shelf})
+    assert len(xy) and all(shelf in pair for pair, n in tried.items() if n > 0), tried  # (-1: no camera frames it)
+    worker = Worker(Job(folder / "scene.json", INTR, MarkFilters(), tmp_path, True))
+    marked = [{m["object"] for m in worker.candidate(look_pose(np.array([p[0], p[1], 1.6]), float(h), float(t)))[0]}
+              for p, h, t in zip(xy, head, pitch)]
+    worker.close()
+    assert any(shelf in m and len(m) >= 2 for m in marked), marked

@@ -299,7 +299,10 @@ def _bridges(scene: Scene, cfg: RenderConfig, grid, rendered: list, pool, prog, 
     samples, intr = Samples(scene), Intrinsics(cfg.width, cfg.height, cfg.yfov)
     for _ in range(cfg.bridge_rounds):
         cover = [{m["object"] for m in r[0]} for r in rendered]
-        xy, head, pitch = bridge_cameras(scene, cover, free, grid, walls, intr, cfg.eye_height, tried, samples)
+        # objects seen whole but always too small: each joins as a component of its own
+        small = {d["object"] for r in rendered for d in r[1] if d["reasons"] == ["small"]}
+        xy, head, pitch = bridge_cameras(scene, cover, free, grid, walls, intr, cfg.eye_height, tried, samples,
+                                         seen=small - set().union(*cover))
         if budget is not None:
             xy, head, pitch = xy[: budget - len(out)], head[: budget - len(out)], pitch[: budget - len(out)]
         if not len(xy):

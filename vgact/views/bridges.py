@@ -6,13 +6,16 @@ candidates is rendered, the components of the candidate graph (views adjacent wh
 an object) are joined Kruskal-fashion, nearest components first, each by a chain of objects:
 the lightest path over a graph of objects that one view may mark together (the same room, or
 in sight of each other through a doorway, and near enough that the smaller still fills the 4%
-share when both fit the frame). A chain may pass through objects no candidate marked yet (a
-painting between a bed and a dresser at opposite ends of a large bedroom), so two objects too
+share when both fit the frame). Each component is a hub joined to its objects at no cost, so
+a chain may cross other components, and it may pass through objects no candidate marked yet
+(a painting between a bed and a dresser at opposite ends of a large bedroom): two objects too
 far apart for one view are joined by two or three. For each pair along the chain a few cameras
-are placed to frame both: on free floor around the pair, where both boxes fit in the frame
-with a margin (the out-of-view filter) and the smaller of them is estimated to fill the most
-pixels, with a clear sight line (walls only) to both. A pair no camera frames is routed round;
-a pair whose views failed the real filters is not tried again in a later round.
+are placed to frame both: on free floor around the pair, where the surface samples of both
+drawn shapes fit the frame with a margin (the out-of-view filter) and the smaller's projected
+hull is the largest, with a clear sight line (walls only) to a face of each. A pair no camera frames is routed round;
+a pair whose views failed the real filters gets the next best cameras in a later round, and
+weighs more there. Objects seen whole but always too small join as components of their own,
+so a view framing one beside a neighbour marks it too.
 """
 
 from __future__ import annotations
@@ -269,24 +272,29 @@ RETRIES = 3  # rounds in which a pair whose views all failed the real filters ge
 
 def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: FloorGrid, walls: FloorGrid,
                    intr: Intrinsics, eye_height: float, tried: dict | None = None, samples: Samples | None = None,
-                   per_pair: int = 4, min_share: float = 0.035, max_hops: int = 4, chains: int = 2
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                   seen: set = frozenset(), per_pair: int = 4, min_share: float = 0.035, max_hops: int = 4,
+                   chains: int = 2) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Positions (N, 2), headings (N,) and pitches (N,) of bridge views (see the module docstring).
 
     ``free`` is the camera-clearance mask of ``grid``; ``walls`` the structure-only grid for sight
     lines; ``samples`` the objects' surface samples (kept between rounds); ``tried`` counts, per
     object pair, the cameras rendered for it so far: a later round gives a pair the next best
     cameras (its earlier views failed the real mark filters), and routes round it once it has
-    none left.
+    none left. ``seen``: objects no candidate marks that some candidate saw whole but too small;
+    each joins the rest as a component of its own, so a view framing it beside a neighbour
+    marks it too.
     """
+    yfov = intr.yfov
+    hfov = 2 * math.atan(math.tan(yfov / 2) * intr.width / intr.height)
+    markable = set(_markable(scene, hfov, yfov, min_share))
     comps = candidate_components(cover)
+    real = len(comps)
+    comps += [{o} for o in sorted(set(seen) & markable - set().union(*comps))]
     tried = {} if tried is None else tried
     if len(comps) < 2:
         return np.zeros((0, 2)), np.zeros(0), np.zeros(0)
-    yfov = intr.yfov
-    hfov = 2 * math.atan(math.tan(yfov / 2) * intr.width / intr.height)
     samples = Samples(scene) if samples is None else samples
-    names = sorted(set(_markable(scene, hfov, yfov, min_share)) | set().union(*comps))
+    names = sorted(markable | set().union(*comps))
     g = _object_graph(scene, names, walls, hfov, yfov, min_share)
     g.remove_edges_from([p for p, n in tried.items() if n < 0 and g.has_edge(*p)])
     for p, n in tried.items():  # a pair tried before and still joining two components failed: try others first
@@ -297,10 +305,14 @@ def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: Floor
     by_name = scene.by_name
     comp_objs = [sorted(c) for c in comps]
     centres = [np.array([by_name[o].box.center[:2] for o in objs]) for objs in comp_objs]
-    joins = []  # component pairs, nearest first: Kruskal over them proposes a spanning forest
+    # component pairs, those of marked objects first, nearest first: Kruskal over them proposes
+    # a spanning forest (two objects seen but never marked are not joined to each other)
+    joins = []
     for i, j in itertools.combinations(range(len(comps)), 2):
+        if j >= real and i >= real:
+            continue
         d = float(np.linalg.norm(centres[i][:, None] - centres[j][None], axis=2).min())
-        joins.append((d, i, j))
+        joins.append((j >= real, d, i, j))
     parent = list(range(len(comps)))
 
     def root(k: int) -> int:
@@ -312,7 +324,7 @@ def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: Floor
     framed: dict = {}  # object pair -> the cameras that frame it, best first
     used: list = []  # the pairs of the chains found, in order
     attempts = dict.fromkeys(range(len(comps)), 0)
-    for _, i, j in sorted(joins):
+    for *_, i, j in sorted(joins):
         if root(i) == root(j) or min(attempts[i], attempts[j]) >= NEAREST:
             continue  # (each component tries its NEAREST nearest others: a bound on the searches)
         attempts[i] += 1
