@@ -56,6 +56,9 @@ def role_verbs(kb, stype, role_key) -> set[str]:
     verbs = {kb.activities[n].verb for n in names} | {kb.activities[n].lead_verb for n in names}
     if role.auto:
         verbs |= {u.verb for c in kb.categories.values() for u in c.uses}
+    script = kb.script_for(stype.name, role_key)  # its visit's steps: the haircut, the mirror, paying, leaving
+    if script is not None:
+        verbs |= {v for st in script.steps for v in st.verbs}
     return verbs
 
 
@@ -109,7 +112,8 @@ def test_every_fixture(works, name):
     for k, kf in enumerate(data["keyframes"][1:], 1):
         before = {s["character"]: s for s in data["keyframes"][k - 1]["states"]}
         for s in kf["states"]:
-            if s["reference"] != before[s["character"]]["reference"]:
+            was = before[s["character"]]["reference"]
+            if s["reference"] != was and s["reference"] and was:  # (arriving and leaving walk from and to an entrance)
                 p = s["path"]
                 assert p[0] == world.objects[before[s["character"]]["reference"]].area
                 assert p[-1] == world.objects[s["reference"]].area and world.is_walk(p)

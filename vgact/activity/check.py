@@ -10,6 +10,8 @@ editing activity.json):
 * a character whose reference moves to another area writes the walk in ``thought``, as a chain
   of adjacent areas of the scene graph (``area_1:object_5-bed -> area_2 -> area_0:object_0-sink``);
 * a keyframe changes someone's state (a state change is what makes a new keyframe);
+* a character not in the scene has pose ``absent``, no reference and no target, and names the
+  entrance (of the activity's ``entrances``) it arrives through or left by;
 * a user avatar's fixed states are kept exactly.
 
 Each problem is one line that starts with the JSON path it concerns and says how to fix it, so
@@ -62,12 +64,12 @@ def _seat_hint(world: World, name: str) -> str:
 def check_keyframes(world: World, characters: list[dict], keyframes: list[dict], *,
                     history: Iterable[dict] = (), fixed: Mapping[tuple[int, str], Mapping] | None = None,
                     first_index: int | None = None, where: str = "$.keyframes",
-                    users: Iterable[str] = ()) -> list[str]:
+                    users: Iterable[str] = (), entrances: Iterable[str] | None = None) -> list[str]:
     """The problems of ``keyframes`` (see the module docstring), after the ``history`` keyframes.
 
     ``fixed`` maps (keyframe index, character) to the user avatar's state there; ``users`` are the
-    characters whose moves need no path (their states come from the user). Paths in the errors
-    are ``where[k]...`` for the k-th keyframe given.
+    characters whose moves need no path (their states come from the user); ``entrances`` the ids an
+    absent state may name (None: any). Paths in the errors are ``where[k]...`` for the k-th keyframe given.
     """
     errs: list[str] = []
     ids = [c["id"] for c in characters if isinstance(c.get("id"), str)]
@@ -103,7 +105,9 @@ def check_keyframes(world: World, characters: list[dict], keyframes: list[dict],
             ref = s.get("reference")
             pose = s.get("pose")
             obj = world.objects.get(ref) if isinstance(ref, str) else None
-            if obj is None:
+            if pose == "absent":
+                errs += _absent_errors(q, c, s, entrances)
+            elif obj is None:
                 errs.append(f"{q}.reference: {ref} is not an object of this scene — name one of the objects listed "
                             "in the areas, exactly as written")
             elif pose == "sitting" and obj.sit == 0:
@@ -170,6 +174,24 @@ def check_keyframes(world: World, characters: list[dict], keyframes: list[dict],
     return errs
 
 
+def _absent_errors(q: str, c: str, s: Mapping, entrances: Iterable[str] | None) -> list[str]:
+    """The problems of an absent state: no reference, no target, a known entrance."""
+    errs = []
+    if s.get("reference") is not None:
+        errs.append(f"{q}.reference: {c} is absent, so it has no reference — set reference to null, or give it a pose")
+    if (s.get("interaction") or {}).get("target") is not None:
+        errs.append(f"{q}.interaction.target: {c} is absent and cannot interact with anyone — set target to null")
+    door = s.get("entrance")
+    known = sorted(entrances) if entrances is not None else None
+    if not door:
+        errs.append(f"{q}.entrance: name the entrance {c} arrives through or left by"
+                    + (f" ({', '.join(known)})" if known else ""))
+    elif known is not None and door not in known:
+        errs.append(f"{q}.entrance: {door} is not one of the activity's entrances "
+                    f"({', '.join(known) or 'none: add one to $.entrances'})")
+    return errs
+
+
 def _seat_hint_free(world: World, ref: str, taken: Mapping[str, list[str]]) -> str:
     anchor = world.anchor(ref)
     for s in world.seats_of(anchor) if anchor != ref else world.seats_of(ref):
@@ -183,5 +205,17 @@ def check_activity(world: World, data: dict, where: str = "$") -> list[str]:
     chars = data["characters"]
     errs = check_characters(chars, f"{where}.characters")
     users = [c["id"] for c in chars if c.get("user")]
-    errs += check_keyframes(world, chars, data["keyframes"], where=f"{where}.keyframes", users=users)
+    known = [e["id"] for e in data.get("entrances") or []]
+    errs += check_keyframes(world, chars, data["keyframes"], where=f"{where}.keyframes", users=users, entrances=known)
+    errs += check_entrances(world, data.get("entrances") or [], f"{where}.entrances")
+    return errs
+
+
+def check_entrances(world: World, entrances: list[dict], where: str = "$.entrances") -> list[str]:
+    """Entrance ids unique (place puts each point on the walkable floor nearest to it)."""
+    errs, seen = [], set()
+    for i, e in enumerate(entrances):
+        if e["id"] in seen:
+            errs.append(f"{where}[{i}].id: {e['id']} is listed twice — give each entrance its own id")
+        seen.add(e["id"])
     return errs

@@ -100,7 +100,9 @@ class VenueFit:
         return bool(found) and found[0].party == "all" and found[0].scene_type == "home"
 
     def problem(self, state: dict, role: str = "") -> str | None:
-        """Why ``state`` does not fit the venue and its room, or None when it fits."""
+        """Why ``state`` does not fit the venue and its room, or None when it fits (an absent one is nowhere)."""
+        if state.get("pose") == "absent":
+            return None
         verb = (state.get("interaction") or {}).get("verb") or ""
         target = (state.get("interaction") or {}).get("target")
         ref = state.get("reference")

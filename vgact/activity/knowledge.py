@@ -166,6 +166,9 @@ class Role:
     """Activity -> the role names that do it (only the children do homework)."""
     after: Mapping[str, float] = field(default_factory=dict)
     """What a client does once served."""
+    visits: tuple[float, int] | None = None
+    """Visitors of a public venue: (share of parties not there yet at the first keyframe, keyframes
+    one stays where no script says when to leave); None: the role stays in the scene throughout."""
 
     def name_for(self, i: int, n: int) -> str:
         """The role name of the ``i``-th of ``n`` characters of this role."""
@@ -255,6 +258,8 @@ class Step:
     verbs: tuple[str, ...]
     after: tuple[str, ...] = ()
     once: bool = False
+    party: bool = False
+    """Done for the whole party when one of them does it (one pays for the table)."""
 
 
 @dataclass(frozen=True)
@@ -561,6 +566,19 @@ def _count(r: _Reader, cats: Mapping[str, Category]) -> Count:
     return count
 
 
+def _visits(rr: "_Reader", src: str) -> tuple[float, int] | None:
+    """A role's ``visits = {later, stay}`` (see roles.toml)."""
+    v = rr.get("visits", dict, None)
+    if v is None:
+        return None
+    vr = _Reader(v, rr.where + ".visits", src)
+    later, stay = vr.get("later", float, 0.35), vr.get("stay", int, 4)
+    vr.done()
+    if not 0.0 <= later < 1.0 or stay < 1:
+        raise vr.fail("later must be in [0, 1) and stay at least 1")
+    return later, stay
+
+
 def _scene_types(data: dict, src: str, cats: Mapping[str, Category], acts: Mapping[str, Activity]) -> dict[str, SceneType]:
     out = {}
     for tname, body in _reader_table(data, "scene_types", src).items():
@@ -583,7 +601,8 @@ def _scene_types(data: dict, src: str, cats: Mapping[str, Category], acts: Mappi
                         tuple(float(x) for x in rr.get("party_sizes", list, [1.0])), home_at, home_pose,
                         rr.get("zone", str, ""), rr.weights("activities"), rr.weights("start"),
                         rr.get("client", bool, False), rr.get("auto", bool, False),
-                        {k: tuple(v) for k, v in rr.get("only", dict, {}).items()}, rr.weights("after"))
+                        {k: tuple(v) for k, v in rr.get("only", dict, {}).items()}, rr.weights("after"),
+                        _visits(rr, src))
             rr.done()
             if role.party not in ("", "all", "groups"):
                 raise rr.fail(f"party {role.party!r} must be 'all' or 'groups'")
@@ -689,7 +708,8 @@ def _scripts(data: dict, src: str, types: Mapping[str, SceneType]) -> dict[str, 
         steps = []
         for i, sb in enumerate(r.get("steps", list, [])):
             sr = _Reader(sb, f"scripts.{name}.steps[{i}]", src)
-            st = Step(sr.get("name", str, ""), sr.strs("verbs"), sr.strs("after"), sr.get("once", bool, False))
+            st = Step(sr.get("name", str, ""), sr.strs("verbs"), sr.strs("after"), sr.get("once", bool, False),
+                      sr.get("party", bool, False))
             sr.done()
             if not st.name or not st.verbs:
                 raise sr.fail("needs a name and verbs")

@@ -40,7 +40,7 @@ from .check import CHAR_RE, state_key
 from .knowledge import Activity, Knowledge, SceneType
 from .behaviours import KINDS, Step
 from .seats import Seats
-from . import story
+from . import story, visits
 from .state import St, gerund, third
 from .world import World
 
@@ -116,8 +116,8 @@ class Reasoner:
                     continue
                 base.setdefault(name, 3.0)
         only = role.only
-        return {a: w * (4.0 if a in self.boosted else 1.0) for a, w in base.items()
-                if w > 0 and (a not in only or m.role_name in only[a])}
+        return visits.pace(self, m, {a: w * (4.0 if a in self.boosted else 1.0) for a, w in base.items()
+                                     if w > 0 and (a not in only or m.role_name in only[a])})
 
     def reachable(self, m: Member) -> list[str]:
         """The activities ``m`` can be in: its repertoire and what follows from it (``then``,
@@ -187,8 +187,11 @@ class Reasoner:
                     o = self.world.objects.get(st.ref)
                     if o is not None and o.kind == "barber_chair":
                         self.had_service.add(c)
-        self.progress = {c: story.progress(self.kb.script_for(self.members[c].role.scene_type, self.members[c].role.key),
-                                           story.runs_of(history, c)) for c in self.ids}
+        script = {c: self.kb.script_for(self.members[c].role.scene_type, self.members[c].role.key) for c in self.ids}
+        party = {c: self.members[c].party for c in self.ids}
+        shared = story.party_steps(history, script.get, party.get)
+        self.progress = {c: story.progress(script[c], story.runs_of(history, c), shared.get(party[c]))
+                         for c in self.ids}
         self.done_once = {n for n in self.favour for kf in history for s in kf["states"]
                           if (s.get("interaction") or {}).get("verb") == self.kb.activities[n].verb}
         self.stayed: set[str] = set()
@@ -229,7 +232,7 @@ class Reasoner:
     def allowed(self, c: str, verb: str) -> bool:
         """Whether ``c`` may begin a state with ``verb`` now (its script, scripts.toml)."""
         p = getattr(self, "progress", {}).get(c)
-        return p is None or p.allows(verb)
+        return p is None or (p.allows(verb) and visits.party_allows(self, c, verb))
 
     def answer_allowed(self, c: str, verb: str) -> bool:
         """Whether ``c`` may answer ``verb`` (a guest orders only once, after reading the menu)."""
@@ -254,10 +257,18 @@ class Reasoner:
         self.rng = rng
         hist = list(history)
         out = []
+        every = [m.id for m in self.cast.members]
         for t in indices:
+            self.ids = list(every)
             self._rebuild(hist)
             self._starting = False
-            states = self._start(t) if not hist else self._step(t)
+            if not hist:
+                states = self._start(t)
+            else:  # visitors who are away, leave or arrive are planned apart (activity/visits.py)
+                states, arriving = visits.before_step(self, t, hist)
+                states.update(self._step(t) if self.ids else {})
+                visits.arrive(self, t, arriving, states)
+            self.ids = list(every)
             kf = {"index": t, "states": [states[c].as_json(c) for c in self.ids]}
             out.append(kf)
             hist.append(kf)
@@ -275,6 +286,9 @@ class Reasoner:
             if st.ref in self.world.objects:
                 led.put(st.ref, st.pose, c)
         for m in self.cast.members:
+            gone = self.cur.get(m.id)
+            if gone is not None and gone.absent and gone.verb == visits.LEAVE:
+                continue  # (a seat of someone who has left is free again)
             if m.home and m.home in self.world.objects:
                 led.keep(m.home, m.role.home_pose if not m.user else "sitting", m.id)
         if keep_resume:
@@ -302,8 +316,9 @@ class Reasoner:
                        key=lambda m: (not m.role.client, self.rng.random()))
         origin_pool = [o.name for o in self.world.objects.values()]
         where, door = self.world.entrance()
+        away = visits.start(self, t)
         for m in order:
-            if m.id in new:
+            if m.id in new or m.id in away:
                 continue
             if m.arrives:  # a guest comes in through the entrance
                 led.put(door, "standing", m.id)
@@ -313,13 +328,14 @@ class Reasoner:
                 continue
             origin = m.home or self.rng.choice(origin_pool)
             done = False
-            for name in self.draw(self.repertoire(m, start=True)):
+            for name in visits.with_party(self, m, new, self.draw(self.repertoire(m, start=True))):
                 got = self._realize(m, self.activity(name), origin, led, new, t, start=True)
                 if got:
                     done = True
                     break
             if not done:
                 new.update(self.idle(m, origin, led, new, start=True))
+        new.update(away)
         for c in self.ids:
             if c not in new:  # a user without a state for the first keyframe: cannot happen (checked)
                 raise RuntimeError(f"no state planned for {c} at keyframe {t}")
@@ -710,7 +726,7 @@ class Reasoner:
             if start and o.id in new and new[o.id].target and CHAR_RE.match(new[o.id].target or ""):
                 continue
             st = new.get(o.id) if start else self.cur.get(o.id)
-            if st is None or (a.kind == "talk" and a.pose and st.pose != a.pose):
+            if st is None or st.absent or (a.kind == "talk" and a.pose and st.pose != a.pose):
                 continue  # (a hand is lent to someone standing at a task, not to someone at dinner)
             if a.kind == "talk" and not start and self.hazard(o.id) <= 0 and self.cur[o.id].act is not None:
                 continue  # who has just settled into something is not talked out of it at once

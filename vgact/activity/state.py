@@ -15,18 +15,28 @@ class St:
     target: str | None
     thought: str
     act: str | None = None
+    entrance: str | None = None
+    """Absent (pose "absent", no reference): the entrance it arrives through or left by."""
 
     def key(self) -> tuple:
         return (self.pose, self.ref, self.verb, self.target)
 
+    @property
+    def absent(self) -> bool:
+        """Not in the scene (not arrived yet, or gone)."""
+        return self.pose == "absent"
+
     def as_json(self, cid: str) -> dict:
-        return {"character": cid, "pose": self.pose, "reference": self.ref,
-                "interaction": {"verb": self.verb, "target": self.target}, "thought": self.thought}
+        out = {"character": cid, "pose": self.pose, "reference": self.ref,
+               "interaction": {"verb": self.verb, "target": self.target}, "thought": self.thought}
+        out["entrance"] = self.entrance if self.absent else None  # (the answer schema asks for it; None is dropped)
+        return out
 
     @classmethod
     def from_json(cls, s: dict) -> "St":
         i = s.get("interaction") or {}
-        return cls(s["pose"], s["reference"], i.get("verb") or "", i.get("target"), s.get("thought", ""))
+        return cls(s["pose"], s.get("reference"), i.get("verb") or "", i.get("target"), s.get("thought", ""),
+                   entrance=s.get("entrance"))
 
 
 _DOUBLE = {"sit", "cut", "get", "put", "run", "swim", "set", "chat", "shop", "plan", "stop", "jog", "mop", "nap", "hug"}

@@ -11,7 +11,8 @@ from dataclasses import dataclass, field
 from .knowledge import Knowledge, Script
 
 CHAR_RE = re.compile(r"^character_[0-9]+$")
-AREA_OR_NAME = re.compile(r"\b(?:object_[0-9]+-[a-z][a-z0-9_]*|character_[0-9]+)\b")
+AREA_OR_NAME = re.compile(r"\b(?:object_[0-9]+-[a-z][a-z0-9_]*|character_[0-9]+|entrance_[0-9]+)\b")
+ABSENT = "absent"
 
 
 @dataclass
@@ -24,6 +25,11 @@ class Progress:
     """(keyframe, "step before its precondition")."""
     repeats: list[tuple[int, str]] = field(default_factory=list)
     """(keyframe, step done a second time)."""
+    shared: dict[str, int] = field(default_factory=dict)
+    """Party steps (one does it for all) -> the first keyframe someone of the party began one."""
+
+    def _sync(self, index: int) -> None:
+        self.done |= {n for n, k in self.shared.items() if k < index}
 
     def allows(self, verb: str) -> bool:
         """Whether a new state with ``verb`` keeps the script (its preconditions done, a once-step not yet)."""
@@ -32,9 +38,10 @@ class Progress:
         st = self.script.step_of(verb)
         if st is None:
             return True
-        if st.once and st.name in self.done:
+        done = self.done | set(self.shared)
+        if st.once and st.name in done:
             return False
-        return all(a in self.done for a in st.after)
+        return all(a in done for a in st.after)
 
     def add(self, index: int, verb: str, first: bool) -> None:
         """A new run of states with ``verb`` begins at keyframe ``index`` (``first``: the character's first state)."""
@@ -43,6 +50,7 @@ class Progress:
         st = self.script.step_of(verb)
         if st is None:
             return
+        self._sync(index)
         if first:  # in the middle of the script already: what comes before has happened
             self.done |= self.script.implied(st)
             return
@@ -54,12 +62,35 @@ class Progress:
         self.done.add(st.name)
 
 
-def progress(script: Script | None, runs: list[tuple[int, str]]) -> Progress:
-    """A character's progress from the (first keyframe, verb) of each run of equal states."""
-    p = Progress(script)
+def progress(script: Script | None, runs: list[tuple[int, str]], shared: dict[str, int] | None = None) -> Progress:
+    """A character's progress from the (first keyframe, verb) of each run of equal states
+    (``shared``: the party steps its party began, see :func:`party_steps`)."""
+    p = Progress(script, shared=dict(shared or {}))
     for k, (index, verb) in enumerate(runs):
         p.add(index, verb, k == 0)
     return p
+
+
+def party_steps(keyframes: list[dict], script_of, party_of) -> dict[str, dict[str, int]]:
+    """Party -> {party step -> the first keyframe one of the party began it} (``script_of(cid)``,
+    ``party_of(cid)``: a character's script and party)."""
+    out: dict[str, dict[str, int]] = {}
+    seen: set[str] = set()
+    for kf in keyframes:
+        for s in kf["states"]:
+            c = s["character"]
+            if c in seen:
+                continue
+            seen.add(c)
+            sc, party = script_of(c), party_of(c)
+            if sc is None or not party or not any(st.party for st in sc.steps):
+                continue
+            for index, verb in runs_of(keyframes, c):
+                st = sc.step_of(verb)
+                if st is not None and st.party:
+                    mine = out.setdefault(party, {})
+                    mine[st.name] = min(mine.get(st.name, index), index)
+    return out
 
 
 def runs_of(keyframes: list[dict], cid: str) -> list[tuple[int, str]]:
@@ -94,7 +125,7 @@ def interplay(keyframes: list[dict], skip: set[str] = frozenset(), party_of=None
                 key = (p, (s.get("interaction") or {}).get("verb"), anchor_of(s.get("reference")))
                 together[key] = together.get(key, 0) + 1
         for s in kf["states"]:
-            if s["character"] in skip:
+            if s["character"] in skip or s.get("pose") == ABSENT:
                 continue
             n += 1
             t = (s.get("interaction") or {}).get("target")
@@ -111,7 +142,7 @@ def reasoned(before: dict, after: dict, others_before: list[dict]) -> bool:
     answers someone (its target is a character who targets it)."""
     names = set(AREA_OR_NAME.findall(after.get("thought") or ""))
     bi = before.get("interaction") or {}
-    cause = {before.get("reference"), bi.get("target")}
+    cause = {before.get("reference"), bi.get("target"), before.get("entrance")}
     cause |= {o["character"] for o in others_before if (o.get("interaction") or {}).get("target") == before["character"]}
     if names & (cause - {None}):
         return True
@@ -125,10 +156,13 @@ def story(kb: Knowledge, activity: dict, venue_of, role_of, anchor_of=None) -> d
     kfs = activity["keyframes"]
     users = {c["id"] for c in activity["characters"] if c.get("user")}
     viol, rep = [], []
+    party = {c["id"]: c.get("party") for c in activity["characters"]}
+    script = {c["id"]: kb.script_for(venue_of(c["id"]), role_of(c["id"])) for c in activity["characters"]}
+    shared = party_steps(kfs, script.get, party.get)
     for c in activity["characters"]:
         if c["id"] in users:
             continue
-        p = progress(kb.script_for(venue_of(c["id"]), role_of(c["id"])), runs_of(kfs, c["id"]))
+        p = progress(script[c["id"]], runs_of(kfs, c["id"]), shared.get(party[c["id"]]))
         viol += [{"character": c["id"], "keyframe": k, "problem": w} for k, w in p.violations]
         rep += [{"character": c["id"], "keyframe": k, "step": w} for k, w in p.repeats]
     parties = {c["id"]: c.get("party") for c in activity["characters"]}
@@ -140,6 +174,8 @@ def story(kb: Knowledge, activity: dict, venue_of, role_of, anchor_of=None) -> d
             c = s["character"]
             if c in users or c not in prev:
                 continue
+            if s.get("pose") == ABSENT and prev[c].get("pose") == ABSENT:
+                continue  # (away, or gone: nothing to tell)
             states += 1
             keeps += (s.get("thought") or "").startswith("keeps ")
             p = prev[c]
@@ -148,4 +184,24 @@ def story(kb: Knowledge, activity: dict, venue_of, role_of, anchor_of=None) -> d
             changes += 1
             with_reason += reasoned(p, s, a["states"])
     return {"violations": viol, "repeats": rep, "interplay": (hits, n), "reasoned": (with_reason, changes),
-            "keeps": (keeps, states)}
+            "keeps": (keeps, states), "visits": comings_and_goings(activity)}
+
+
+def comings_and_goings(activity: dict) -> list[dict]:
+    """Every arrival (absent -> present) and departure (present -> absent) of an activity:
+    {character, kind, keyframe (the first keyframe of the new state), entrance, state (the
+    present state's reference and verb)}."""
+    out = []
+    prev: dict[str, dict] = {}
+    for kf in activity["keyframes"]:
+        for s in kf["states"]:
+            p = prev.get(s["character"])
+            prev[s["character"]] = s
+            if p is None or (p.get("pose") == ABSENT) == (s.get("pose") == ABSENT):
+                continue
+            arrive = p.get("pose") == ABSENT
+            here, gone = (s, p) if arrive else (p, s)
+            out.append({"character": s["character"], "kind": "arrival" if arrive else "departure",
+                        "keyframe": kf["index"], "entrance": gone.get("entrance"),
+                        "reference": here.get("reference"), "verb": (here.get("interaction") or {}).get("verb")})
+    return out

@@ -53,7 +53,13 @@ def places_text(world: World) -> str:
         lines.append(f"- lie, {k} at most: {', '.join(lie[k])}")
     if any(o.sit and o.lie for o in world.objects.values()):
         lines.append("- someone lying on a sofa takes all of it")
-    return "\n".join(lines) or "- nothing here is for sitting or lying: everyone stands"
+    if not lines:
+        lines.append("- nothing here is for sitting or lying: everyone stands")
+    for e in world.entrances:  # visitors come in and go out here (pose absent, reference null, the entrance named)
+        near = world.near_entrance(e)
+        lines.append(f"- way in and out: {e.id} ({e.door or 'the edge of the scene'}), near {near}; a visitor not "
+                     f"in the scene (not arrived yet, or gone) is pose absent, reference null, entrance {e.id}")
+    return "\n".join(lines)
 
 
 def history_text(history: list[dict], keep: int = 0) -> str:

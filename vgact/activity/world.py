@@ -116,8 +116,8 @@ class World:
     # --- construction ------------------------------------------------------------------------
     inferred: dict[str, str] = field(default_factory=dict)
     """Room id (or area, in a scene without rooms) -> the room type inferred from its objects."""
-    entrances: list[tuple[str, tuple[float, float]]] = field(default_factory=list)
-    """(door id, floor point) of each door to the outside (a door joining one room only)."""
+    entrances: list = field(default_factory=list)
+    """The scene's entrances (vgact.entrances.Entrance), set by the activity stage or from activity.json."""
 
     @classmethod
     def from_artifacts(cls, kb: Knowledge, scene: dict, areas_json: dict, graph: dict) -> "World":
@@ -158,10 +158,6 @@ class World:
                 area_xy[a] = np.mean([objects[n].xy for n in names], axis=0)
         world = cls(kb, objects, areas, adjacent, area_xy, rooms)
         world._infer_rooms()
-        for s in scene.get("structure", []):
-            if s.get("kind") == "door" and len(s.get("rooms") or []) == 1 and "box" in s:
-                c = s["box"]["center"]
-                world.entrances.append((s.get("id") or "door", (float(c[0]), float(c[1]))))
         return world
 
     def _infer_rooms(self) -> None:
@@ -190,24 +186,37 @@ class World:
                 o.room_type = best
 
     def entrance(self) -> tuple[str, str]:
-        """(where, the object nearest to it) for someone arriving or leaving: the first door to the
-        outside, or, where none is marked, the edge of the scene nearest to its objects' centre."""
+        """(where, the object nearest to it) for someone arriving or leaving: the first entrance
+        (vgact.entrances), or, where none is known, the edge of the scene nearest to its objects' centre."""
+        if self.entrances:
+            e = self.entrances[0]
+            where = f"the entrance ({e.door})" if e.kind == "door" else "the edge of the scene"
+            return where, self.near_entrance(e)
         pts = np.array([o.xy for o in self.objects.values()])
         names = list(self.objects)
-        if self.entrances:
-            door, xy = self.entrances[0]
-            where = f"the entrance ({door})"
-            p = np.array(xy)
-        else:
-            lo, hi = pts.min(0), pts.max(0)
-            mid = (lo + hi) / 2
-            # the side of the bounding box nearest the middle: the scene's edge
-            cands = [np.array([mid[0], lo[1]]), np.array([mid[0], hi[1]]), np.array([lo[0], mid[1]]),
-                     np.array([hi[0], mid[1]])]
-            p = min(cands, key=lambda q: (float(np.linalg.norm(q - mid)), float(q[0]), float(q[1])))
-            where = "the edge of the scene"
+        lo, hi = pts.min(0), pts.max(0)
+        mid = (lo + hi) / 2
+        # the side of the bounding box nearest the middle: the scene's edge
+        cands = [np.array([mid[0], lo[1]]), np.array([mid[0], hi[1]]), np.array([lo[0], mid[1]]),
+                 np.array([hi[0], mid[1]])]
+        p = min(cands, key=lambda q: (float(np.linalg.norm(q - mid)), float(q[0]), float(q[1])))
         k = int(np.argmin(np.linalg.norm(pts - p, axis=1)))
-        return where, names[k]
+        return "the edge of the scene", names[k]
+
+    def near_entrance(self, e) -> str:
+        """The object nearest to entrance ``e``'s point (where an arrival's first walk is measured from)."""
+        p = np.asarray(e.point, float)
+        return min(self.objects, key=lambda n: (round(float(np.linalg.norm(self.objects[n].xy - p)), 3), n))
+
+    def entrance_for(self, ref: str | None):
+        """The entrance nearest to object ``ref`` (None: the first one; no entrances: None)."""
+        if not self.entrances:
+            return None
+        if ref is None or ref not in self.objects:
+            return self.entrances[0]
+        from ..entrances import nearest
+
+        return nearest(self.entrances, self.objects[ref].xy)
 
     def only(self, keys: set[str] | frozenset[str]) -> "World":
         """The part of this world in rooms (or, for objects without a room, areas) ``keys``: for

@@ -53,7 +53,7 @@ def moves(activity: dict) -> list[dict]:
         for s in kf["states"]:
             c = s["character"]
             before = prev.get(c)
-            if before is not None and before["reference"] != s["reference"]:
+            if before is not None and before["reference"] != s["reference"] and before["reference"] and s["reference"]:
                 out.append({"character": c, "keyframe": kf["index"], "from": before["reference"], "state": s})
             prev[c] = s
     return out
@@ -88,6 +88,8 @@ def nearest_choices(run: Run, world, activity: dict, walks: Walks, slack: float,
         taken: dict[tuple[str, str], int] = {}
         busy: dict[str, set[str]] = {}  # object -> characters at it (their reference, target, or the table their seat serves)
         for s in kf["states"]:
+            if s["reference"] is None:
+                continue  # (absent)
             taken[(s["pose"], s["reference"])] = taken.get((s["pose"], s["reference"]), 0) + 1
             t = s["interaction"].get("target")
             for name in [s["reference"], *([t] if t and t.startswith("object_") else []), *world.served_by(s["reference"])]:
@@ -101,7 +103,7 @@ def nearest_choices(run: Run, world, activity: dict, walks: Walks, slack: float,
             chosen = tgt if tgt and tgt.startswith("object_") else s["reference"]
             returning = chosen in seen
             seen.update(n for n in (s["reference"], tgt) if n and n.startswith("object_"))
-            if before is None or c in users or before["reference"] == s["reference"]:
+            if before is None or c in users or before["reference"] == s["reference"] or s["reference"] is None:
                 continue
             if returning or (tgt is not None and tgt.startswith("character_")):
                 continue

@@ -29,8 +29,8 @@ def score(run: Run, cfg) -> dict:
     n, bad, why = 0, [], Counter()
     for kf in activity["keyframes"]:
         for s in kf["states"]:
-            if s["character"] in users:
-                continue
+            if s["character"] in users or s.get("pose") == "absent":
+                continue  # (an absent character is not in the venue)
             n += 1
             p = fit.problem(s, roles.get(s["character"], ""))
             if p:

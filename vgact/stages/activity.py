@@ -17,7 +17,7 @@ import random
 from dataclasses import dataclass
 from pathlib import Path
 
-from .. import io, limits, llm
+from .. import entrances, io, limits, llm
 from ..activity import cast as castmod
 from ..activity import knowledge, task
 from ..activity.check import check_activity, state_key
@@ -91,9 +91,9 @@ def _with_paths(world: World, keyframes: list[dict], before: dict[str, dict]) ->
     for kf in keyframes:
         states = []
         for s in kf["states"]:
-            s = {k: v for k, v in s.items() if k != "path"}
+            s = {k: v for k, v in s.items() if k != "path" and not (k == "entrance" and v is None)}
             p = prev.get(s["character"])
-            if p is not None and p["reference"] != s["reference"]:
+            if p is not None and p["reference"] != s["reference"] and p["reference"] and s["reference"]:
                 a0, a1 = world.objects[p["reference"]].area, world.objects[s["reference"]].area
                 walk = world.walk_in(s["thought"], a0, a1) if a0 != a1 else [a0]
                 s["path"] = walk or world.area_path(a0, a1) or [a0, a1]
@@ -119,6 +119,7 @@ def run(work_dir: Path, cfg: ActivityConfig, ctx: Context) -> list[Path]:
     want_views = model_cfg.backend == "openai" and cfg.views != "none"
     views = work.read(work.views_json, "views") if want_views else None
     world = World.from_artifacts(kb, scene, areas, graph)
+    world.entrances = entrances.find(load_scene(work.scene_json, check_meshes=False))
     if cfg.characters:  # before any work: a cast the floor cannot hold would only stall place
         limits.check_characters(cfg.characters, load_scene(work.scene_json, check_meshes=False), "--characters")
     if extend < 0:
@@ -127,6 +128,8 @@ def run(work_dir: Path, cfg: ActivityConfig, ctx: Context) -> list[Path]:
     existing = None
     if extend:
         existing = work.read(work.activity_json, "activity")
+        if existing.get("entrances"):  # (a hand-edited entrance stays where it was put)
+            world.entrances = [entrances.Entrance.from_json(e) for e in existing["entrances"]]
         errs = check_activity(world, existing)
         if errs:
             more = f" (and {len(errs) - 1} more)" if len(errs) > 1 else ""
@@ -247,6 +250,7 @@ def run(work_dir: Path, cfg: ActivityConfig, ctx: Context) -> list[Path]:
     prior = existing.get("thought", "") if existing else ""
     out["thought"] = "\n".join(x for x in [prior] + thoughts if x)
     out["characters"] = characters
+    out["entrances"] = [e.to_json() for e in world.entrances]
     out["keyframes"] = keyframes
     errs = check_activity(world, out)
     if errs:
