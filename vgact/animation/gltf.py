@@ -288,6 +288,22 @@ def _animate(b: "_Builder", tl: Timeline, fps: float, root: int, joint_node: dic
         channels_json.append({"sampler": len(samplers) - 1, "target": {"node": target, "path": path}})
 
 
+def _presence(b: "_Builder", tl: Timeline, node: dict, root: int, samplers: list, channels_json: list) -> None:
+    """A character who is not in the scene for a while (absent) is scaled to 0 then: a STEP
+    sampler on its root's scale, which the skinned body follows through its joints."""
+    from .absent import visibility_keys
+
+    keys = visibility_keys(tl)
+    if all(here for _, here in keys):
+        return
+    if not keys[0][1]:
+        node["scale"] = [0.0, 0.0, 0.0]
+    t = b.accessor(np.array([k for k, _ in keys], np.float32), "SCALAR", minmax=True)
+    s = b.accessor(np.array([[1.0, 1.0, 1.0] if here else [0.0, 0.0, 0.0] for _, here in keys], np.float32), "VEC3")
+    samplers.append({"input": t, "output": s, "interpolation": "STEP"})
+    channels_json.append({"sampler": len(samplers) - 1, "target": {"node": root, "path": "scale"}})
+
+
 RIGS = ("skinned", "parts")
 
 
@@ -330,6 +346,7 @@ def write_glb(scene: Scene, timelines: list[Timeline], mannequins: list[mq.Manne
         if rig == "skinned":
             roots.append(_skinned_body(b, add_node, nodes, tl.character, man, joint_node))
         _animate(b, tl, fps, root, joint_node, samplers, channels_json)
+        _presence(b, tl, nodes[root], root, samplers, channels_json)
 
     doc = {
         "asset": {"version": "2.0", "generator": f"vgact {__version__}", "extras": {"up": "y"}},

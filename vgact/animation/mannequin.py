@@ -195,6 +195,7 @@ class Pose:
     chest: float = 0.0  # chest flexion over the spine (breathing, hunching over a desk)
     spread: tuple[float, float] = (0.0, 0.0)  # hip abduction (knees apart)
     ankles: tuple[float, float] | None = None  # None: the feet level with the hips
+    hidden: bool = False  # not in the scene (absent): drawn as nothing, scaled to 0 in animation.glb
 
     def ankle_angles(self) -> tuple[float, float]:
         if self.ankles is not None:
@@ -465,10 +466,14 @@ def posed_triangles(bodies: list[tuple[Mannequin, Pose]]) -> tuple[np.ndarray, n
     if not bodies:
         return np.zeros((0, 3, 3)), np.zeros((0, 3))
     tf = world_transforms_many([p for _, p in bodies])
+    hidden = np.array([p.hidden for _, p in bodies], bool)
     tris, cols = [], []
     for j in JOINTS:
         t = tf[j]  # (C, 3, 4)
         local = bodies[0][0].corners[j]  # (n, 4), the same for every mannequin
-        tris.append(np.matmul(local[None], t.transpose(0, 2, 1)).reshape(-1, 3))  # (C, n, 3)
+        part = np.matmul(local[None], t.transpose(0, 2, 1))  # (C, n, 3)
+        if hidden.any():  # an absent body keeps its triangles (the buffer's size), folded into one point
+            part[hidden] = t[hidden][:, None, :, 3]
+        tris.append(part.reshape(-1, 3))
         cols.append(np.concatenate([m.face_rgb[j] for m, _ in bodies]))
     return np.concatenate(tris).reshape(-1, 3, 3), np.concatenate(cols)

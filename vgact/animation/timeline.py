@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import bisect
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -52,6 +52,8 @@ class KeyState:
     spec: poses.PoseSpec = poses.PoseSpec()
     hands: np.ndarray | None = None  # where the hands rest on the prop (world), for a reaching clip
     phase: float = 0.0  # of the idle motion, so that characters do not breathe in step
+    absent: bool = False  # not in the scene: standing unseen at its entrance (``position``)
+    entrance: str | None = None
 
     def mannequin(self) -> mq.Pose:
         """The held pose (built once: hands on a prop take a little inverse kinematics)."""
@@ -119,6 +121,8 @@ class Segment:
     def pose_at(self, t: float) -> mq.Pose:
         if self.kind == "hold":
             s = self.state
+            if s is not None and s.absent:
+                return replace(self.begin, hidden=True)
             if s is None or self.duration <= 2 * poses.FADE:
                 return self.begin
             return poses.idle(self.begin, s.spec, min(max(t - self.start, 0.0), self.duration), self.duration, s.phase)
@@ -158,6 +162,11 @@ class Segment:
 
     def to_json(self) -> dict:
         d = {"clip": self.clip, "start": self.start, "end": self.end, "keyframe": self.keyframe, "kind": self.kind}
+        if self.kind == "hold" and self.state.absent:
+            s = self.state
+            d.update({"pose": "absent", "position": _r(s.position), "body_yaw": round(s.body_yaw, 4), "head_yaw": 0.0,
+                      "reference": None, "entrance": s.entrance, "verb": s.verb, "target": None, "clip_source": s.clip_source})
+            return d
         if self.kind == "hold":
             s = self.state
             d.update({"pose": s.pose, "position": _r(s.position), "body_yaw": round(s.body_yaw, 4),

@@ -71,7 +71,7 @@ def check_activity(activity: dict, scene: Scene, where: str, seats_of, lying_of)
         if len(set(listed)) != len(listed):
             dup = next(c for c in listed if listed.count(c) > 1)
             raise BadInput(f"{at}: {dup} has two states in keyframe {kf['index']} — keep one")
-        missing = [c for c in chars if c not in listed]
+        missing = [c for c in chars if c not in listed and c not in kf.get("absent", ())]  # (absent: see absent.py)
         if missing:
             raise BadInput(f"{at}: keyframe {kf['index']} has no state for {missing[0]} — every keyframe lists every character")
         use: dict[tuple[str, str], list[str]] = {}

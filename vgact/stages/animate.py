@@ -121,6 +121,7 @@ def key_states(work: Workdir, scene: Scene, activity: dict, placement: dict, tab
     """
     import zlib
 
+    from ..animation import absent
     from ..animation.poses import prop_point
     from ..animation.timeline import KeyState
 
@@ -137,6 +138,7 @@ def key_states(work: Workdir, scene: Scene, activity: dict, placement: dict, tab
         act[kf["index"]] = {s["character"]: s for s in kf["states"]}
     seen: set[int] = set()
     per: dict[str, list] = {c: [] for c in ids}
+    outward = {e["id"]: e.get("outward") for e in activity.get("entrances") or []}
     for i, kf in enumerate(sorted(placement["keyframes"], key=lambda k: k["index"])):
         k = kf["index"]
         where = f"{pj}: keyframe {k}"
@@ -173,6 +175,12 @@ def key_states(work: Workdir, scene: Scene, activity: dict, placement: dict, tab
             phase = zlib.crc32(c.encode("utf-8")) % 628 / 100  # idle motion out of step between characters
             per[c].append(KeyState(k, e["pose"], pos, yaw, head, e["reference"], verb, target, clip, source,
                                    spec, hands, phase))
+        for e in kf.get("absent", []):  # not in the scene: unseen at the entrance (animation/absent.py)
+            c, s = e["character"], act[k].get(e["character"])
+            if c not in per or c in got or s is None or s["pose"] != "absent":
+                raise BadInput(f"{where}, {c}: placed absent, but activity.json does not say so — rerun 'vgact place {work.root}'")
+            got.add(c)
+            per[c].append(absent.key_state(k, e, s, outward.get(e["entrance"]), table))
         missing = [c for c in ids if c not in got]
         if missing:
             raise BadInput(f"{where}: {missing[0]} is not placed (every keyframe places every character) — "
@@ -180,6 +188,7 @@ def key_states(work: Workdir, scene: Scene, activity: dict, placement: dict, tab
     lacking = sorted(set(act) - seen)
     if lacking:
         raise BadInput(f"{pj}: keyframe {lacking[0]} of activity.json is not placed — rerun 'vgact place {work.root}'")
+    absent.face(per)
     return chars, per
 
 
@@ -190,6 +199,8 @@ def _labels(timelines, mannequins, poses, clips_now):
     out = []
     crowd = len(timelines) > CROWD
     for tl, man, pose, clip in zip(timelines, mannequins, poses, clips_now):
+        if pose.hidden:
+            continue  # (not in the scene)
         head = rough_points(pose)[0] + np.array([0.0, 0.0, 0.12])
         number = tl.character.split("_")[-1]
         out.append((head, number if crowd else f"{number} {clip}", man.colour))

@@ -19,7 +19,7 @@ from pathlib import Path
 from .. import io, limits
 from ..errors import BadInput
 from ..llm.config import with_model
-from ..placement import agent, constraints, output, plan
+from ..placement import absent, agent, constraints, output, plan
 from ..placement import knowledge as kb
 from ..placement.config import PlaceConfig
 from ..placement.constraints import Avatar
@@ -87,7 +87,7 @@ def run(work_dir: Path, cfg: PlaceConfig, ctx: Context) -> list[Path]:
     ctx = with_model(ctx)
     model, seed, force = ctx.model, ctx.seed, ctx.force
     work = Workdir(work_dir)
-    activity = work.read(work.activity_json, "activity")
+    activity, away = absent.split(work.read(work.activity_json, "activity"), str(work.activity_json))
     scene = load_scene(work.require(work.scene_json), check_meshes=False)
     limits.check_characters(len(activity["characters"]), scene, str(work.activity_json))
     edited = work.ledger.edited_outputs(STAGE)
@@ -126,6 +126,10 @@ def run(work_dir: Path, cfg: PlaceConfig, ctx: Context) -> list[Path]:
         placed.append(prev)
     elapsed = time.perf_counter() - t0
     entries = [output.keyframe_entry(p, cfg.satisfied) for p in placed]
+    doors = absent.entrance_points(activity, site)
+    for e in entries:
+        if away.get(e["index"]):
+            e["absent"] = absent.entries(away, doors, e["index"])
     result = {"schema": "vgact.placement/1", "activity": "activity.json", "constraints": "constraints.json",
               "seed": seed, "radii": {"standing": cfg.body_radius, "seated": cfg.seated_radius},
               "avatar": avatar.to_json() if avatar else None, "keyframes": entries}

@@ -61,6 +61,13 @@
     return (kf && (kf.characters || []).find((c) => c.character === id)) || null;
   }
 
+  // placement-only: an absent character's entrance (it walks in from there and out to it, unseen)
+  function absentState(id, k) {
+    const kf = placement && byIndex(placement.keyframes, k);
+    const a = kf && (kf.absent || []).find((c) => c.character === id);
+    return a ? { position: a.position, body_yaw: 0, head_yaw: 0, pose: 'standing', absent: true } : null;
+  }
+
   function characterIds(glbNames) {
     if (activity && activity.characters) return activity.characters.map((c) => c.id);
     const ids = new Set();
@@ -298,10 +305,13 @@
     keyframeIndices.forEach((k, i) => { times.push(i * (HOLD + MOVE)); });
     const tracks = [];
     for (const id of ids) {
-      const ts = [], pos = [], rot = [], head = [];
+      const ts = [], pos = [], rot = [], head = [], seen = [], shown = [];
       keyframeIndices.forEach((k, i) => {
-        const p = placementState(id, k);
+        const p = placementState(id, k) || absentState(id, k);
         if (!p) return;
+        const cameIn = !p.absent && i > 0 && absentState(id, keyframeIndices[i - 1]);
+        seen.push(cameIn ? times[i - 1] + HOLD : times[i]);   // seen from the start of the walk in
+        shown.push(...(p.absent ? [0, 0, 0] : [1, 1, 1]));
         for (const t of [times[i], times[i] + (i < keyframeIndices.length - 1 ? HOLD : 0)]) {
           if (ts.length && t <= ts[ts.length - 1]) continue;
           ts.push(t);
@@ -314,6 +324,7 @@
       tracks.push(new THREE.VectorKeyframeTrack(`${id}.position`, ts, pos));
       tracks.push(new THREE.QuaternionKeyframeTrack(`${id}.quaternion`, ts, rot));
       tracks.push(new THREE.QuaternionKeyframeTrack(`${id}_head.quaternion`, ts, head));
+      if (shown.includes(0)) tracks.push(new THREE.VectorKeyframeTrack(`${id}.scale`, seen, shown, THREE.InterpolateDiscrete));
     }
     const duration = times.length ? times[times.length - 1] : 0;
     const kt = {};
@@ -418,7 +429,7 @@
   function updateLabels() {
     world.updateMatrixWorld(true);
     for (const c of characters) {
-      const visible = c.root.visible;
+      const visible = c.root.visible && c.root.scale.x > 1e-3;   // (scaled to 0: absent, not in the scene)
       c.label.visible = visible;
       if (!visible) continue;
       tmpBox.setFromObject(c.root);

@@ -1,0 +1,52 @@
+"""Characters who are not in the scene at a keyframe (placement.json's ``absent``).
+
+An absent character stands unseen at its entrance: its keyframe's hold is hidden (frames and
+the preview draw nothing of it, animation.glb scales it to 0, the viewer hides its label), so
+the ordinary moves between keyframes walk it in from the entrance to its first place, and from
+its last place out to the entrance, where it disappears. It faces into the scene before it
+comes in and out of it after it has left.
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+
+import numpy as np
+
+from .timeline import KeyState
+
+
+def key_state(k: int, entry: dict, state: dict, outward, table) -> KeyState:
+    """The KeyState of an absent character at keyframe ``k`` (``entry``: its placement.json ``absent`` entry)."""
+    verb = (state.get("interaction") or {}).get("verb") or "away"
+    clip, source = table.clip_for("wait", "standing")
+    out = np.asarray(outward if outward is not None else (0.0, -1.0), float)
+    yaw = math.atan2(out[1], out[0])
+    phase = zlib.crc32(entry["character"].encode("utf-8")) % 628 / 100
+    return KeyState(k, "standing", np.asarray(entry["position"], float), yaw, 0.0, "", verb, None, clip, source,
+                    table.pose(clip), None, phase, absent=True, entrance=entry["entrance"])
+
+
+def face(per: dict[str, list[KeyState]]) -> None:
+    """Absent characters who come in next face into the scene (the others face out, gone)."""
+    for keys in per.values():
+        for i, s in enumerate(keys):
+            if s.absent and any(not x.absent for x in keys[i + 1:]) and not any(not x.absent for x in keys[:i]):
+                s.body_yaw = math.atan2(-math.sin(s.body_yaw), -math.cos(s.body_yaw))
+
+
+def visible(tl, t: float) -> bool:
+    """Whether timeline ``tl``'s character is in the scene at time ``t``."""
+    seg = tl.segment_at(t)
+    return not (seg.kind == "hold" and seg.state is not None and seg.state.absent)
+
+
+def visibility_keys(tl) -> list[tuple[float, bool]]:
+    """(time, in the scene) at 0 and wherever that changes: the holds of absent keyframes are out."""
+    out: list[tuple[float, bool]] = []
+    for seg in tl.segments:
+        here = not (seg.kind == "hold" and seg.state is not None and seg.state.absent)
+        if not out or out[-1][1] != here:
+            out.append((float(seg.start), here))
+    return out
