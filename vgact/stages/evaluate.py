@@ -41,6 +41,7 @@ SUMMARY: tuple[tuple[str, str], ...] = (
     ("story.interplay", "high"),
     ("story.reasoned_changes", "high"),
     ("story.keeps_share", "low"),
+    ("story.through_entrance", "high"),
     ("placement.satisfied", "high"),
     ("placement.character_overlaps", "low"),
     ("placement.furniture_overlaps", "low"),
