@@ -40,7 +40,8 @@ def answers(activity: dict, per: int) -> list[dict]:
     out = []
     kfs = activity["keyframes"]
     for i in range(0, len(kfs), per):
-        chunk = [{"index": kf["index"], "states": [{k: v for k, v in s.items() if k != "path"} for s in kf["states"]]}
+        chunk = [{"index": kf["index"], "states": [{"entrance": None, **{k: v for k, v in s.items() if k != "path"}}
+                                                   for s in kf["states"]]}
                  for kf in kfs[i:i + per]]
         out.append({"thought": f"chunk {i // per}", "scene_type": "home", "characters": chars if i == 0 else [],
                     "keyframes": chunk})
@@ -302,7 +303,7 @@ def test_extend_end_to_end(tmp_path, cli, restaurant, fake_openai):
     ext = io.read_json(ref / "activity.json")
     ans = {"thought": "the guests keep dining", "scene_type": "restaurant", "characters": [],
            "keyframes": [{"index": ext["keyframes"][-1]["index"], "states": [
-               {k: v for k, v in st.items() if k != "path"} for st in ext["keyframes"][-1]["states"]]}]}
+               {"entrance": None, **{k: v for k, v in st.items() if k != "path"}} for st in ext["keyframes"][-1]["states"]]}]}
     fake_openai.enqueue(reply(ans))
     r = cli("activity", work, "--extend", 1, "--model", "openai:test", "--no-images", "--config",
             model_toml(tmp_path / "m.toml", fake_openai))
