@@ -118,6 +118,8 @@ def _busy_with(r: "Reasoner", ids: set[str]) -> bool:
 def before_step(r: "Reasoner", t: int, hist: list[dict]) -> tuple[dict[str, St], list[list["Member"]]]:
     """(the states at ``t`` of the visitors who are away or leave now, the parties that arrive
     now). Takes them out of the reasoner's planning (``cur``, ``ids``, ``lead``) for this keyframe."""
+    if not r.world.entrances:
+        return {}, []  # (no way in or out: nobody comes or goes)
     rng = random.Random(f"vgact-visits:{r.seed}:{t}")
     out: dict[str, St] = {}
     arriving = []
