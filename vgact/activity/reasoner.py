@@ -190,7 +190,7 @@ class Reasoner:
         script = {c: self.kb.script_for(self.members[c].role.scene_type, self.members[c].role.key) for c in self.ids}
         party = {c: self.members[c].party for c in self.ids}
         shared = story.party_steps(history, script.get, party.get)
-        self.progress = {c: story.progress(script[c], story.runs_of(history, c), shared.get(party[c]))
+        self.progress = {c: story.progress(script[c], story.runs_of(history, c), shared.get(party[c]), c)
                          for c in self.ids}
         self.done_once = {n for n in self.favour for kf in history for s in kf["states"]
                           if (s.get("interaction") or {}).get("verb") == self.kb.activities[n].verb}
@@ -622,7 +622,7 @@ class Reasoner:
                  start: bool = False, partner: str | None = None) -> bool:
         if a is None:
             return False
-        if not self.allowed(m.id, a.verb):
+        if not self.allowed(m.id, a.verb) or not visits.party_free(self, m, a.verb, new):
             return False  # its script says not now (no meal before it is served, no second order)
         return KINDS[a.kind](self, Step(m, a, origin, led, new, t, start, partner))
 

@@ -25,11 +25,13 @@ class Progress:
     """(keyframe, "step before its precondition")."""
     repeats: list[tuple[int, str]] = field(default_factory=list)
     """(keyframe, step done a second time)."""
-    shared: dict[str, int] = field(default_factory=dict)
-    """Party steps (one does it for all) -> the first keyframe someone of the party began one."""
+    shared: dict[str, tuple[int, str]] = field(default_factory=dict)
+    """Party steps (one does it for all) -> (the first keyframe someone of the party began one, who)."""
+    me: str = ""
 
     def _sync(self, index: int) -> None:
-        self.done |= {n for n, k in self.shared.items() if k < index}
+        # (a mate who pays in the same keyframe pays a second time: counted as a repeat)
+        self.done |= {n for n, (k, who) in self.shared.items() if k < index or (k == index and who != self.me)}
 
     def allows(self, verb: str) -> bool:
         """Whether a new state with ``verb`` keeps the script (its preconditions done, a once-step not yet)."""
@@ -62,19 +64,19 @@ class Progress:
         self.done.add(st.name)
 
 
-def progress(script: Script | None, runs: list[tuple[int, str]], shared: dict[str, int] | None = None) -> Progress:
-    """A character's progress from the (first keyframe, verb) of each run of equal states
+def progress(script: Script | None, runs: list[tuple[int, str]], shared: dict | None = None, me: str = "") -> Progress:
+    """Character ``me``'s progress from the (first keyframe, verb) of each run of equal states
     (``shared``: the party steps its party began, see :func:`party_steps`)."""
-    p = Progress(script, shared=dict(shared or {}))
+    p = Progress(script, shared=dict(shared or {}), me=me)
     for k, (index, verb) in enumerate(runs):
         p.add(index, verb, k == 0)
     return p
 
 
-def party_steps(keyframes: list[dict], script_of, party_of) -> dict[str, dict[str, int]]:
-    """Party -> {party step -> the first keyframe one of the party began it} (``script_of(cid)``,
+def party_steps(keyframes: list[dict], script_of, party_of) -> dict[str, dict[str, tuple[int, str]]]:
+    """Party -> {party step -> (the first keyframe one of the party began it, who)} (``script_of(cid)``,
     ``party_of(cid)``: a character's script and party)."""
-    out: dict[str, dict[str, int]] = {}
+    out: dict[str, dict[str, tuple[int, str]]] = {}
     seen: set[str] = set()
     for kf in keyframes:
         for s in kf["states"]:
@@ -89,7 +91,7 @@ def party_steps(keyframes: list[dict], script_of, party_of) -> dict[str, dict[st
                 st = sc.step_of(verb)
                 if st is not None and st.party:
                     mine = out.setdefault(party, {})
-                    mine[st.name] = min(mine.get(st.name, index), index)
+                    mine[st.name] = min(mine.get(st.name, (index, c)), (index, c))
     return out
 
 
@@ -162,7 +164,7 @@ def story(kb: Knowledge, activity: dict, venue_of, role_of, anchor_of=None) -> d
     for c in activity["characters"]:
         if c["id"] in users:
             continue
-        p = progress(script[c["id"]], runs_of(kfs, c["id"]), shared.get(party[c["id"]]))
+        p = progress(script[c["id"]], runs_of(kfs, c["id"]), shared.get(party[c["id"]]), c["id"])
         viol += [{"character": c["id"], "keyframe": k, "problem": w} for k, w in p.violations]
         rep += [{"character": c["id"], "keyframe": k, "step": w} for k, w in p.repeats]
     parties = {c["id"]: c.get("party") for c in activity["characters"]}

@@ -224,6 +224,16 @@ def with_party(r: "Reasoner", m: "Member", new: dict[str, St], order: list[str])
     return order
 
 
+def party_free(r: "Reasoner", m: "Member", verb: str, new: dict[str, St]) -> bool:
+    """Whether no one of ``m``'s party begins the same party step in this keyframe already (one pays)."""
+    script = r.kb.script_for(m.role.scene_type, m.role.key) if visitor(m) and m.party else None
+    st = script.step_of(verb) if script is not None else None
+    if st is None or not st.party:
+        return True
+    mates = {o.id for o in r.cast.members if o.party == m.party and o.id != m.id}
+    return not any(c in mates and s.verb in st.verbs for c, s in new.items())
+
+
 def pace(r: "Reasoner", m: "Member", weights: dict[str, float]) -> dict[str, float]:
     """A visitor's weights with the script's next steps favoured (a guest who has eaten goes to pay)."""
     if not visitor(m):
