@@ -28,6 +28,7 @@ import numpy as np
 from .. import io
 from ..scene import Box, polygon_contains
 from ..shapes import furniture
+from ..support import supports_by_id
 
 WALL_H = 2.7
 WALL_T = 0.1
@@ -51,6 +52,7 @@ SURFACES = {"table", "desk", "reception_desk", "bar_counter", "counter", "pool_t
 # Decoration nobody stands in front of to use.
 _NO_FRONT = {"lamp", "plant", "painting", "garbage_can", "desk_lamp"}
 _MOUNTED_MIN_Z = 0.3  # an object whose bottom is this high and has no support hangs on a wall
+_STOOL_ROW = tuple(-1.5 + 0.5 * k for k in range(7))  # offsets of the seven stools along a bar counter
 
 
 def _r(v: float) -> float:
@@ -217,6 +219,11 @@ class Layout:
                               "right": (b.right, b.front, b.size[0]), "left": (-b.right, b.front, b.size[0])}[side]
         x, y = np.array(b.center[:2]) + out * (extent / 2 + gap + s[1] / 2) + along * offset
         return self.put(category, surface.room, float(x), float(y), yaw_facing(-out[0], -out[1]), s, 0.0, tags)
+
+    def seats(self, surface: Item, sides: Sequence[str] = ("back", "front"), offsets: Sequence[float] = (0.0,),
+              category: str = "chair", size: Sequence[float] | None = None) -> list[Item]:
+        """A row of seats along each of ``sides`` of ``surface``, one at each offset (see :meth:`seat`)."""
+        return [self.seat(surface, side, off, category, size=size) for side in sides for off in offsets]
 
     # -- output ------------------------------------------------------------------------------
 
@@ -386,22 +393,6 @@ def front_zone(box: Box, depth: float = FRONT_CLEARANCE) -> Box:
     return Box((float(c[0]), float(c[1]), 1.0), (box.size[0], depth, 2.0), box.yaw)
 
 
-def supports(objects: Sequence[dict]) -> dict[int, int]:
-    """For each object standing on another one (bottom = its top, footprint inside), the support's id."""
-    boxes = {o["id"]: Box.from_json(o["box"]) for o in objects}
-    out = {}
-    for o in objects:
-        b = boxes[o["id"]]
-        if b.bottom < 0.01:
-            continue
-        for p in objects:
-            s = boxes[p["id"]]
-            if p["id"] != o["id"] and abs(s.top - b.bottom) < 1e-4 and s.contains_xy(b.footprint(), 1e-4).all():
-                out[o["id"]] = p["id"]
-                break
-    return out
-
-
 def _aabb(fp: np.ndarray) -> np.ndarray:
     return np.r_[fp.min(0), fp.max(0)]
 
@@ -419,7 +410,8 @@ def layout_problems(data: dict) -> list[str]:
     """What in a scene dict breaks the fixture rules, one line per problem (empty: all good).
 
     Checked: every object inside its room and clear of walls; no two objects overlap unless one
-    stands on the other; the floor in front of everything a person uses (0.6 m deep, as wide as
+    stands on the other (what rests on another, by :mod:`vgact.support`, stands exactly on its top
+    and inside its footprint); the floor in front of everything a person uses (0.6 m deep, as wide as
     the object) stays in the rooms and free of walls and furniture (a chair may stand in front of
     its table and the table in front of its chair); every object is reachable on foot from the
     entrance; every doorway lies on a 0.9 m corridor from the entrance.
@@ -434,9 +426,10 @@ def layout_problems(data: dict) -> list[str]:
     walls = [Box.from_json(s["box"]) for s in data["structure"] if s["kind"] in ("wall", "window") and "box" in s]
     wall_fps = [w.footprint() for w in walls]
     rooms = {r["id"]: np.array(r["polygon"], float) for r in data.get("rooms", [])}
-    support = supports(objs)
+    support = supports_by_id(objs)
     index = {i: k for k, i in enumerate(ids)}
     on = {index[i] for i in support}
+    problems += _stacking_problems(boxes, names, {index[i]: index[s] for i, s in support.items()})
     mounted = {k for k in range(len(objs)) if k not in on and boxes[k].bottom >= _MOUNTED_MIN_Z}
     obj_ab = np.array([_aabb(f) for f in fps]).reshape(-1, 4)
     wall_ab = np.array([_aabb(f) for f in wall_fps]).reshape(-1, 4)
@@ -472,6 +465,17 @@ def layout_problems(data: dict) -> list[str]:
         if _sat_overlap(zones[u], fps[j]) > 1e-4:
             problems.append(f"{names[i]}: {names[j]} blocks the floor in front of it")
     problems += _reach_problems(data, boxes, names, [index[support[i]] if i in support else None for i in ids])
+    return problems
+
+
+def _stacking_problems(boxes: list[Box], names: list[str], on: dict[int, int]) -> list[str]:
+    """What rests on another object stands exactly on its top and inside its footprint."""
+    problems = []
+    for k, s in sorted(on.items()):
+        if abs(boxes[k].bottom - boxes[s].top) > 1e-4:
+            problems.append(f"{names[k]} does not stand on the top of {names[s]} (it rests inside or above it)")
+        elif not boxes[s].contains_xy(boxes[k].footprint(), 1e-4).all():
+            problems.append(f"{names[k]} overhangs {names[s]}, which it stands on")
     return problems
 
 
@@ -569,8 +573,7 @@ def tiny() -> Layout:
     L.put("tea_table", "living_room", 1.8, sofa.box.center[1] + 0.45 + FRONT_CLEARANCE + 0.3, SOUTH)
     L.against("tv", "living_room", "N", 1.8)
     table = L.put("table", "living_room", 4.6, 2.75, NORTH)
-    L.seat(table, "back")
-    L.seat(table, "front")
+    L.seats(table)
     L.put("lamp", "living_room", 0.35, 0.35)
     L.against("bookshelf", "living_room", "W", 3.0)
     return L
@@ -619,9 +622,7 @@ def apartment() -> Layout:
     L.put("tea_table", "living_room", sofa.center[0] - 0.45 - FRONT_CLEARANCE - 0.3, 2.1, EAST)
     L.put("lamp", "living_room", 3.3, 0.4)
     table = L.put("table", "living_room", 5.9, 2.0, NORTH, size=(1.4, 0.9, 0.75))
-    for side in ("back", "front"):
-        for off in (-0.35, 0.35):
-            L.seat(table, side, off)
+    L.seats(table, offsets=(-0.35, 0.35))
     L.put("plant", "living_room", 7.4, 0.4)
 
     for category, y, size in (("fridge", 0.45, None), ("counter", 1.42, None), ("sink", 2.44, (0.8, 0.6, 1.0)),
@@ -641,8 +642,13 @@ def _restroom(L: Layout, room: str, toilets_x: Sequence[float], sinks_y: Sequenc
     for x in toilets_x:
         L.against("toilet", room, "N", x)
     for y in sinks_y:
-        L.against("sink", room, "E", y)
-        L.against("mirror", room, "E", y, size=(0.5, 0.04, 0.7), z=1.15)
+        _washbasin(L, room, "E", y)
+
+
+def _washbasin(L: Layout, room: str, side: str, at: float) -> None:
+    """A sink against wall ``side`` with a mirror above it."""
+    L.against("sink", room, side, at)
+    L.against("mirror", room, side, at, size=(0.5, 0.04, 0.7), z=1.15)
 
 
 def restaurant() -> Layout:
@@ -660,12 +666,9 @@ def restaurant() -> Layout:
     for y in (1.8, 4.7):
         for x in (1.8, 4.2, 6.6, 9.0):
             table = L.put("table", "dining_room", x, y, NORTH)
-            for side in ("back", "front"):
-                for off in (-0.3, 0.3):
-                    L.seat(table, side, off)
+            L.seats(table, offsets=(-0.3, 0.3))
     bar = L.put("bar_counter", "dining_room", 12.2, 5.0, WEST, size=(3.6, 0.6, 1.1))
-    for k in range(7):
-        L.seat(bar, "front", -1.5 + 0.5 * k, category="stool")
+    L.seats(bar, ("front",), _STOOL_ROW, category="stool")
     L.against("counter", "dining_room", "E", 5.0, size=(3.0, 0.45, 0.9), tags=("back_bar",))
     L.put("plant", "dining_room", 0.4, 7.6)
     L.put("plant", "dining_room", 0.4, 0.4)
@@ -723,9 +726,7 @@ def office() -> Layout:
     L.put("plant", "lobby", 15.45, 0.45)
 
     table = L.put("table", "meeting_room", 17.9, 11.0, NORTH, size=(3.0, 1.2, 0.75), tags=("meeting",))
-    for side in ("back", "front"):
-        for off in (-1.05, -0.35, 0.35, 1.05):
-            L.seat(table, side, off)
+    L.seats(table, offsets=(-1.05, -0.35, 0.35, 1.05))
     L.seat(table, "left")
     L.against("tv", "meeting_room", "E", 11.0)
 
@@ -737,16 +738,13 @@ def office() -> Layout:
     sofa = L.against("sofa", "break_room", "E", 10.5)
     L.put("tea_table", "break_room", sofa.center[0] - 0.45 - FRONT_CLEARANCE - 0.3, 10.5, EAST)
     table = L.put("table", "break_room", 22.9, 10.6, NORTH)
-    for side in ("back", "front"):
-        for off in (-0.3, 0.3):
-            L.seat(table, side, off)
+    L.seats(table, offsets=(-0.3, 0.3))
 
     for room in ("restroom_1", "restroom_2"):
         for x in (25.0, 26.2):
             L.against("toilet", room, "N", x)
         for x in (25.0, 25.9):
-            L.against("sink", room, "S", x)
-            L.against("mirror", room, "S", x, size=(0.5, 0.04, 0.7), z=1.15)
+            _washbasin(L, room, "S", x)
     return L
 
 
@@ -773,8 +771,7 @@ def barbershop() -> Layout:
     L.against("tv", "shop", "E", 4.2)
     L.put("plant", "shop", 0.4, 0.4)
     L.against("toilet", "restroom", "N", 7.4)
-    L.against("sink", "restroom", "W", 7.4)
-    L.against("mirror", "restroom", "W", 7.4, size=(0.5, 0.04, 0.7), z=1.15)
+    _washbasin(L, "restroom", "W", 7.4)
     return L
 
 
@@ -786,24 +783,20 @@ def bar() -> Layout:
     L.entrance("bar_room", "S", 6.8, 1.2)
     L.door("bar_room", "restroom", 7.5)
     counter = L.put("bar_counter", "bar_room", 3.5, 7.2, SOUTH, size=(4.0, 0.6, 1.1))
-    for k in range(7):
-        L.seat(counter, "front", -1.5 + 0.5 * k, category="stool")
+    L.seats(counter, ("front",), _STOOL_ROW, category="stool")
     L.against("counter", "bar_room", "N", 3.5, size=(3.6, 0.45, 0.9), tags=("back_bar",))
     for x in (1.3, 4.2):
         table = L.put("table", "bar_room", x, 1.4, NORTH, size=(0.8, 0.8, 0.75))
-        L.seat(table, "left")
-        L.seat(table, "right")
+        L.seats(table, ("left", "right"))
     for x in (1.4, 4.2):
         table = L.put("table", "bar_room", x, 4.0, NORTH, size=(0.8, 0.8, 0.75))
-        for side in ("front", "back", "left", "right"):
-            L.seat(table, side)
+        L.seats(table, ("front", "back", "left", "right"))
     L.put("pool_table", "bar_room", 9.0, 4.2, NORTH)
     L.against("dartboard", "bar_room", "E", 1.6, z=1.73 - furniture.default_size("dartboard")[2] / 2)
     L.against("tv", "bar_room", "N", 9.5)
     L.put("plant", "bar_room", 11.55, 0.45)
     L.against("toilet", "restroom", "E", 8.3)
-    L.against("sink", "restroom", "S", 13.6)
-    L.against("mirror", "restroom", "S", 13.6, size=(0.5, 0.04, 0.7), z=1.15)
+    _washbasin(L, "restroom", "S", 13.6)
     return L
 
 
@@ -843,8 +836,7 @@ def clinic() -> Layout:
         L.against("sink", room, "S", r.x0 + 2.4)
         L.against("chair", room, "S", r.x0 + 1.0)
     table = L.put("table", "staff", 1.6, 7.9, NORTH, size=(1.2, 0.8, 0.75))
-    for side in ("left", "right", "back"):
-        L.seat(table, side)
+    L.seats(table, ("left", "right", "back"))
     counter = L.against("counter", "staff", "E", 8.45, size=(1.0, 0.6, 0.9))
     L.on("coffee_machine", counter, dx=0.25)
     L.against("fridge", "staff", "W", 6.6, size=(0.7, 0.7, 1.8))
@@ -873,9 +865,7 @@ def library() -> Layout:
         L.put("bookshelf", "hall", x, 6.73, SOUTH)
     for x, y in ((3.5, 4.2), (6.3, 4.2), (3.5, 1.9)):
         table = L.put("table", "hall", x, y, NORTH, size=(1.6, 0.9, 0.75))
-        for side in ("back", "front"):
-            for off in (-0.4, 0.4):
-                L.seat(table, side, off)
+        L.seats(table, offsets=(-0.4, 0.4))
     for y in (1.2, 2.3, 3.4, 4.5):  # study carrels; the last one has the catalogue computer
         desk = L.against("desk", "hall", "E", y, size=(0.9, 0.6, 0.75))
         L.seat(desk)
