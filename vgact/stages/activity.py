@@ -17,7 +17,7 @@ import random
 from dataclasses import dataclass
 from pathlib import Path
 
-from .. import io, limits, llm
+from .. import entrances, io, limits, llm
 from ..activity import cast as castmod
 from ..activity import knowledge, task
 from ..activity.check import check_activity, state_key
@@ -91,9 +91,9 @@ def _with_paths(world: World, keyframes: list[dict], before: dict[str, dict]) ->
     for kf in keyframes:
         states = []
         for s in kf["states"]:
-            s = {k: v for k, v in s.items() if k != "path"}
+            s = {k: v for k, v in s.items() if k != "path" and not (k == "entrance" and v is None)}
             p = prev.get(s["character"])
-            if p is not None and p["reference"] != s["reference"]:
+            if p is not None and p["reference"] != s["reference"] and p["reference"] and s["reference"]:
                 a0, a1 = world.objects[p["reference"]].area, world.objects[s["reference"]].area
                 walk = world.walk_in(s["thought"], a0, a1) if a0 != a1 else [a0]
                 s["path"] = walk or world.area_path(a0, a1) or [a0, a1]
@@ -118,7 +118,7 @@ def run(work_dir: Path, cfg: ActivityConfig, ctx: Context) -> list[Path]:
     scene = work.read(work.scene_json, "scene")
     want_views = model_cfg.backend == "openai" and cfg.views != "none"
     views = work.read(work.views_json, "views") if want_views else None
-    world = World.from_artifacts(kb, scene, areas, graph)
+    world = _world(work, kb, scene, areas, graph)
     if cfg.characters:  # before any work: a cast the floor cannot hold would only stall place
         limits.check_characters(cfg.characters, load_scene(work.scene_json, check_meshes=False), "--characters")
     if extend < 0:
@@ -171,7 +171,7 @@ def run(work_dir: Path, cfg: ActivityConfig, ctx: Context) -> list[Path]:
             new_keyframes += kfs
     before = {s["character"]: s for s in existing["keyframes"][-1]["states"]} if existing else {}
     keyframes = (list(existing["keyframes"]) if existing else []) + _with_paths(world, new_keyframes, before)
-    out = _activity_json(existing, guess, brief_text, brief, cast, thoughts, characters, keyframes)
+    out = _activity_json(existing, guess, brief_text, brief, cast, thoughts, characters, keyframes, world)
     errs = check_activity(world, out)
     if errs:
         raise RuntimeError(f"the activity fails its own checks (a bug in vgact): {'; '.join(errs[:3])}")
@@ -185,12 +185,21 @@ def run(work_dir: Path, cfg: ActivityConfig, ctx: Context) -> list[Path]:
     return [work.activity_json]
 
 
+def _world(work: Workdir, kb, scene: dict, areas: dict, graph: dict) -> World:
+    """The world the activity is planned in, with the scene's entrances (vgact.entrances)."""
+    world = World.from_artifacts(kb, scene, areas, graph)
+    world.entrances = entrances.find(load_scene(work.scene_json, check_meshes=False))
+    return world
+
+
 def _existing(work: Workdir, world: World, cfg: ActivityConfig, extend: int, force: bool):
     """The activity being extended (None for a new one) and the indices of the keyframes to make."""
     if not extend:
         work.guard_edits(STAGE, force)
         return None, list(range(cfg.keyframes))
     existing = work.read(work.activity_json, "activity")
+    if existing.get("entrances"):  # (a hand-edited entrance stays where it was put)
+        world.entrances = [entrances.Entrance.from_json(e) for e in existing["entrances"]]
     errs = check_activity(world, existing)
     if errs:
         more = f" (and {len(errs) - 1} more)" if len(errs) > 1 else ""
@@ -286,8 +295,8 @@ def _with_user_thoughts(kfs: list[dict], user_id: str | None, fixed: dict) -> li
 
 
 def _activity_json(existing: dict | None, guess, brief_text: str, brief, cast, thoughts: list[str],
-                   characters: list[dict], keyframes: list[dict]) -> dict:
-    """activity.json: scene type, venues, brief and scenario (kept from an extended one), thoughts, cast, keyframes."""
+                   characters: list[dict], keyframes: list[dict], world: World) -> dict:
+    """activity.json: scene type, venues, brief and scenario (kept from an extended one), thoughts, cast, entrances, keyframes."""
     out = {"schema": "vgact.activity/1", "scene_type": guess.name}
     if guess.also or (existing and existing.get("venues")):
         out["venues"] = (existing.get("venues") if existing and existing.get("venues")
@@ -301,6 +310,7 @@ def _activity_json(existing: dict | None, guess, brief_text: str, brief, cast, t
     prior = existing.get("thought", "") if existing else ""
     out["thought"] = "\n".join(x for x in [prior] + thoughts if x)
     out["characters"] = characters
+    out["entrances"] = [e.to_json() for e in world.entrances]  # (where absent characters come in and go out)
     out["keyframes"] = keyframes
     return out
 
