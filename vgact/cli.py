@@ -328,8 +328,10 @@ def animate(work: Path = WorkArg, config: Optional[Path] = ConfigOpt,
             speed: Optional[float] = typer.Option(None, help="Walking speed in m/s ([animate] speed, default 1.2)."),
             video: Optional[bool] = typer.Option(None, "--video/--no-video", help="Write preview.mp4 (default: on)."),
             glb: Optional[bool] = typer.Option(None, "--glb/--no-glb", help="Write animation.glb (default: on)."),
+            jobs: Optional[int] = typer.Option(None, help="Processes painting the preview's frames, a GL context "
+                                               "each (0: one per core for a long video); the video does not depend on it."),
             force: bool = ForceOpt):
-    run_stage("animate", work, config, {"speed": speed, "video": video, "glb": glb}, force=force)
+    run_stage("animate", work, config, {"speed": speed, "video": video, "glb": glb, "jobs": jobs}, force=force)
 
 
 @stage_command("activity")

@@ -174,13 +174,7 @@ class _Geometry:
 
     def arrays(self, key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Vertex positions (3F, 3) and RGBA (3F, 4), Lambert lighting from ``key`` baked in."""
-        n = np.cross(self.tris[:, 1] - self.tris[:, 0], self.tris[:, 2] - self.tris[:, 0])
-        n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
-        light = AMBIENT + SKY * n[:, 2] + KEY * np.clip(n @ -key, 0, None) + FILL * np.clip(n @ -FILL_DIR, 0, None)
-        rgb = np.clip(self.colours * light[:, None], 0, 1)
-        rgba = np.ones((len(rgb), 3, 4), np.float32)
-        rgba[:, :, :3] = rgb[:, None, :]
-        return self.tris.reshape(-1, 3).astype(np.float32), rgba.reshape(-1, 4)
+        return shade(self.tris, self.colours, key)
 
     def shaded(self, key: np.ndarray):
         """A pyrender mesh of the triangles, Lambert lighting from ``key`` baked into vertex colours."""
@@ -189,6 +183,18 @@ class _Geometry:
         pos, rgba = self.arrays(key)
         prim = pyrender.Primitive(positions=pos, color_0=rgba, mode=pyrender.constants.GLTF.TRIANGLES)
         return pyrender.Mesh([prim])
+
+
+def shade(tris: np.ndarray, colours: np.ndarray, key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Triangles (F, 3, 3) with face colours (F, 3) as vertex positions (3F, 3) and RGBA (3F, 4),
+    float32, Lambert lighting from ``key`` baked in."""
+    n = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+    light = AMBIENT + SKY * n[:, 2] + KEY * np.clip(n @ -key, 0, None) + FILL * np.clip(n @ -FILL_DIR, 0, None)
+    rgb = np.clip(colours * light[:, None], 0, 1)
+    rgba = np.ones((len(rgb), 3, 4), np.float32)
+    rgba[:, :, :3] = rgb[:, None, :]
+    return tris.reshape(-1, 3).astype(np.float32), rgba.reshape(-1, 4)
 
 
 # Baked lighting: a key light along the camera's heading, tilted down (faces turned to the viewer
@@ -237,8 +243,8 @@ class ActivityRenderer:
         self.camera = self.pr.add(pyrender.PerspectiveCamera(yfov=intr.yfov, znear=0.05, zfar=80.0))
         self._scene_node = None
         self._bodies: dict[str, object] = {}
-        self._body_prim = None
         self._key = None
+        self._shot_geometry = None
         self.renderer = None
         self.resize(intr.width, intr.height)
 
@@ -284,9 +290,15 @@ class ActivityRenderer:
             elif stub is not None:
                 parts.append(stub)
         self._key = key_light(cam_pose)
-        self._scene_node = self._swap(self._scene_node, _Geometry.join(parts).shaded(self._key))
+        self._shot_geometry = _Geometry.join(parts)
+        self._scene_node = self._swap(self._scene_node, self._shot_geometry.shaded(self._key))
         self.pr.set_pose(self.camera, cam_pose)
         return int(self.cut.sum())
+
+    def shot_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The scene as the last :meth:`set_shot` lit and cut it: vertex positions, RGBA, the key light."""
+        pos, rgba = self._shot_geometry.arrays(self._key)
+        return pos, rgba, self._key
 
     def set_bodies(self, bodies: list[tuple[mq.Mannequin, mq.Pose]], layer: str = "moving") -> None:
         """Pose the mannequins of ``layer``: "moving" (posed every frame) or "still" (kept while
@@ -294,30 +306,6 @@ class ActivityRenderer:
         geo = _Geometry()
         geo.tris, geo.colours = mq.posed_triangles(bodies)
         self._bodies[layer] = self._swap(self._bodies.get(layer), geo.shaded(self._key))
-        self._body_prim = None
-
-    def pose_bodies(self, bodies: list[tuple[mq.Mannequin, mq.Pose]]) -> None:
-        """Pose every mannequin of a video frame in place: the first call builds the body mesh,
-        later ones overwrite its vertex buffer (positions and baked colours) on the GPU, so
-        nothing is rebuilt per frame."""
-        from OpenGL import GL
-
-        geo = _Geometry()
-        geo.tris, geo.colours = mq.posed_triangles(bodies)
-        prim = self._body_prim
-        if prim is None or prim._vaid is None or len(prim.positions) != 3 * len(geo.tris):
-            self.set_bodies([], layer="still")
-            self.set_bodies(bodies)
-            node = self._bodies.get("moving")
-            self._body_prim = node.mesh.primitives[0] if node is not None else None
-            return
-        pos, rgba = geo.arrays(self._key)
-        data = np.empty((len(pos), 7), np.float32)  # pyrender's interleaved layout: position, colour
-        data[:, :3] = pos
-        data[:, 3:] = rgba
-        self.renderer._platform.make_current()
-        GL.glBindBuffer(GL.GL_ARRAY_BUFFER, prim._buffers[0])
-        GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, data.nbytes, data)
 
     def render(self) -> np.ndarray:
         colour, _ = self.renderer.render(self.pr, flags=pyrender.RenderFlags.FLAT)
@@ -372,6 +360,27 @@ def frame_points(poses: list[mq.Pose], pad: float = 0.5, rough: bool = False) ->
     return np.array(out).reshape(-1, 3)
 
 
+LABEL_LIFT = 0.2  # metres above the head's centre where a tag's lower edge points
+
+
+def label_points(tf: dict) -> np.ndarray:
+    """Where each body's tag points: above the centre of its posed head (from
+    :func:`mannequin.world_transforms_many`), so that tags follow leaning, bending and lying bodies."""
+    head = tf["head"]  # (C, 3, 4)
+    centre = np.einsum("nab,b->na", head[:, :, :3], np.array([0.012, 0.0, 0.13])) + head[:, :, 3]
+    return centre + np.array([0.0, 0.0, LABEL_LIFT])
+
+
+def label_marks(timelines, mannequins, tf: dict, clips_now, crowd: int) -> list:
+    """(point, text, colour) per character: its number and clip, the number alone past ``crowd`` characters."""
+    out = []
+    many = len(timelines) > crowd
+    for tl, man, point, clip in zip(timelines, mannequins, label_points(tf), clips_now):
+        number = tl.character.split("_")[-1]
+        out.append((point, number if many else f"{number} {clip}", man.colour))
+    return out
+
+
 class Labels:
     """Tags above the heads, each drawn once (text, colour) and pasted where the head is after."""
 
@@ -392,11 +401,13 @@ class Labels:
             self._sprites[key] = img
         return self._sprites[key]
 
-    def draw(self, img: np.ndarray, intr: Intrinsics, cam_pose: np.ndarray, labels, caption: str | None = None) -> np.ndarray:
-        """Small tags above the heads (in the characters' colours) and a caption in the corner."""
+    def draw(self, img: np.ndarray, intr: Intrinsics, cam_pose: np.ndarray, labels, caption: str | None = None,
+             copy: bool = True) -> np.ndarray:
+        """Small tags above the heads (in the characters' colours) and a caption in the corner
+        (on ``img`` itself when not ``copy`` and it is a contiguous array)."""
         import cv2
 
-        out = np.ascontiguousarray(img.copy())
+        out = np.ascontiguousarray(img.copy() if copy else img)
         h, w = out.shape[:2]
         scale = 0.38 if w < 800 else 0.45
         for head, text, colour in labels:

@@ -289,7 +289,9 @@ def local_quats(poses: list[Pose]) -> dict[str, np.ndarray]:
 def world_transforms_many(poses: list[Pose]) -> dict[str, np.ndarray]:
     """For many poses, each joint frame's world transform as (N, 3, 4) [rotation | translation]."""
     q = local_quats(poses)
-    rot = {k: quat_matrices(v) for k, v in q.items()}
+    keys = list(q)
+    mats = quat_matrices(np.concatenate([q[k] for k in keys])).reshape(len(keys), len(poses), 3, 3)
+    rot = dict(zip(keys, mats))  # one product for every joint: a frame poses all bodies in a few array calls
     anchor = np.array([p.anchor for p in poses], float)
     pelvis = np.array([p.pelvis for p in poses], float)
     out_r = {"root": rot["root"]}
@@ -456,15 +458,17 @@ class Mannequin:
         self.face_rgb = {j: np.asarray(m.visual.face_colors, float)[:, :3] / 255 for j, m in self.parts.items()}
 
 
-def posed_triangles(bodies: list[tuple[Mannequin, Pose]]) -> tuple[np.ndarray, np.ndarray]:
+def posed_triangles(bodies: list[tuple[Mannequin, Pose]], tf: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
     """All posed bodies' triangles (F, 3, 3) in world coordinates and their colours (F, 3).
 
     Every mannequin has the same geometry, so each joint's part is posed for all characters in
     one product: one array operation per joint and frame, however many characters there are.
+    ``tf`` is :func:`world_transforms_many` of the poses, when the caller has it already.
     """
     if not bodies:
         return np.zeros((0, 3, 3)), np.zeros((0, 3))
-    tf = world_transforms_many([p for _, p in bodies])
+    if tf is None:
+        tf = world_transforms_many([p for _, p in bodies])
     tris, cols = [], []
     for j in JOINTS:
         t = tf[j]  # (C, 3, 4)

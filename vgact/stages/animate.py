@@ -68,6 +68,7 @@ class AnimateConfig:
     video_fps: float = 10.0
     video_speed: float = 1.0  # playback speed of preview.mp4: 1 = real time, 2 = twice as fast
     video_max_frames: int = 0  # 0: no cap; else the video stops there (and says so on stderr)
+    jobs: int = 0  # processes painting the preview's frames (0: one per core for a long video); the bytes do not depend on it
     glb: bool = True  # write animation.glb
     glb_fps: float = 10.0  # animation keys per second during moves
     glb_rig: str = "skinned"  # "skinned": one skinned humanoid mesh per character; "parts": a rigid mesh per joint
@@ -98,6 +99,8 @@ class AnimateConfig:
             raise BadInput("[animate] camera_pitch must be between -1.55 (straight down) and 0 radians")
         if self.glb_rig not in ("skinned", "parts"):
             raise BadInput(f"[animate] glb_rig must be 'skinned' or 'parts', got {self.glb_rig!r}")
+        if self.jobs < 0:
+            raise BadInput("[animate] jobs must be >= 0 (0 = one per core for a long video)")
         if self.video_max_frames < 0 or self.video_max_frames == 1:
             raise BadInput("[animate] video_max_frames must be 0 (no cap) or at least 2")
         if not (math.isfinite(self.video_speed) and 0.05 <= self.video_speed <= 100):
@@ -184,21 +187,10 @@ def key_states(work: Workdir, scene: Scene, activity: dict, placement: dict, tab
 
 
 # --- pictures --------------------------------------------------------------------------------------
-def _labels(timelines, mannequins, poses, clips_now):
-    from ..animation.frames import rough_points
-
-    out = []
-    crowd = len(timelines) > CROWD
-    for tl, man, pose, clip in zip(timelines, mannequins, poses, clips_now):
-        head = rough_points(pose)[0] + np.array([0.0, 0.0, 0.12])
-        number = tl.character.split("_")[-1]
-        out.append((head, number if crowd else f"{number} {clip}", man.colour))
-    return out
-
-
 def render_keyframes(r, timelines, mannequins, keyframes, cfg: AnimateConfig, out_dir: Path) -> tuple[list[Path], list]:
     """frames/keyframe_NN.png for every keyframe, and each one's camera (OpenGL camera-to-world pose)."""
-    from ..animation.frames import draw_labels, frame_points, frame_shot, sight_targets
+    from ..animation import mannequin as mq
+    from ..animation.frames import draw_labels, frame_points, frame_shot, label_marks, sight_targets
 
     r.resize(cfg.frame_width, cfg.frame_height)
     paths, shots = [], []
@@ -214,8 +206,8 @@ def render_keyframes(r, timelines, mannequins, keyframes, cfg: AnimateConfig, ou
         img = r.render()
         if cfg.labels:
             clips = [tl.segment_at(t).clip for tl in timelines]
-            img = draw_labels(img, r.intr, shot.pose, _labels(timelines, mannequins, poses, clips),
-                              caption=f"keyframe {kf['index']}   t = {t:.1f} s")
+            marks = label_marks(timelines, mannequins, mq.world_transforms_many(poses), clips, CROWD)
+            img = draw_labels(img, r.intr, shot.pose, marks, caption=f"keyframe {kf['index']}   t = {t:.1f} s")
         p = out_dir / f"keyframe_{kf['index']:02d}.png"
         io.write_png(p, img)
         paths.append(p)
@@ -232,20 +224,17 @@ def video_times(duration: float, fps: float, max_frames: int, speed: float = 1.0
     return np.arange(n) * (speed / fps)
 
 
-def render_video(r, timelines, mannequins, keyframes, duration: float, cfg: AnimateConfig, path: Path,
-                 progress=None, log=None) -> dict:
-    import cv2
-
+def video_job(r, timelines, keyframes, duration: float, cfg: AnimateConfig, log=None):
+    """The preview's frame times and its VideoJob: one camera and one set of cut walls for the whole
+    video, framing every body at every event (each character at its segment ends and waypoints)."""
     from ..animation.frames import frame_points, frame_shot, sight_targets
-    from ..animation.video import Painter, frames
+    from ..animation.video import VideoJob
 
     times = video_times(duration, cfg.video_fps, cfg.video_max_frames, cfg.video_speed)
     if times[-1] < duration - cfg.video_speed / cfg.video_fps:
         (log or (lambda m: print(m, file=sys.stderr)))(f"animate: preview.mp4 stops at {times[-1]:.1f} s of {duration:.1f} s ([animate] video_max_frames = "
              f"{cfg.video_max_frames}; set it to 0 for the whole activity, or raise video_speed)")
     r.resize(cfg.video_width, cfg.video_height)
-    # one camera and one set of cut walls for the whole video: every body at every event
-    # (each character at its own segment boundaries and waypoints)
     at_events = [tl.pose_at(t) for tl in timelines for t in tl.event_times()]
     poses0 = [tl.pose_at(keyframes[0]["time"]) for tl in timelines]
     chests = np.array([p.anchor for p in poses0]) + np.array([0.0, 0.0, 0.6])
@@ -254,13 +243,22 @@ def render_video(r, timelines, mannequins, keyframes, duration: float, cfg: Anim
     shot = frame_shot(pts, np.array([p.yaw for p in poses0]), r.intr, cfg.camera_pitch, occluders=r.occluders,
                       look_at=chests)
     r.set_shot(shot.pose, sight_targets(at_events, rough=True))
+    pos, rgba, key = r.shot_arrays()
+    job = VideoJob(cfg.video_width, cfg.video_height, cfg.yfov, shot.pose, key, pos, rgba, timelines, keyframes,
+                   cfg.labels, CROWD)
+    return times, job
+
+
+def write_video(frames, times: np.ndarray, job, cfg: AnimateConfig, path: Path, progress=None) -> dict:
+    """Encode ``frames`` (an iterator of RGB pictures at ``times``) as preview.mp4; its entry in animation.json."""
+    import cv2
+
     writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), float(cfg.video_fps),
                              (cfg.video_width, cfg.video_height))
     if not writer.isOpened():
         raise RenderError(f"{path}: OpenCV cannot write MPEG-4 video here — set [animate] video = false")
-    painter = Painter(timelines, mannequins, keyframes, shot.pose, cfg.labels, _labels)
     try:
-        for img in frames(r, painter, times):
+        for img in frames:
             writer.write(cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
             if progress:
                 progress()
@@ -269,7 +267,7 @@ def render_video(r, timelines, mannequins, keyframes, duration: float, cfg: Anim
     return {"frames": int(len(times)), "fps": cfg.video_fps, "speedup": round(float(cfg.video_speed), 3),
             "seconds": round(float(len(times) / cfg.video_fps), 3), "covers": round(float(times[-1]), 3),
             "size": [cfg.video_width, cfg.video_height], "yfov": cfg.yfov,
-            "camera": [[round(float(v), 6) for v in row] for row in shot.pose]}
+            "camera": [[round(float(v), 6) for v in row] for row in job.cam_pose]}
 
 
 # --- the stage ----------------------------------------------------------------------------------------
@@ -324,6 +322,36 @@ def _swap_in(work: Workdir, tmp_dir: Path, frame_paths: list[Path], video: Path 
     return [work.frames_dir / p.name for p in frame_paths]
 
 
+def pictures(scene: Scene, timelines, mannequins, keyframes, duration: float, cfg: AnimateConfig, tmp_dir: Path,
+             tmp_video: Path, log) -> tuple[list[Path], list, dict | None, float]:
+    """The keyframe stills and the preview: the preview's workers start first, so that they open
+    their GL contexts while the stills render here. Returns the stills, their cameras, the video's
+    entry (None without one) and the clock time the stills were done."""
+    from ..animation.frames import ActivityRenderer
+    from ..animation.video import Frames, workers_for
+    from ..views.render import Intrinsics
+
+    frames = None
+    try:
+        with ActivityRenderer(scene, Intrinsics(cfg.frame_width, cfg.frame_height, cfg.yfov), cfg.cutaway) as r:
+            if cfg.video:
+                times, job = video_job(r, timelines, keyframes, duration, cfg, log)
+                frames = Frames(job, times, workers_for(cfg.jobs, len(times)))
+            frame_paths, shots = render_keyframes(r, timelines, mannequins, keyframes, cfg, tmp_dir)
+        t2 = time.perf_counter()
+        video = None
+        if frames is not None:
+            with _progress() as prog:
+                task = prog.add_task("animate: preview.mp4", total=len(times))
+                video = write_video(frames.paint(), times, job, cfg, tmp_video, lambda: prog.advance(task))
+            frames.close()
+            frames = None
+    finally:
+        if frames is not None:
+            frames.close(ok=False)
+    return frame_paths, shots, video, t2
+
+
 def run(work_dir: Path, cfg: AnimateConfig, ctx: Context) -> list[Path]:
     """Animate the placed activity; write animation.json, frames/, preview.mp4, animation.glb.
 
@@ -355,20 +383,9 @@ def run(work_dir: Path, cfg: AnimateConfig, ctx: Context) -> list[Path]:
     tmp_dir = io.make_temp_dir(work.root, ".frames.")
     tmp_video = io.make_temp_dir(work.root, ".preview.tmp.") / "preview.mp4"  # OpenCV picks the container by the extension
     try:
-        from ..animation.frames import ActivityRenderer
-        from ..views.render import Intrinsics
-
         t1 = time.perf_counter()
-        video = None
-        with ActivityRenderer(scene, Intrinsics(cfg.frame_width, cfg.frame_height, cfg.yfov), cfg.cutaway) as r:
-            frame_paths, shots = render_keyframes(r, timelines, mannequins, keyframes, cfg, tmp_dir)
-            t2 = time.perf_counter()
-            if cfg.video:
-                n = len(video_times(duration, cfg.video_fps, cfg.video_max_frames, cfg.video_speed))
-                with _progress() as prog:
-                    task = prog.add_task("animate: preview.mp4", total=n)
-                    video = render_video(r, timelines, mannequins, keyframes, duration, cfg, tmp_video,
-                                         lambda: prog.advance(task), ctx.log)
+        frame_paths, shots, video, t2 = pictures(scene, timelines, mannequins, keyframes, duration, cfg, tmp_dir,
+                                                 tmp_video, ctx.log)
         t3 = time.perf_counter()
         glb = None
         if cfg.glb:
