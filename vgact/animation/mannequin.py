@@ -375,6 +375,19 @@ def blend(p: Pose, q: Pose, u: float) -> Pose:
         ankles=None if p.ankles is None and q.ankles is None else _lerp(p.ankle_angles(), q.ankle_angles(), u))
 
 
+SOLE_POINTS = np.array([[-0.06, 0.0, -SOLE, 1.0], [0.17, 0.0, -SOLE, 1.0]])  # heel and toe, foot frame
+
+
+def planted(p: Pose) -> Pose:
+    """``p`` raised so that no sole is below the floor (z = 0): a blend between two poses with
+    the feet on the floor can dip them into it halfway (bent knees do not interpolate linearly)."""
+    tf = p.world_transforms()
+    low = min(float((tf[f] @ SOLE_POINTS.T)[2].min()) for f in ("foot_l", "foot_r"))
+    if low >= 0.0:
+        return p
+    return replace(p, pelvis=(p.pelvis[0], p.pelvis[1], p.pelvis[2] - low))
+
+
 def with_anchor(p: Pose, anchor, yaw: float | None = None) -> Pose:
     return replace(p, anchor=tuple(float(v) for v in anchor), yaw=p.yaw if yaw is None else float(yaw))
 

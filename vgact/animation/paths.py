@@ -149,16 +149,25 @@ class WalkGrid:
         its distance plus 0.6 m times (1 - cos) of its angle off ``facing``. ``own`` objects (the
         seat) may be crossed. Returns the point (x, y), or None when nothing is in reach.
         """
-        mask, cells, tree, _, _ = self._level(self.clearance if clearance is None else clearance)
+        mask, _, _, _, _ = self._level(self.clearance if clearance is None else clearance)
         xy = np.asarray(xy, float)[:2]
         r, c = self.cell(xy)
         if mask[r, c] and facing is None:
             return xy
+        found = self.step_outs(xy, facing, own, clearance, radius, limit=1)
+        return found[0] if found else None
+
+    def step_outs(self, xy, facing: float | None = None, own: list[str] = (), clearance: float | None = None,
+                  radius: float = 2.5, limit: int = 8) -> list[np.ndarray]:
+        """Up to ``limit`` walkable points a straight step from ``xy`` reaches, cheapest first (the
+        cost of :meth:`step_out`)."""
+        _, cells, tree, _, _ = self._level(self.clearance if clearance is None else clearance)
+        xy = np.asarray(xy, float)[:2]
         if tree is None:
-            return None
+            return []
         idx = tree.query_ball_point(xy, radius)
         if not idx:
-            return None
+            return []
         pts = self.grid.to_world(cells[idx])
         d = np.linalg.norm(pts - xy, axis=1)
         cost = d.copy()
@@ -169,12 +178,14 @@ class WalkGrid:
             cost = d + 0.6 * (1.0 - cosang)
         order = np.argsort(cost, kind="stable")
         line_mask = self._own_mask(xy, list(own)) if own else self.floor
+        out: list[np.ndarray] = []
         for start in range(0, len(order), 64):
             chunk = order[start:start + 64]
             ok = self._clear_lines(xy, pts[chunk], line_mask)
-            if ok.any():
-                return pts[chunk[int(np.argmax(ok))]]
-        return None
+            out += [pts[k] for k in chunk[ok]]
+            if len(out) >= limit:
+                break
+        return out[:limit]
 
     # --- search ---------------------------------------------------------------------------------
     def grid_path(self, a_cell, b_cell, clearance: float) -> np.ndarray | None:

@@ -23,7 +23,7 @@ where the previous one ends and all characters meet each keyframe at the same in
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -64,31 +64,55 @@ class Move:
 
 
 SLIDE = 0.8  # metres a seated or lying character shifts along its furniture without getting up
-RISE = 0.15  # metres in front of the sitting point where the feet are when a sitter stands up
+RISE_CLEARANCE = (0.15, 0.1, 0.05)  # metres of free floor around the feet where a sitter rises, tried in turn
+RISE_TRIES = 12  # free spots tried per clearance, nearest first
+EDGE = 0.4  # metres from the feet back to where one sits on a bed's edge before lying down
 
 
-def seat_via(seated: KeyState, exit_xy: np.ndarray) -> tuple:
-    """The poses between sitting and standing at ``exit_xy``: risen in place (the feet where
-    they were, facing the way the seat faces), then turned towards the step out. The body goes
-    up and forward over its own feet before it steps aside or back, clear of seat and table."""
-    f = np.array([math.cos(seated.body_yaw), math.sin(seated.body_yaw)])
-    rise = seated.position[:2] + RISE * f
-    risen = mq.standing((float(rise[0]), float(rise[1]), 0.0), seated.body_yaw)
-    return (risen,)
+def perch(xy, yaw: float) -> mq.Pose:
+    """Half risen over the feet at ``xy``, between sitting and standing: knees bent, the hips
+    back, the body leaning forward over the feet (how people stand up from a seat and lower onto it)."""
+    h, k = 1.1, 1.6  # hip and knee flexion
+    px = -(mq.THIGH * math.sin(h) + mq.SHIN * math.sin(h - k))  # the feet right under the anchor
+    pz = mq.SOLE + mq.THIGH * math.cos(h) + mq.SHIN * math.cos(h - k)
+    return mq.Pose((float(xy[0]), float(xy[1]), 0.0), yaw, pelvis=(px, 0.0, pz), lean=0.6, head_pitch=-0.35,
+                   hips=(h, h), knees=(k, k), arms=mq.Arms((0.5, 0.5), (0.12, 0.12), (0.5, 0.5)))
 
 
-def bed_via(lying: KeyState, exit_xy: np.ndarray) -> tuple:
-    """The pose between lying and standing at ``exit_xy``: sitting on the edge of the bed (or
-    sofa) nearest the exit, facing out, so the legs swing over the edge instead of through it."""
+def seat_via(seated: KeyState, rise_xy: np.ndarray, exit_xy: np.ndarray) -> tuple[tuple, tuple]:
+    """The poses between sitting and standing at ``exit_xy`` (and their times): the feet set at
+    ``rise_xy`` (free floor just off the seat, clear of the table), half risen over them, standing
+    up there with the back to the seat, then a step and a turn to the exit. Sitting down is the
+    same path backwards: step in front of the seat, turn the back to it, lower."""
+    yaw = seated.body_yaw
+    poses = (perch(rise_xy, yaw), mq.standing((float(rise_xy[0]), float(rise_xy[1]), 0.0), yaw))
+    if float(np.linalg.norm(np.asarray(exit_xy) - rise_xy)) < 0.05:
+        return poses, (0.5, 0.85)
+    return poses, (0.4, 0.7)
+
+
+def bed_via(lying: KeyState, rise_xy: np.ndarray, exit_xy: np.ndarray) -> tuple[tuple, tuple]:
+    """The poses between lying and standing at ``exit_xy``: sitting up in bed (the legs still
+    along it), turning on the bed to sit on its edge facing out towards ``rise_xy`` (the legs swing
+    over the mattress, not through it), half risen over the feet there, standing. Lying down is
+    the same path backwards."""
     p = lying.position
-    d = np.asarray(exit_xy, float) - p[:2]
+    d = np.asarray(rise_xy, float) - p[:2]
     n = float(np.linalg.norm(d))
     if n < 1e-6:
-        return ()
-    edge = p[:2] + d / n * max(0.0, min(0.45, n - 0.35))
-    seat_z = float(p[2]) - mq.LIE_LIFT
+        return (), ()
     yaw = math.atan2(d[1], d[0])
-    return (mq.sitting((float(edge[0]), float(edge[1]), seat_z), yaw),)
+    edge = p[:2] + d / n * max(0.0, n - EDGE)
+    surface = float(p[2])  # a lying character's anchor is on the mattress, its hips LIE_LIFT above
+    # the root keeps the lying heading and the turns on the bed go into the pelvis (about the
+    # vertical): the body sits up about its hips and turns on the spot, never twisting through the bed
+    turned = lambda a: tuple(float(v) for v in mq.quat_xyzw(mq.rot_z(a)))  # noqa: E731
+    up = mq.Pose((float(p[0]), float(p[1]), surface), lying.body_yaw, pelvis=(0.0, 0.0, mq.LIE_LIFT + 0.03),
+                 tilt=turned(math.pi), lean=-0.1, hips=(1.5, 1.5), knees=(0.05, 0.05), arms=mq.ARM_POSES["lap"])
+    sit = replace(mq.sitting((float(edge[0]), float(edge[1]), surface), lying.body_yaw),
+                  tilt=turned(wrap(yaw - lying.body_yaw)))
+    poses = (up, sit, perch(rise_xy, yaw), mq.standing((float(rise_xy[0]), float(rise_xy[1]), 0.0), yaw))
+    return poses, (0.3, 0.55, 0.72, 0.86)
 
 
 def _ms(seconds: float) -> int:
@@ -106,7 +130,9 @@ class Planner:
         self.grid = grid
         self.table = table
         self.timing = timing
-        self._exits: dict[tuple[str, int], np.ndarray] = {}
+        self._exits: dict[tuple, np.ndarray] = {}
+        self._furniture = None  # convex pieces of the scene's objects, for where a sitter rises
+        self._body = mq.Mannequin(0)  # every mannequin has the same shape
 
     def speed_of(self, character: str) -> float:
         """This character's walking speed (m/s)."""
@@ -133,6 +159,45 @@ class Planner:
             self._exits[key] = np.asarray(p, float)
         return self._exits[key]
 
+    def rise_point(self, character: str, s: KeyState) -> np.ndarray:
+        """Where a sitter's (or a lying character's) feet are when it rises: free floor a straight
+        step from its seat (in front of it for a sitter), the nearest where the half-risen and the
+        standing body stay out of the furniture around (a chair pushed under a table: beside it)."""
+        key = (character, s.keyframe, "rise")
+        if key not in self._exits:
+            self._exits[key] = self._rise(character, s)
+        return self._exits[key]
+
+    def _rise(self, character: str, s: KeyState) -> np.ndarray:
+        from .clearance import Furniture
+
+        if self._furniture is None:
+            self._furniture = Furniture(self.grid.scene)
+        own = self.grid.seat_objects(s.position[:2], s.reference)
+        facing = s.body_yaw if s.pose == "sitting" else None
+        best, best_share = None, math.inf
+        for level in RISE_CLEARANCE:
+            for p in self.grid.step_outs(s.position[:2], facing, own, min(level, self.grid.clearance), 1.2, RISE_TRIES):
+                yaw = facing if facing is not None else math.atan2(p[1] - s.position[1], p[0] - s.position[0])
+                near = self._furniture.near(p[None], 0.6)
+                share = max(self._furniture.share(perch(p, yaw), self._body, near),
+                            self._furniture.share(mq.standing((p[0], p[1], 0.0), yaw), self._body, near))
+                if share < best_share - 1e-9:
+                    best, best_share = np.asarray(p, float), share
+                if share <= 0.002:
+                    return best
+        return best if best is not None else self.exit_point(character, s)
+
+    def _via(self, character: str, s: KeyState, exit_xy: np.ndarray) -> tuple[tuple, tuple]:
+        rise = self.rise_point(character, s)
+        return seat_via(s, rise, exit_xy) if s.pose == "sitting" else bed_via(s, rise, exit_xy)
+
+    def _rise_time(self, character: str, s: KeyState, exit_xy: np.ndarray) -> float:
+        """A stand-up's (get-up's) seconds: the configured time, and the step from the feet to the exit."""
+        base = self.timing.stand_up if s.pose == "sitting" else self.timing.get_up
+        step = float(np.linalg.norm(exit_xy - self.rise_point(character, s)))
+        return base + (step / self.speed_of(character) + self.timing.turn / 2 if step >= 0.05 else 0.0)
+
     def moves(self, character: str, a: KeyState, b: KeyState) -> list[Move]:
         t = self.timing
         pa, pb = a.mannequin(), b.mannequin()
@@ -158,10 +223,10 @@ class Planner:
             yaw = math.atan2(d[1], d[0]) if np.linalg.norm(d) > 0.1 else a.body_yaw
             stand = mq.standing((e[0], e[1], 0.0), yaw)
             name = "stand_up" if a.pose == "sitting" else "get_up"
-            via = seat_via(a, e) if a.pose == "sitting" else bed_via(a, e)
-            out.append(Move(name, t.stand_up if a.pose == "sitting" else t.get_up, cur, stand,
+            via, via_at = self._via(character, a, e)
+            out.append(Move(name, self._rise_time(character, a, e), cur, stand,
                             endpoint(a.pose, a.position, a.body_yaw), endpoint("standing", stand.anchor, yaw),
-                            via=via, via_at=(0.6,) if a.pose == "sitting" else (0.7,)))
+                            via=via, via_at=via_at))
             start, cur = e, stand
         else:
             start = a.position[:2]
@@ -183,11 +248,13 @@ class Planner:
                             endpoint("standing", goal_pose.anchor, goal_pose.yaw)))
         if b.pose != "standing":
             name = "sit_down" if b.pose == "sitting" else "lie_down"
-            via = seat_via(b, goal) if b.pose == "sitting" else bed_via(b, goal)
-            out.append(Move(name, t.sit_down if b.pose == "sitting" else t.lie_down, goal_pose, pb,
-                            endpoint("standing", goal_pose.anchor, goal_pose.yaw),
+            via, via_at = self._via(character, b, goal)
+            rise_time = self._rise_time(character, b, goal)
+            base = t.stand_up if b.pose == "sitting" else t.get_up
+            dur = (t.sit_down if b.pose == "sitting" else t.lie_down) + rise_time - base
+            out.append(Move(name, dur, goal_pose, pb, endpoint("standing", goal_pose.anchor, goal_pose.yaw),
                             endpoint(b.pose, b.position, b.body_yaw), via=via[::-1],
-                            via_at=(0.4,) if b.pose == "sitting" else (0.3,)))
+                            via_at=tuple(round(1.0 - u, 6) for u in via_at[::-1])))
         return out
 
 

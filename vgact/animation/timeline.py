@@ -133,7 +133,7 @@ class Segment:
             chain = (self.begin, *via, self.finish)
             at = [0.0, *(self.extra.get("via_at") or np.linspace(0, 1, len(chain))[1:-1]), 1.0]
             i = min(max(bisect.bisect_right(at, u) - 1, 0), len(chain) - 2)
-            return mq.blend(chain[i], chain[i + 1], smoothstep((u - at[i]) / max(at[i + 1] - at[i], 1e-9)))
+            return mq.planted(mq.blend(chain[i], chain[i + 1], smoothstep((u - at[i]) / max(at[i + 1] - at[i], 1e-9))))
         length = self.length
         s = u * length
         x, y = self.point_at(s)

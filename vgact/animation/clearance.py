@@ -1,0 +1,125 @@
+"""How far bodies cut into furniture while they sit down, stand up, lie down and get up.
+
+Each piece of furniture near a transition is split into its connected parts, each taken as its
+convex hull (a table's top and each leg are solid, the room under the top is free) or, when a
+closed part is far from convex, tested by rays against its mesh. The floor is solid too. The posed
+mannequin's surface points (every vertex of its parts) are sampled along the move; a point more
+than 1 cm inside a part is inside the furniture. A held pose on a seat touches the seat, so a move is
+judged against its ends: its ``excess`` is the worst sample's share of points inside beyond the
+larger share of its two end poses, and a move *clips* when that excess is over ``CLIP_SHARE``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import mannequin as mq
+
+TRANSITIONS = ("stand_up", "sit_down", "lie_down", "get_up", "sit_up")
+DEPTH = 0.01  # metres: a point counts as inside deeper than this (a body resting on a seat touches it)
+CLIP_SHARE = 0.01  # a move clips when 1% more of the body is inside furniture than at its ends
+SAMPLES = 12  # poses sampled along each move, its ends included
+REACH = 1.6  # metres: furniture whose box comes this near the move's ends is checked
+
+
+class Furniture:
+    """A scene's objects as convex pieces (each connected part of a mesh, by its convex hull:
+    a table's top and legs apart, the room under the top free), built on first use."""
+
+    def __init__(self, scene):
+        self.scene = scene
+        self._pieces: dict[int, list[np.ndarray]] = {}
+        self._centres = np.array([o.box.center[:2] for o in scene.objects], float).reshape(-1, 2)
+        self._radii = np.array([float(np.hypot(*o.box.size[:2])) / 2 for o in scene.objects], float)
+
+    def pieces(self, i: int) -> list:
+        """Object ``i``'s parts: a convex one as half-space equations (K, 4), inside where every
+        n.p + d < 0; a closed part far from convex as its mesh."""
+        if i not in self._pieces:
+            from scipy.spatial import ConvexHull, QhullError
+
+            import trimesh
+
+            mesh = self.scene.object_mesh(self.scene.objects[i])
+            # merged corners, so that a box drawn with a vertex per face is one part, not six
+            mesh = trimesh.Trimesh(np.round(mesh.vertices, 5), mesh.faces, process=True)
+            out = []
+            for part in mesh.split(only_watertight=False) if len(mesh.faces) else []:
+                v = np.unique(np.round(np.asarray(part.vertices, float), 5), axis=0)
+                if len(v) < 4 or np.ptp(v, axis=0).min() < 1e-3:
+                    continue  # flat: nothing to cut into
+                try:
+                    hull = ConvexHull(v)
+                except QhullError:
+                    continue
+                if part.is_watertight and part.volume < 0.95 * hull.volume:
+                    out.append(part)  # not convex (a bed's frame and headboard joined): tested by rays
+                else:
+                    out.append(hull.equations)
+            self._pieces[i] = out
+        return self._pieces[i]
+
+    def near(self, points_xy: np.ndarray, reach: float = REACH) -> list[int]:
+        """Objects whose footprint comes within ``reach`` of any of these points."""
+        if not len(self._centres):
+            return []
+        d = np.linalg.norm(self._centres[:, None, :] - np.asarray(points_xy, float)[None, :, :2], axis=2).min(1)
+        return [int(i) for i in np.flatnonzero(d <= self._radii + reach)]
+
+    def share(self, pose: mq.Pose, man: mq.Mannequin, objects: list[int]) -> float:
+        """The share of the posed body's surface points inside ``objects`` or the floor."""
+        return float(self.inside(body_points(pose, man), objects).mean())
+
+    def inside(self, points: np.ndarray, objects: list[int]) -> np.ndarray:
+        """Which of ``points`` (N, 3) are more than DEPTH inside any of ``objects`` (or the floor)."""
+        hit = points[:, 2] < -DEPTH  # the floor is solid too
+        for i in objects:
+            for piece in self.pieces(i):
+                if isinstance(piece, np.ndarray):
+                    hit |= np.all(points @ piece[:, :3].T + piece[:, 3] < -DEPTH, axis=1)
+                    continue
+                lo, hi = piece.bounds
+                cand = np.flatnonzero(~hit & np.all(points > lo + DEPTH, axis=1) & np.all(points < hi - DEPTH, axis=1))
+                if len(cand):
+                    hit[cand] = piece.contains(points[cand])
+        return hit
+
+
+def body_points(pose: mq.Pose, man: mq.Mannequin) -> np.ndarray:
+    """The posed body's surface points (its triangles' corners), world coordinates."""
+    tris, _ = mq.posed_triangles([(man, pose)])
+    return tris.reshape(-1, 3)
+
+
+def move_clipping(segment, furniture: Furniture, man: mq.Mannequin) -> dict:
+    """Shares of the body inside furniture along one move: at its ends, the worst sample, the excess."""
+    ts = np.linspace(segment.start, segment.end, SAMPLES)
+    poses = [segment.pose_at(float(t)) for t in ts]
+    ends = np.array([poses[0].anchor[:2], poses[-1].anchor[:2]])
+    objects = furniture.near(ends)
+    shares = [furniture.share(p, man, objects) for p in poses]
+    ends_share = max(shares[0], shares[-1])
+    worst = max(shares)
+    return {"move": segment.move, "start": round(segment.start, 3), "ends": round(ends_share, 4),
+            "worst": round(worst, 4), "excess": round(max(0.0, worst - ends_share), 4)}
+
+
+def transition_clipping(scene, timelines) -> dict:
+    """Every sit-down, stand-up, lie-down, get-up and sit-up of the timelines, measured.
+
+    Returns ``moves`` (how many), ``clipping`` (moves whose excess is over CLIP_SHARE),
+    ``mean_excess`` and ``max_excess`` (shares of the body's surface points), and per move the
+    figures of :func:`move_clipping` with its character (the worst 20).
+    """
+    furniture = Furniture(scene)
+    rows = []
+    for tl in timelines:
+        man = mq.Mannequin(tl.index)
+        for seg in tl.segments:
+            if seg.kind == "move" and seg.move in TRANSITIONS and seg.end > seg.start:
+                rows.append({"character": tl.character, **move_clipping(seg, furniture, man)})
+    excess = [r["excess"] for r in rows]
+    worst = sorted(rows, key=lambda r: -r["excess"])[:20]
+    return {"moves": len(rows), "clipping": sum(1 for e in excess if e > CLIP_SHARE),
+            "mean_excess": round(float(np.mean(excess)), 4) if rows else 0.0,
+            "max_excess": round(float(max(excess)), 4) if rows else 0.0, "worst": worst}
