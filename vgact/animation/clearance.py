@@ -2,10 +2,12 @@
 
 Each piece of furniture near a transition is split into its connected parts, each taken as its
 convex hull (a table's top and each leg are solid, the room under the top is free) or, when a
-closed part is far from convex, tested by rays against its mesh. The floor is solid too. The posed
-mannequin's surface points (every vertex of its parts) are sampled along the move; a point more
-than 1 cm inside a part is inside the furniture. A held pose on a seat touches the seat, so a move is
-judged against its ends: its ``excess`` is the worst sample's share of points inside beyond the
+closed part is far from convex, tested by rays against its mesh; the floor is solid too. The
+body is a set of capsules after the mannequin's parts (legs, arms, torso, head, feet), sampled
+every centimetre along their axes, so that a table top thinner than a thigh is long is not
+stepped over; a sample cuts in when its capsule reaches more than 1.5 cm into a part. Along
+each move 12 poses are sampled. A held pose on a seat touches the seat, so a move is judged
+against its ends: its ``excess`` is the worst sample's share of the body cutting in beyond the
 larger share of its two end poses, and a move *clips* when that excess is over ``CLIP_SHARE``.
 """
 
@@ -16,7 +18,7 @@ import numpy as np
 from . import mannequin as mq
 
 TRANSITIONS = ("stand_up", "sit_down", "lie_down", "get_up", "sit_up")
-DEPTH = 0.01  # metres: a point counts as inside deeper than this (a body resting on a seat touches it)
+DEPTH = 0.015  # metres: the body counts as inside deeper than this (a body resting on a seat touches it)
 CLIP_SHARE = 0.01  # a move clips when 1% more of the body is inside furniture than at its ends
 SAMPLES = 12  # poses sampled along each move, its ends included
 REACH = 1.6  # metres: furniture whose box comes this near the move's ends is checked
@@ -66,38 +68,72 @@ class Furniture:
         d = np.linalg.norm(self._centres[:, None, :] - np.asarray(points_xy, float)[None, :, :2], axis=2).min(1)
         return [int(i) for i in np.flatnonzero(d <= self._radii + reach)]
 
-    def share(self, pose: mq.Pose, man: mq.Mannequin, objects: list[int]) -> float:
-        """The share of the posed body's surface points inside ``objects`` or the floor."""
-        return float(self.inside(body_points(pose, man), objects).mean())
+    def share(self, pose: mq.Pose, objects: list[int]) -> float:
+        """The share of the body (its capsules' axes) cutting into ``objects`` or the floor."""
+        pts, radius = body_points(pose)
+        return float(self.inside(pts, objects, radius).mean())
 
-    def inside(self, points: np.ndarray, objects: list[int]) -> np.ndarray:
-        """Which of ``points`` (N, 3) are more than DEPTH inside any of ``objects`` (or the floor)."""
-        hit = points[:, 2] < -DEPTH  # the floor is solid too
+    def inside(self, points: np.ndarray, objects: list[int], radius: np.ndarray | float = 0.0) -> np.ndarray:
+        """Which of ``points`` (N, 3), each the centre of a ball of ``radius``, cut more than DEPTH
+        into any of ``objects`` (or the floor)."""
+        reach = np.broadcast_to(np.asarray(radius, float), (len(points),)) - DEPTH
+        hit = points[:, 2] < reach  # the floor is solid too
         for i in objects:
             for piece in self.pieces(i):
                 if isinstance(piece, np.ndarray):
-                    hit |= np.all(points @ piece[:, :3].T + piece[:, 3] < -DEPTH, axis=1)
+                    hit |= (points @ piece[:, :3].T + piece[:, 3]).max(axis=1) < reach
                     continue
                 lo, hi = piece.bounds
-                cand = np.flatnonzero(~hit & np.all(points > lo + DEPTH, axis=1) & np.all(points < hi - DEPTH, axis=1))
+                cand = np.flatnonzero(~hit & np.all(points > lo, axis=1) & np.all(points < hi, axis=1))
                 if len(cand):
                     hit[cand] = piece.contains(points[cand])
         return hit
 
 
-def body_points(pose: mq.Pose, man: mq.Mannequin) -> np.ndarray:
-    """The posed body's surface points (its triangles' corners), world coordinates."""
-    tris, _ = mq.posed_triangles([(man, pose)])
-    return tris.reshape(-1, 3)
+# The body as capsules (joint, axis start, axis end in the joint's frame, radius), after the
+# mannequin's part meshes: legs, arms, the torso as two side by side, the pelvis, head, feet.
+CAPSULES = (
+    ("upper_leg_l", (0, 0, 0.0), (0, 0, -mq.THIGH), 0.07), ("upper_leg_r", (0, 0, 0.0), (0, 0, -mq.THIGH), 0.07),
+    ("lower_leg_l", (0, 0, 0.0), (0, 0, -mq.SHIN), 0.05), ("lower_leg_r", (0, 0, 0.0), (0, 0, -mq.SHIN), 0.05),
+    ("foot_l", (-0.03, 0, -0.02), (0.14, 0, -0.02), 0.03), ("foot_r", (-0.03, 0, -0.02), (0.14, 0, -0.02), 0.03),
+    ("upper_arm_l", (0, 0, 0.0), (0, 0, -mq.UPPER_ARM), 0.045), ("upper_arm_r", (0, 0, 0.0), (0, 0, -mq.UPPER_ARM), 0.045),
+    ("lower_arm_l", (0, 0, 0.0), (0, 0, -mq.FOREARM), 0.037), ("lower_arm_r", (0, 0, 0.0), (0, 0, -mq.FOREARM), 0.037),
+    ("hand_l", (0, 0, -0.02), (0, 0, -0.08), 0.03), ("hand_r", (0, 0, -0.02), (0, 0, -0.08), 0.03),
+    ("hips", (0, -0.08, 0.0), (0, 0.08, 0.0), 0.09),
+    ("spine", (0, -0.07, 0.0), (0, -0.07, mq.CHEST), 0.11), ("spine", (0, 0.07, 0.0), (0, 0.07, mq.CHEST), 0.11),
+    ("chest", (0, -0.08, 0.0), (0, -0.08, 0.2), 0.1), ("chest", (0, 0.08, 0.0), (0, 0.08, 0.2), 0.1),
+    ("head", (0.01, 0, 0.08), (0.01, 0, 0.18), 0.09),
+)
+STEP = 0.01  # metres between the points sampled along each capsule's axis
 
 
-def move_clipping(segment, furniture: Furniture, man: mq.Mannequin) -> dict:
+def _axes() -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """Per capsule: its joint, the axis points (homogeneous, the joint's frame) and its radius."""
+    out = []
+    for joint, a, b, r in CAPSULES:
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        n = max(2, int(np.ceil(np.linalg.norm(b - a) / STEP)) + 1)
+        u = np.linspace(0.0, 1.0, n)[:, None]
+        out.append((joint, np.c_[a + (b - a) * u, np.ones(n)], np.full(n, r)))
+    return out
+
+
+_AXES = _axes()
+
+
+def body_points(pose: mq.Pose) -> tuple[np.ndarray, np.ndarray]:
+    """The posed body's capsule axes as points (N, 3) and each one's radius (N,)."""
+    tf = pose.world_transforms()
+    return (np.concatenate([pts @ tf[j][:3].T for j, pts, _ in _AXES]), np.concatenate([r for _, _, r in _AXES]))
+
+
+def move_clipping(segment, furniture: Furniture) -> dict:
     """Shares of the body inside furniture along one move: at its ends, the worst sample, the excess."""
     ts = np.linspace(segment.start, segment.end, SAMPLES)
     poses = [segment.pose_at(float(t)) for t in ts]
     ends = np.array([poses[0].anchor[:2], poses[-1].anchor[:2]])
     objects = furniture.near(ends)
-    shares = [furniture.share(p, man, objects) for p in poses]
+    shares = [furniture.share(p, objects) for p in poses]
     ends_share = max(shares[0], shares[-1])
     worst = max(shares)
     return {"move": segment.move, "start": round(segment.start, 3), "ends": round(ends_share, 4),
@@ -114,10 +150,9 @@ def transition_clipping(scene, timelines) -> dict:
     furniture = Furniture(scene)
     rows = []
     for tl in timelines:
-        man = mq.Mannequin(tl.index)
         for seg in tl.segments:
             if seg.kind == "move" and seg.move in TRANSITIONS and seg.end > seg.start:
-                rows.append({"character": tl.character, **move_clipping(seg, furniture, man)})
+                rows.append({"character": tl.character, **move_clipping(seg, furniture)})
     excess = [r["excess"] for r in rows]
     worst = sorted(rows, key=lambda r: -r["excess"])[:20]
     return {"moves": len(rows), "clipping": sum(1 for e in excess if e > CLIP_SHARE),

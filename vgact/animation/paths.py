@@ -157,6 +157,10 @@ class WalkGrid:
         found = self.step_outs(xy, facing, own, clearance, radius, limit=1)
         return found[0] if found else None
 
+    def clear_step(self, a, b) -> bool:
+        """Whether the straight step from ``a`` to ``b`` stays on free floor."""
+        return bool(self._clear_lines(np.asarray(a, float)[:2], np.asarray(b, float)[None, :2], self.floor)[0])
+
     def step_outs(self, xy, facing: float | None = None, own: list[str] = (), clearance: float | None = None,
                   radius: float = 2.5, limit: int = 8) -> list[np.ndarray]:
         """Up to ``limit`` walkable points a straight step from ``xy`` reaches, cheapest first (the

@@ -84,8 +84,16 @@ def seat_via(seated: KeyState, rise_xy: np.ndarray, exit_xy: np.ndarray) -> tupl
     ``rise_xy`` (free floor just off the seat, clear of the table), half risen over them, standing
     up there with the back to the seat, then a step and a turn to the exit. Sitting down is the
     same path backwards: step in front of the seat, turn the back to it, lower."""
+    d = np.asarray(rise_xy, float) - seated.position[:2]
     yaw = seated.body_yaw
-    poses = (perch(rise_xy, yaw), mq.standing((float(rise_xy[0]), float(rise_xy[1]), 0.0), yaw))
+    out = math.atan2(d[1], d[0]) if np.linalg.norm(d) > 1e-6 else yaw
+    stand = mq.standing((float(rise_xy[0]), float(rise_xy[1]), 0.0), yaw)
+    if abs(wrap(out - yaw)) > math.pi / 4:
+        # the front is blocked (a chair pushed under a table): turn on the seat towards the
+        # free side first, the knees sweeping under the top rather than rising into it
+        swivel = replace(seated.mannequin(), yaw=out, head_yaw=0.0)
+        return (swivel, perch(rise_xy, out), replace(stand, yaw=out)), (0.3, 0.55, 0.8)
+    poses = (perch(rise_xy, yaw), stand)
     if float(np.linalg.norm(np.asarray(exit_xy) - rise_xy)) < 0.05:
         return poses, (0.5, 0.85)
     return poses, (0.4, 0.7)
@@ -132,7 +140,6 @@ class Planner:
         self.timing = timing
         self._exits: dict[tuple, np.ndarray] = {}
         self._furniture = None  # convex pieces of the scene's objects, for where a sitter rises
-        self._body = mq.Mannequin(0)  # every mannequin has the same shape
 
     def speed_of(self, character: str) -> float:
         """This character's walking speed (m/s)."""
@@ -175,13 +182,18 @@ class Planner:
             self._furniture = Furniture(self.grid.scene)
         own = self.grid.seat_objects(s.position[:2], s.reference)
         facing = s.body_yaw if s.pose == "sitting" else None
+        exit_xy = self.exit_point(character, s)
         best, best_share = None, math.inf
         for level in RISE_CLEARANCE:
-            for p in self.grid.step_outs(s.position[:2], facing, own, min(level, self.grid.clearance), 1.2, RISE_TRIES):
+            found = self.grid.step_outs(s.position[:2], facing, own, min(level, self.grid.clearance), 1.2, RISE_TRIES)
+            # on the exit's side of the seat (a step to the exit over free floor), nearest first
+            found = [p for p in found if self.grid.clear_step(p, exit_xy)]
+            found.sort(key=lambda p: float(np.linalg.norm(p - s.position[:2]) + np.linalg.norm(p - exit_xy)))
+            for p in found:
                 yaw = facing if facing is not None else math.atan2(p[1] - s.position[1], p[0] - s.position[0])
                 near = self._furniture.near(p[None], 0.6)
-                share = max(self._furniture.share(perch(p, yaw), self._body, near),
-                            self._furniture.share(mq.standing((p[0], p[1], 0.0), yaw), self._body, near))
+                share = max(self._furniture.share(perch(p, yaw), near),
+                            self._furniture.share(mq.standing((p[0], p[1], 0.0), yaw), near))
                 if share < best_share - 1e-9:
                     best, best_share = np.asarray(p, float), share
                 if share <= 0.002:
@@ -194,9 +206,13 @@ class Planner:
 
     def _rise_time(self, character: str, s: KeyState, exit_xy: np.ndarray) -> float:
         """A stand-up's (get-up's) seconds: the configured time, and the step from the feet to the exit."""
-        base = self.timing.stand_up if s.pose == "sitting" else self.timing.get_up
-        step = float(np.linalg.norm(exit_xy - self.rise_point(character, s)))
-        return base + (step / self.speed_of(character) + self.timing.turn / 2 if step >= 0.05 else 0.0)
+        # from lying, sitting up and turning on the bed to its edge come first: a turn's time more
+        base = self.timing.stand_up if s.pose == "sitting" else self.timing.get_up + 2 * self.timing.turn
+        rise = self.rise_point(character, s)
+        step = float(np.linalg.norm(exit_xy - rise))
+        aside = max(0.0, float(np.linalg.norm(rise - s.position[:2])) - 0.3)  # feet set further off than a sitter's
+        return (base + 3 * aside / self.speed_of(character)
+                + (step / self.speed_of(character) + self.timing.turn / 2 if step >= 0.05 else 0.0))
 
     def moves(self, character: str, a: KeyState, b: KeyState) -> list[Move]:
         t = self.timing
@@ -250,7 +266,7 @@ class Planner:
             name = "sit_down" if b.pose == "sitting" else "lie_down"
             via, via_at = self._via(character, b, goal)
             rise_time = self._rise_time(character, b, goal)
-            base = t.stand_up if b.pose == "sitting" else t.get_up
+            base = t.stand_up if b.pose == "sitting" else t.get_up + 2 * t.turn
             dur = (t.sit_down if b.pose == "sitting" else t.lie_down) + rise_time - base
             out.append(Move(name, dur, goal_pose, pb, endpoint("standing", goal_pose.anchor, goal_pose.yaw),
                             endpoint(b.pose, b.position, b.body_yaw), via=via[::-1],
