@@ -122,8 +122,8 @@ def test_tags_follow_a_leaning_head():
     lying = mq.lying((0.0, 0.0, 0.5), 0.0)
     pts = label_points(mq.world_transforms_many([upright, leaning, lying]))
     for p, pose in zip(pts, (upright, leaning, lying)):
-        head = pose.world_transforms()["head"][:3, 3]
-        assert np.linalg.norm(p[:2] - head[:2]) < 0.05  # straight above the head
+        head = pose.world_transforms()["head"] @ np.array([0.012, 0.0, 0.13, 1.0])  # the head's centre
+        assert np.linalg.norm(p[:2] - head[:2]) < 0.01  # straight above the head
         assert 0.15 < p[2] - head[2] < 0.45
     assert pts[1][0] > 0.35  # the lean carries the tag forward with the head
     assert np.linalg.norm(pts[1][:2] - rough_points(leaning)[0][:2]) > 0.3  # where the old estimate missed it
