@@ -63,9 +63,11 @@ class AnimateConfig:
     cutaway: float = 0.3  # metres: walls in front of the characters are drawn cut at this height
     labels: bool = True  # tag each character with its number and clip in frames and video
     video: bool = True  # write preview.mp4
-    video_width: int = 640
-    video_height: int = 480
-    video_fps: float = 10.0
+    # the preview's defaults keep animate a small share of a run on two cores (480 x 360 at 8 frames
+    # a second, real time); raise them for a finer preview at the cost of time
+    video_width: int = 480
+    video_height: int = 360
+    video_fps: float = 8.0
     video_speed: float = 1.0  # playback speed of preview.mp4: 1 = real time, 2 = twice as fast
     video_max_frames: int = 0  # 0: no cap; else the video stops there (and says so on stderr)
     jobs: int = 0  # processes painting the preview's frames (0: one per core for a long video); the bytes do not depend on it
