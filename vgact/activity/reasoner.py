@@ -35,10 +35,10 @@ import random
 from dataclasses import replace
 from typing import Iterable
 
-from .cast import Cast, Member, TypeGuess
+from .cast import Cast, Member, TypeGuess, sharing_rule
 from .check import CHAR_RE, state_key
 from .knowledge import Activity, Knowledge, SceneType
-from .behaviours import KINDS, Step
+from .behaviours import KINDS, PRIVATE_KINDS, Step
 from .seats import Seats
 from . import story
 from .state import St, gerund, third
@@ -52,7 +52,9 @@ _STILL = {"phone": "stays on the phone", "use toilet": "is still on the toilet",
 
 
 _WITH = {"listen": "to", "present": "to", "cut hair": "of", "take order": "of", "order": "from",
-         "get a haircut": "from", "serve food": "to", "serve drinks": "to", "thank": "", "greet": ""}
+         "get a haircut": "from", "serve food": "to", "serve drinks": "to", "thank": "", "greet": "",
+         "examine": "", "check on": "", "help": "", "bring a drink": "to", "help out": "",
+         "get examined": "by", "reply": "to", "ask for help": "", "check in": "with", "check in visitor": ""}
 
 
 class Reasoner:
@@ -69,6 +71,7 @@ class Reasoner:
         self.boosted = frozenset(boosted)
         self.favour = tuple(a for a in self.boosted if kb.activities.get(a) is not None
                             and kb.activities[a].with_ == "celebrant")
+        self.favour_all = tuple(sorted(a for a in self.boosted if kb.activities.get(a) is not None))
         self.share = max_change_share
         self.user_states = user_states or {}
         self.guess = guess
@@ -161,6 +164,7 @@ class Reasoner:
 
     # --- the planning state, rebuilt from the keyframes so far ---------------------------------
     def _rebuild(self, history: list[dict]) -> None:
+        self.history = history
         self.cur: dict[str, St] = {}
         self.dwell: dict[str, int] = {}
         self.resume: dict[str, St | None] = {}
@@ -205,6 +209,8 @@ class Reasoner:
                 self.dwell[c] = n
                 if len(runs[c]) > 1 and runs[c][-2][0].ref == st.ref:
                     self.stayed.add(c)
+                if len(runs[c]) > 2 and runs[c][-3][0].key() == st.key() and runs[c][-2][1] == 1:
+                    self.dwell[c] += runs[c][-3][1]  # (back to the meal after a word: it has lasted that long)
         self.lead: dict[str, str] = {}
         for c, st in self.cur.items():
             t = st.target
@@ -241,6 +247,26 @@ class Reasoner:
         soc = self.kb.answer_of(st.verb)
         return bool(st.target and CHAR_RE.match(st.target) and soc is not None and soc.answer == soc.verb)
 
+    def _around(self, c: str | None, st: St) -> str:
+        """What changes around ``c`` this keyframe, as the setting of a state it holds
+        (", while character_12 takes a phone call nearby"), or nothing."""
+        planned = getattr(self, "_planned", {})
+        area = self.world.objects[st.ref].area
+        for o in sorted(planned, key=lambda x: int(x.rsplit("_", 1)[1])):
+            ns, was = planned[o], self.cur.get(o)
+            if o == c or was is None or ns.key() == was.key() or ns.target == c or ns.verb == st.verb:
+                continue
+            if self.world.objects[ns.ref].area == area:
+                doing = gerund(ns.verb) + (f" with {ns.target}" if ns.target and CHAR_RE.match(ns.target) else "")
+                return f", while {o} is {doing} nearby"
+        return ""
+
+    def _one_off(self, c: str) -> bool:
+        """A one-keyframe act for someone (the cake brought, a gift handed over): it ends on time."""
+        a = self.activity(self.cur[c].act)
+        return a is not None and a.duration[1] <= 1 and a.kind in ("serve", "talk") and \
+            bool(self.cur[c].target and CHAR_RE.match(self.cur[c].target))
+
     def _temporary(self, m: Member, st: St) -> bool:
         a = self.activity(st.act)
         if st.verb in self.answers and st.target and CHAR_RE.match(st.target):
@@ -270,7 +296,7 @@ class Reasoner:
         return St.from_json({**s, "character": c})
 
     def _ledger(self, keep_resume: bool = True) -> Seats:
-        led = Seats(self.world)
+        led = Seats(self.world, sharing_rule(self.cast.members))
         for c, st in self.cur.items():
             if st.ref in self.world.objects:
                 led.put(st.ref, st.pose, c)
@@ -364,15 +390,16 @@ class Reasoner:
         n_free = len([c for c in self.ids if c not in user_ids])
         cap = max(1, int(math.floor(self.share * n_free)))
         # a short trip or a chain (the toilet, then the sink) ends on time; others may wait a keyframe
-        trips = [c for c in due if self._temporary(self.members[c], self.cur[c])]
+        trips = [c for c in due if self._temporary(self.members[c], self.cur[c]) or self._one_off(c)]
         due = trips + [c for c in due if c not in trips]
         wants = bumped + (due + maybe)[:max(cap, len(trips))]
         if not wants and not user_moved and free:
             longest = max(self.dwell.get(c, 1) for c in free)
             wants = [self.rng.choice([c for c in free if self.dwell.get(c, 1) == longest])]
-        # 2. the user acted: someone answers
+        # 2. the user acted: someone answers; a scenario's celebration comes when it is due
         for u in user_moved:
             self._respond_to_user(u, new[u], led, new, t)
+        self._celebrate(t, led, new)
         # 3. the ones who want to change
         for c in wants:
             if c in new:
@@ -425,12 +452,15 @@ class Reasoner:
                 led.drop(self.cur[u].ref, self.cur[u].pose, u)
                 led.put(st.ref, st.pose, u)
             new[u] = st
-        # a seated or lying avatar nobody is with invites company: someone comes over (as to a move)
+        # the others answer a state that holds, too: two of them within two keyframes of its
+        # start, and later someone comes over to an avatar nobody is with (every other keyframe)
         for u in user_ids:
-            us = new[u]
+            if u in user_moved:
+                continue
+            since, came = self.user_company(u)
             alone = not any(x.target == u for x in self.cur.values()) and not any(
                 x.target == u for x in new.values())
-            if u not in user_moved and us.pose in ("sitting", "lying") and alone and t % 2 == 1:
+            if (t - since <= 2 and len(came) < 2) or (alone and t % 2 == 1):
                 user_moved.append(u)
         # 0. someone where the avatar just sat down makes room
         bumped = []
@@ -480,6 +510,8 @@ class Reasoner:
         named = set(story.AREA_OR_NAME.findall(st.thought))
         if named & {prev.ref, prev.target} or (st.target and CHAR_RE.match(st.target)):
             return st
+        if prev.verb in ("wait", "stand by", "sit") and prev.ref == st.ref:
+            return replace(st, thought=f"{st.thought}, tired of {gerund(prev.verb)}")  # (not "done waiting")
         what = prev.target if prev.target else prev.ref
         return replace(st, thought=f"{st.thought}, done {gerund(prev.verb)} {'with' if CHAR_RE.match(what) else 'at'} {what}")
 
@@ -490,7 +522,11 @@ class Reasoner:
             other = self.cur.get(st.target)
             prep = _WITH.get(st.verb, "with")
             who = f"{prep} {st.target}".strip() if prep else st.target
-            if other is not None and other.target == c:
+            act = self.activity(st.act) or self.activity(self.match(self.members[c], st) if c else None)
+            if other is not None and act is not None and act.duration[1] <= 1 and act.kind in ("serve", "talk"):
+                # (a cup brought, a gift handed over: done once; one stays on with them)
+                return f"stays with {st.target} after {gerund(st.verb)}, while {st.target} is {gerund(other.verb)}"
+            if other is not None and other.target == c and other.verb == st.verb:
                 return f"goes on {gerund(st.verb)} {who}, who {third(other.verb)} back"
             if other is not None:
                 return f"goes on {gerund(st.verb)} {who}, who is {gerund(other.verb)}"
@@ -503,11 +539,16 @@ class Reasoner:
             mates = sorted(o.id for o in self.cast.members if o.id != c and o.party == m.party and o.id in now
                            and self.world.anchor(now[o.id].ref) == anchor)
             if mates:
-                return f"stays with {', '.join(mates[:3])} at {anchor}, {gerund(st.verb)}"
+                same = all(now[o].ref == st.ref for o in mates)  # (on the one sofa, not "at the tea table")
+                where = f"on {st.ref}" if same and st.pose != "standing" else f"at {anchor}"
+                return f"stays with {', '.join(mates[:3])} {where}, {gerund(st.verb)}"
         if st.verb in _STILL and d <= 2:
-            return _STILL[st.verb]
+            return _STILL[st.verb] + self._around(c, st)
         if m is not None and m.home in (st.ref, place):
-            return f"is at {'their own ' + self.world.objects[place].category.replace('_', ' ')} for keyframe {d}, {gerund(st.verb)}"
+            own = "their own " + self.world.objects[self.world.anchor(m.home)].category.replace("_", " ")
+            if d <= 2:
+                return f"is still {gerund(st.verb)} at {own}" + self._around(c, st)
+            return f"has been {gerund(st.verb)} at {own} for {d} keyframes" + self._around(c, st)
         return f"has been {gerund(st.verb)} at {place} for {d} keyframes"
 
     def _change(self, m: Member, led: Seats, new: dict[str, St], t: int, released_by: str | None = None) -> None:
@@ -576,11 +617,14 @@ class Reasoner:
 
     def go_back(self, m: Member, back: St, led: Seats, new: dict[str, St]) -> bool:
         c = m.id
+        target, verb = back.target, back.verb
         if not self.allowed(c, back.verb):
-            return False
+            # its script is past that step (the menu is read): back to the seat all the same, to wait
+            if back.pose != "sitting" or back.ref == self.cur[c].ref or not self.allowed(c, "wait"):
+                return False
+            target, verb = None, "wait"
         if back.ref not in self.world.objects or not led.free(back.ref, back.pose, c, soft=True):
             return False
-        target, verb = back.target, back.verb
         if target and CHAR_RE.match(target):
             other = new.get(target) or self.cur.get(target)
             if other is None or (other.ref != back.ref and self.world.anchor(other.ref) != self.world.anchor(back.ref)) \
@@ -712,6 +756,8 @@ class Reasoner:
             st = new.get(o.id) if start else self.cur.get(o.id)
             if st is None or (a.kind == "talk" and a.pose and st.pose != a.pose):
                 continue  # (a hand is lent to someone standing at a task, not to someone at dinner)
+            if self.world.objects[st.ref].kind in PRIVATE_KINDS or (a.kind == "talk" and st.pose == "lying"):
+                continue  # (nobody talks to someone on the toilet, in the shower, or lying in bed)
             if a.kind == "talk" and not start and self.hazard(o.id) <= 0 and self.cur[o.id].act is not None:
                 continue  # who has just settled into something is not talked out of it at once
             if a.kind == "talk" and not start and CHAR_RE.match(self.cur[o.id].target or ""):
@@ -741,8 +787,8 @@ class Reasoner:
             if led.free(anchor, "standing", c, soft=True):
                 return anchor, "standing"
             return None
-        if led.free(st.ref, "standing", c, soft=True):
-            return st.ref, "standing"
+        if led.free(st.ref, "standing", c, soft=True) or len(led.holders(st.ref, "standing") - {c}) < 3:
+            return st.ref, "standing"  # (a third may join two who stand at a stove, to talk)
         return None
 
     def served_now(self, anchor: str, me: str, new: dict[str, St]) -> bool:
@@ -757,9 +803,96 @@ class Reasoner:
                     return True
         return False
 
+    # --- a scenario's celebrant -----------------------------------------------------------------
+    def _celebrate(self, t: int, led: Seats, new: dict[str, St]) -> None:
+        """The brief's celebration as a plan: once the guests are in (keyframe 2 on), the
+        celebrant sits down at a table with the party around (a meal); at the next keyframe
+        someone of the house brings the cake there (once), and the celebrant blows out the candles."""
+        hero = self.cast.celebrant
+        cake = next((n for n in self.favour if self.kb.activities[n].kind == "serve"), None)
+        if not hero or cake is None or cake in self.done_once or hero in new or t < 2:
+            return
+        if any(st.verb == "arrive" for st in self.cur.values()) or hero in self.lead or hero in self.lead.values():
+            return
+        a, hst = self.kb.activities[cake], self.cur[hero]
+        anchor = self.world.anchor(hst.ref)
+        if hst.pose == "sitting" and self.world.objects[anchor].kind in a.client_at:
+            hosts = [m for m in self.cast.members if m.id != hero and not m.user and not m.role.client
+                     and m.id not in new and m.id not in self.lead and m.id not in self.lead.values()]
+            hosts.sort(key=lambda m: (self.world.anchor(self.cur[m.id].ref) == anchor,
+                                      self.cost(self.cur[m.id].ref, anchor), m.id))
+            for m in hosts[:4]:
+                st = self.cur[m.id]
+                led.drop(st.ref, st.pose, m.id)
+                if self._realize(m, a, st.ref, led, new, t, partner=hero):
+                    new[m.id] = replace(new[m.id], thought=f"it is {hero}'s birthday and {hero} sits at {anchor}: "
+                                        + new[m.id].thought)
+                    return
+                led.put(st.ref, st.pose, m.id)
+            return
+        meals = [n for n in self.favour_all if self.kb.activities[n].kind == "group"
+                 and set(self.kb.activities[n].at) & set(a.client_at)]
+        m = self.members[hero]
+        led.drop(hst.ref, hst.pose, hero)
+        for name in meals:
+            if self._realize(m, self.kb.activities[name], hst.ref, led, new, t):
+                new[hero] = replace(new[hero], thought=f"sits down at the table for their birthday: {new[hero].thought}")
+                return
+        # no meal to gather (the table is full, a meal is on): a free seat at the table where
+        # most of the party is, else at another one (the sofa by the tea table)
+        tables = sorted(self.world.of_kind(*a.client_at),
+                        key=lambda o: (-sum(self.world.anchor(x.ref) == o.name for x in self.cur.values()),
+                                       self.cost(hst.ref, o.name), o.name))
+        for g in tables:
+            there = sum(self.world.anchor(x.ref) == g.name for x in self.cur.values())
+            for seat in self.world.seats_of(g.name):
+                if self.world.objects[seat].kind in SEAT_KINDS_NOT_FOR_SITTING_AROUND or not led.free(seat, "sitting", hero):
+                    continue
+                led.put(seat, "sitting", hero)
+                new[hero] = St("sitting", seat, "sit", None, f"sits down at {g.name} for their birthday"
+                               + (", where the party is" if there >= 2 else "") + self.path(hst.ref, seat), None)
+                return
+        led.put(hst.ref, hst.pose, hero)
+
     # --- the user --------------------------------------------------------------------------------
+    def user_company(self, u: str) -> tuple[int, set[str]]:
+        """The keyframe the user's current state began in, and who came to it since: turned to
+        it, or came to its place (its sofa, its table) from elsewhere."""
+        hist = getattr(self, "history", [])
+        now = self.cur.get(u)
+        if now is None or not hist:
+            return (hist[-1]["index"] + 1 if hist else 0), set()
+        since = hist[-1]["index"]
+        for kf in reversed(hist):
+            s = next((x for x in kf["states"] if x["character"] == u), None)
+            if s is None or St.from_json(s).key() != now.key():
+                break
+            since = kf["index"]
+        anchor = self.world.anchor(now.ref)
+        first = next(kf for kf in hist if kf["index"] == since)
+        there = {s["character"] for s in first["states"] if self.world.anchor(s["reference"]) == anchor}
+        came = set()
+        for kf in hist:
+            if kf["index"] <= since:
+                continue
+            for s in kf["states"]:
+                c = s["character"]
+                if c != u and ((s["interaction"] or {}).get("target") == u or
+                               (c not in there and self.world.anchor(s["reference"]) == anchor)):
+                    came.add(c)
+        return since, came
+
+    def _user_seen(self, u: str, ust: St) -> str:
+        """How the others see the user's avatar: ``character_0 lying on object_15-bed, resting``."""
+        where = {"sitting": "sitting on", "lying": "lying on"}.get(ust.pose, "at")
+        doing = gerund(ust.verb) if ust.verb else ""
+        if ust.target and CHAR_RE.match(ust.target):
+            doing += f" with {ust.target}"
+        return f"{u} {where} {ust.ref}" + (f", {doing}" if doing and ust.verb not in ("sit", "stand by") else "")
+
     def _respond_to_user(self, u: str, ust: St, led: Seats, new: dict[str, St], t: int) -> None:
-        """Someone answers what the user's avatar just did."""
+        """Someone answers what the user's avatar does (the next response, by someone who has
+        not come yet)."""
         tgt = ust.target
         if tgt and CHAR_RE.match(tgt) and tgt in self.members and tgt not in new and not self.members[tgt].user \
                 and math.isfinite(self.world.walk(self.cur[tgt].ref, ust.ref)):
@@ -779,18 +912,25 @@ class Reasoner:
                               self.path(st.ref, spot[0]), None)
             return
         ref_kind = self.world.objects[ust.ref].kind
-        for resp in self.stype.responses:
-            if resp.when_at and ref_kind not in resp.when_at:
-                continue
+        fits = [r for r in self.stype.responses if (not r.when_at or ref_kind in r.when_at)
+                and (not r.when_pose or ust.pose in r.when_pose)]
+        came = self.user_company(u)[1] if ust.key() == self.cur[u].key() else set()
+        k = len(came) % len(fits) if fits else 0
+        anchor = self.world.anchor(ust.ref)
+        for resp in fits[k:] + fits[:k]:
             a = self.activity(resp.activity)
             cands = [o for o in self.cast.members if o.role.key == resp.role and not o.user and o.id not in new
-                     and o.id not in self.lead]  # (staff busy with another guest may come over next)
-            cands.sort(key=lambda o: (self.cost(self.cur[o.id].ref, ust.ref), o.id))
+                     and o.id not in self.lead and o.id not in came]  # (staff busy with another guest may come next)
+            if a.kind == "join":  # (who is there already does not come to join)
+                cands = [o for o in cands if self.world.anchor(self.cur[o.id].ref) != anchor]
+            # someone from elsewhere brings the tea; who sits beside the user may turn to talk
+            cands.sort(key=lambda o: (a.kind == "serve" and self.world.anchor(self.cur[o.id].ref) == anchor,
+                                      self.cost(self.cur[o.id].ref, ust.ref), o.id))
             for o in cands[:3]:
                 st = self.cur[o.id]
                 led.drop(st.ref, st.pose, o.id)
                 if self._realize(o, a, st.ref, led, new, t, partner=u):
-                    new[o.id] = replace(new[o.id], thought=f"notices {u}: " + new[o.id].thought)
+                    new[o.id] = replace(new[o.id], thought=f"sees {self._user_seen(u, ust)}: " + new[o.id].thought)
                     return
                 led.put(st.ref, st.pose, o.id)
 
