@@ -65,3 +65,22 @@ def test_replace_dir_swaps_whole_folders(tmp_path):
     io.replace_dir(new, dest)
     assert [p.name for p in dest.iterdir()] == ["new.png"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["views"]  # nothing left aside
+
+
+def test_dumps_layout_and_scalars_match_the_json_module():
+    """Scalar lists on one line, short lists of scalar lists on one line, everything else indented;
+    every scalar written exactly as json.dumps writes it (strings unescaped beyond JSON's needs)."""
+    import json
+
+    data = {"s": "é\"\n\u2028", "f": [1e-7, -0.0, 1e300, 0.1 + 0.2, 3, True, False, None],
+            "pts": [[0, 1], [2.5, 3]], "many": [[1], [2], [3], [4], [5]], "mixed": [[1], {"k": []}],
+            "deep": {"a": [{"b": {}}, []]}}
+    text = io.dumps(data)
+    assert json.loads(text) == data
+    lines = text.split("\n")  # not splitlines: U+2028 is a line break to it
+    assert lines[1] == ' "s": ' + json.dumps(data["s"], ensure_ascii=False) + ","
+    assert lines[2] == ' "f": ' + json.dumps(data["f"], separators=(", ", ": ")) + ","
+    assert lines[3] == ' "pts": [[0, 1], [2.5, 3]],'
+    assert lines[4] == ' "many": [' and lines[5] == "  [1],"
+    assert '"deep": {' in text and '    "b": {}' in text and text.endswith("}\n")
+    assert io.dumps(np.float32(0.5)) == "0.5\n" and io.dumps([np.int64(2)]) == "[2]\n"

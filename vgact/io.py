@@ -170,20 +170,40 @@ def dumps(data: Any) -> str:
     return _fmt(plain, 0) + "\n"
 
 
+_encode_str = json.encoder.encode_basestring  # json.dumps(s, ensure_ascii=False) of a str
+# json.dumps(v, ensure_ascii=False) of each scalar type a json.loads round trip gives: one lookup
+# per value instead of an encoder per call (that was most of the time views.json took to write)
+_SCALAR = {str: _encode_str, float: float.__repr__, int: int.__repr__, bool: lambda b: "true" if b else "false",
+           type(None): lambda _: "null"}
+_NESTED = frozenset((dict, list))
+
+
+def _flat(v: list) -> str | None:
+    """A list of scalars on one line, or None for a list holding a list or a dict."""
+    if not _NESTED.isdisjoint(map(type, v)):
+        return None
+    return "[" + ", ".join([_SCALAR[type(x)](x) for x in v]) + "]"
+
+
 def _fmt(v: Any, depth: int) -> str:
-    pad = " " * (depth + 1)
-    if isinstance(v, dict):
+    t = type(v)
+    if t is dict:
         if not v:
             return "{}"
-        items = [f"{pad}{json.dumps(k, ensure_ascii=False)}: {_fmt(x, depth + 1)}" for k, x in v.items()]
+        pad = " " * (depth + 1)
+        items = [f"{pad}{_encode_str(k)}: {_fmt(x, depth + 1)}" for k, x in v.items()]
         return "{\n" + ",\n".join(items) + "\n" + " " * depth + "}"
-    if isinstance(v, list):
-        if all(not isinstance(x, (dict, list)) for x in v):
-            return json.dumps(v, ensure_ascii=False, separators=(", ", ": "))
-        if all(isinstance(x, list) and all(not isinstance(y, (dict, list)) for y in x) for x in v) and len(v) <= 4:
-            return "[" + ", ".join(_fmt(x, depth + 1) for x in v) + "]"
-        return "[\n" + ",\n".join(pad + _fmt(x, depth + 1) for x in v) + "\n" + " " * depth + "]"
-    return json.dumps(v, ensure_ascii=False)
+    if t is list:
+        flat = _flat(v)
+        if flat is not None:
+            return flat
+        if len(v) <= 4 and all(type(x) is list for x in v):
+            rows = [_flat(x) for x in v]
+            if None not in rows:
+                return "[" + ", ".join(rows) + "]"
+        pad = " " * (depth + 1)
+        return "[\n" + ",\n".join([pad + _fmt(x, depth + 1) for x in v]) + "\n" + " " * depth + "]"
+    return _SCALAR[t](v)
 
 
 _UMASK = os.umask(0)

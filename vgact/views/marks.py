@@ -113,19 +113,19 @@ def view_marks(ids: np.ndarray, depth: np.ndarray, ray_scale: np.ndarray, pose: 
     from scipy import ndimage
 
     total = ids.size
-    counts = np.bincount(ids.ravel())
-    codes = [c for c in np.flatnonzero(counts).tolist() if c != 0]
+    boxes = ndimage.find_objects(ids)  # one pass: which codes are in view, and where
+    codes = [c + 1 for c, box in enumerate(boxes) if box is not None]
     if not codes:
         return [], []
-    boxes = ndimage.find_objects(ids)
     oids = [c - 1 for c in codes]
     oov_all, occ_all = _occlusion_all(samples, oids, codes, pose, intr, ids, depth)
+    ranges = depth * ray_scale
     marks, dropped = [], []
     for k, code in enumerate(codes):
         oid, box = oids[k], boxes[code - 1]
-        share = int(counts[code]) / total
         crop = ids[box] == code
-        distance = float((depth[box] * ray_scale[box])[crop].min())
+        share = int(np.count_nonzero(crop)) / total
+        distance = float(ranges[box][crop].min())
         out_of_view, occluded = float(oov_all[k]), float(occ_all[k])
         reasons = []
         if share < f.min_share:

@@ -174,6 +174,10 @@ def _checked(mesh: trimesh.Trimesh, code: int, label: str):
     return mesh, code
 
 
+_ZERO4 = np.zeros(4, np.uint32)
+_EYE4 = np.eye(4, dtype=np.float32)
+
+
 class _Target:
     """A framebuffer with a colour and a depth renderbuffer (``samples`` > 0: multisampled)."""
 
@@ -227,22 +231,24 @@ class GLScene:
 
         self.id_prog = program(_ID_VERT, _ID_FRAG)
         self.lit_prog = program(_LIT_VERT, _LIT_FRAG)
-        self.vao = GL.glGenVertexArrays(1)
-        GL.glBindVertexArray(self.vao)
-        self.vbo = GL.glGenBuffers(4)
-        arrays = [(np.ascontiguousarray(positions, np.float32), 3, GL.GL_FLOAT, False),
-                  (np.ascontiguousarray(normals, np.float32), 3, GL.GL_FLOAT, False),
-                  (np.ascontiguousarray(colours, np.uint8), 4, GL.GL_UNSIGNED_BYTE, True),
-                  (np.ascontiguousarray(codes, np.uint32), 1, GL.GL_UNSIGNED_INT, None)]
-        for loc, (vbo, (arr, size, typ, norm)) in enumerate(zip(self.vbo, arrays)):
-            GL.glBindBuffer(GL.GL_ARRAY_BUFFER, vbo)
-            GL.glBufferData(GL.GL_ARRAY_BUFFER, arr.nbytes, arr if arr.size else None, GL.GL_STATIC_DRAW)
-            GL.glEnableVertexAttribArray(loc)
-            if norm is None:
-                GL.glVertexAttribIPointer(loc, size, typ, 0, None)
-            else:
-                GL.glVertexAttribPointer(loc, size, typ, GL.GL_TRUE if norm else GL.GL_FALSE, 0, None)
-        GL.glBindVertexArray(0)
+        self.loc = {(prog, n): GL.glGetUniformLocation(prog, n) for prog, names in
+                    ((self.id_prog, ("P", "V", "M")),
+                     (self.lit_prog, ("P", "V", "cam_pos", "light_dir", "light_power", "ambient"))) for n in names}
+        positions = np.ascontiguousarray(positions, np.float32)
+        codes = np.ascontiguousarray(codes, np.uint32)
+        self.vao, self.vbo = self._arrays([(positions, 3, GL.GL_FLOAT, False),
+                                           (np.ascontiguousarray(normals, np.float32), 3, GL.GL_FLOAT, False),
+                                           (np.ascontiguousarray(colours, np.uint8), 4, GL.GL_UNSIGNED_BYTE, True),
+                                           (codes, 1, GL.GL_UNSIGNED_INT, None)])
+        # the id pass draws indexed triangles over the distinct (position, code) corners: a few
+        # times fewer vertices to transform (boxes share each corner among six triangles), the
+        # same triangles in the same order, so the same pixels and depths
+        key = np.c_[positions.view(np.uint32).reshape(-1, 3), codes] if self.count else np.zeros((0, 4), np.uint32)
+        corners, index = np.unique(key, axis=0, return_inverse=True)
+        self.index = np.ascontiguousarray(index.reshape(-1), np.uint32)
+        self.id_vao, self.id_vbo = self._arrays([(np.ascontiguousarray(corners[:, :3]).view(np.float32), 3, GL.GL_FLOAT, False),
+                                                 None, None, (np.ascontiguousarray(corners[:, 3]), 1, GL.GL_UNSIGNED_INT, None)],
+                                                self.index)
         self.id_fb = _Target(GL, GL.GL_R16UI, width, height)
         self.ms_fb = _Target(GL, GL.GL_RGBA8, width, height, samples=4)
         self.rgb_fb = _Target(GL, GL.GL_RGBA8, width, height)
@@ -250,7 +256,31 @@ class GLScene:
         self._depth = np.empty((height, width), np.float32)
         self._rgb = np.empty((height, width, 3), np.uint8)
 
-    def _state(self, fb: int) -> None:
+    def _arrays(self, arrays: list, index: np.ndarray | None = None):
+        """A vertex array object over ``arrays`` (per location: (array, size, type, normalised) or None;
+        normalised None: an integer attribute), with ``index`` as its element buffer; (vao, buffers)."""
+        GL = self.gl
+        vao = GL.glGenVertexArrays(1)
+        GL.glBindVertexArray(vao)
+        bufs = [GL.glGenBuffers(1) for _ in range(len(arrays) + (index is not None))]
+        for loc, (vbo, spec) in enumerate(zip(bufs, arrays)):
+            if spec is None:
+                continue
+            arr, size, typ, norm = spec
+            GL.glBindBuffer(GL.GL_ARRAY_BUFFER, vbo)
+            GL.glBufferData(GL.GL_ARRAY_BUFFER, arr.nbytes, arr if arr.size else None, GL.GL_STATIC_DRAW)
+            GL.glEnableVertexAttribArray(loc)
+            if norm is None:
+                GL.glVertexAttribIPointer(loc, size, typ, 0, None)
+            else:
+                GL.glVertexAttribPointer(loc, size, typ, GL.GL_TRUE if norm else GL.GL_FALSE, 0, None)
+        if index is not None:
+            GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, bufs[-1])
+            GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, index.nbytes, index if index.size else None, GL.GL_STATIC_DRAW)
+        GL.glBindVertexArray(0)
+        return vao, bufs
+
+    def _state(self, fb: int, vao: int) -> None:
         GL = self.gl
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, fb)
         GL.glViewport(0, 0, self.width, self.height)
@@ -263,7 +293,7 @@ class GLScene:
         GL.glCullFace(GL.GL_BACK)
         GL.glPolygonMode(GL.GL_FRONT_AND_BACK, GL.GL_FILL)
         GL.glColorMask(GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE, GL.GL_TRUE)
-        GL.glBindVertexArray(self.vao)
+        GL.glBindVertexArray(vao)
 
     def _read(self, fmt, typ, out: np.ndarray) -> np.ndarray:
         GL = self.gl
@@ -275,14 +305,15 @@ class GLScene:
     def ids(self, V: np.ndarray, P: np.ndarray, znear: float, zfar: float) -> tuple[np.ndarray, np.ndarray]:
         """Ids (H, W) uint16 and linear z-depth (H, W) float32 (0 = empty), as pyrender's SEG pass gives them."""
         GL = self.gl
-        self._state(self.id_fb.fb)
+        self._state(self.id_fb.fb, self.id_vao)
         GL.glDisable(GL.GL_MULTISAMPLE)
-        GL.glClearBufferuiv(GL.GL_COLOR, 0, np.zeros(4, np.uint32))
+        GL.glClearBufferuiv(GL.GL_COLOR, 0, _ZERO4)
         GL.glClear(GL.GL_DEPTH_BUFFER_BIT)
-        GL.glUseProgram(self.id_prog)
-        for name, m in (("P", P), ("V", V), ("M", np.eye(4))):
-            GL.glUniformMatrix4fv(GL.glGetUniformLocation(self.id_prog, name), 1, GL.GL_TRUE, np.asarray(m, np.float32))
-        GL.glDrawArrays(GL.GL_TRIANGLES, 0, self.count)
+        prog = self.id_prog
+        GL.glUseProgram(prog)
+        for name, m in (("P", P), ("V", V), ("M", _EYE4)):
+            GL.glUniformMatrix4fv(self.loc[prog, name], 1, GL.GL_TRUE, np.asarray(m, np.float32))
+        GL.glDrawElements(GL.GL_TRIANGLES, len(self.index), GL.GL_UNSIGNED_INT, None)
         ids = self._read(GL.GL_RED_INTEGER, GL.GL_UNSIGNED_SHORT, self._ids).copy()
         d = self._read(GL.GL_DEPTH_COMPONENT, GL.GL_FLOAT, self._depth)
         GL.glBindVertexArray(0)
@@ -301,7 +332,7 @@ class GLScene:
     def lit(self, V: np.ndarray, P: np.ndarray, cam_pos, lights, ambient, bg) -> np.ndarray:
         """A lit colour image (H, W, 3) uint8; ``lights`` are (direction, intensity) pairs (two)."""
         GL = self.gl
-        self._state(self.ms_fb.fb)
+        self._state(self.ms_fb.fb, self.vao)
         GL.glEnable(GL.GL_MULTISAMPLE)
         GL.glClearColor(*[float(c) for c in bg])
         GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
@@ -310,7 +341,7 @@ class GLScene:
         # faces win the pixel where pyrender (and the id pass) keeps the first
         prog = self.lit_prog
         GL.glUseProgram(prog)
-        loc = lambda n: GL.glGetUniformLocation(prog, n)  # noqa: E731
+        loc = lambda n: self.loc[prog, n]  # noqa: E731
         for name, m in PV:
             GL.glUniformMatrix4fv(loc(name), 1, GL.GL_TRUE, m)
         GL.glUniform3fv(loc("cam_pos"), 1, np.asarray(cam_pos, np.float32))
@@ -334,8 +365,9 @@ class GLScene:
         GL = self.gl
         for t in (self.id_fb, self.ms_fb, self.rgb_fb):
             t.delete(GL)
-        GL.glDeleteBuffers(4, list(self.vbo))
-        GL.glDeleteVertexArrays(1, [self.vao])
+        GL.glDeleteBuffers(len(self.vbo), list(self.vbo))
+        GL.glDeleteBuffers(len(self.id_vbo), list(self.id_vbo))
+        GL.glDeleteVertexArrays(2, [self.vao, self.id_vao])
         for prog in (self.id_prog, self.lit_prog):
             GL.glDeleteProgram(prog)
 
