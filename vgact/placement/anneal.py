@@ -167,21 +167,33 @@ class Schedule:
     """Temperature and step sizes per group (batch row), and when each group stops.
 
     Every group follows the geometric schedule of ``cfg`` (then its polish) unless it stops
-    early (``cfg.early_stop``):
+    early (``cfg.early_stop``). Then a group whose best cost goes under ``cfg.satisfied`` (every
+    term of the group under the threshold) restarts from its best state and explores from there
+    at a low temperature (COOL x satisfied, with the step sizes that temperature has in the
+    schedule), as the full schedule's last stretch does. It is ready when
 
-    * settled: its best cost has been under ``cfg.satisfied`` (every term of the group under the
-      threshold) for ``cfg.settle_window`` steps, during which the chain keeps exploring;
-    * stalled: its best cost has not fallen by more than 1e-3 for ``cfg.stall_steps`` steps: the
+    * settled: its best has not improved by 1e-4 for ``cfg.settle_window`` steps, or for LONGER
+      times that while its best is still above CLOSE x satisfied and no other replica of it
+      (same ``sibling``) has found the same cost within AGREE: two chains from different starts
+      that agree have found the minimum; one that stands alone may sit in a local one;
+    * stalled: its best has not fallen by more than 1e-3 for ``cfg.stall_steps`` steps: the
       budget of a constraint that cannot be met, rather than the whole schedule;
-    * a replica of a settled group (same ``sibling``): the group has its answer.
+    * or a replica of a settled group: the group has its answer.
 
-    A settled or stalled group restarts from its best state and descends (only improvements) for
-    ``cfg.settle_steps`` steps with step sizes shrinking from a tenth of the starting ones to a
-    tenth of the smallest, which removes what is left of its cost (mostly a few degrees of
-    facing); then it stops. Groups that keep improving above the threshold run the whole schedule.
+    A step costs one batch however many groups still explore, so a ready group explores on
+    until every group is ready. Then every group restarts from its best and polishes: only
+    improvements, with a step size of its own that grows by POLISH_GROW after a step that
+    lowered its cost and shrinks by POLISH_SHRINK after one that did not (a (1+1) evolution
+    strategy), from a tenth of the starting steps, until the step is under a tenth of the
+    smallest (converged), after ``cfg.settle_steps`` polish steps, or at once at cost zero.
+    With ``early_stop = false`` every group runs the whole schedule.
     """
 
     EXPLORE, DESCEND, DONE = 0, 1, 2
+    POLISH_GROW, POLISH_SHRINK = 1.25, 0.8
+    CLOSE, LONGER = 0.1, 10  # under CLOSE x satisfied a group settles after the window, else LONGER windows
+    AGREE = 1e-3  # replicas whose bests differ by at most this have found the same minimum
+    COOL = 0.02  # the temperature of a group under the threshold, as a share of it
 
     def __init__(self, cfg, rows: int, K: int, sibling: np.ndarray | None = None):
         self.cfg, self.K = cfg, K
@@ -192,8 +204,19 @@ class Schedule:
         self.improved = np.zeros(rows, np.int64)  # step of the last improvement by more than 1e-3
         self.mark = np.full(rows, np.inf)  # best cost at that step
         self.last = np.full(rows, np.inf)  # best cost when the settle window last started
-        self.q = np.zeros(rows, np.int64)  # descent steps taken
-        self.sibling = np.arange(rows) if sibling is None else np.asarray(sibling)
+        self.ready = np.zeros(rows, bool)  # settled, stalled, or a replica of a settled group
+        self.q = np.zeros(rows, np.int64)  # polish steps taken
+        self.scale = np.ones(rows)  # polish step, as a share of its starting size
+        self.prev = np.full(rows, np.inf)  # best cost before the last polish step
+        self.sibling = np.arange(rows) if sibling is None else np.unique(np.asarray(sibling), return_inverse=True)[1].ravel()
+        self.xy0, self.yaw0 = max(cfg.step_xy * 0.1, cfg.step_xy_min), max(cfg.step_yaw * 0.1, cfg.step_yaw_min)
+        self.cool = np.zeros(rows, bool)  # went under the threshold: explores at t_cool from then on
+        self.t_cool = cfg.satisfied * self.COOL
+        cool_scale = math.sqrt(self.t_cool / cfg.t_start)
+        self.xy_cool = max(cfg.step_xy * cool_scale, cfg.step_xy_min)
+        self.yaw_cool = max(cfg.step_yaw * cool_scale, cfg.step_yaw_min)
+        # converged when both steps are under a tenth of the smallest ones
+        self.scale_end = max(cfg.step_xy_min * 0.1 / self.xy0, cfg.step_yaw_min * 0.1 / self.yaw0)
 
     def at(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per row: temperature, translation and rotation step sizes at global step ``k``."""
@@ -209,21 +232,23 @@ class Schedule:
             sxy, syaw = c.step_xy_min * shrink, c.step_yaw_min * shrink
         n = len(self.phase)
         T, SX, SY = np.full(n, t), np.full(n, sxy), np.full(n, syaw)
+        cool = self.cool & (self.phase == self.EXPLORE) & (T > self.t_cool)
+        if cool.any():  # under the threshold: explore near the best at a low temperature
+            T[cool], SX[cool], SY[cool] = self.t_cool, self.xy_cool, self.yaw_cool
         d = self.phase == self.DESCEND
         if d.any():
-            f = self.q[d] / max(int(c.settle_steps) - 1, 1)
             T[d] = 1e-12
-            SX[d] = max(c.step_xy * 0.1, c.step_xy_min) * (c.step_xy_min * 0.1 / max(c.step_xy * 0.1, c.step_xy_min)) ** f
-            SY[d] = max(c.step_yaw * 0.1, c.step_yaw_min) * (c.step_yaw_min * 0.1 / max(c.step_yaw * 0.1, c.step_yaw_min)) ** f
+            SX[d] = self.xy0 * self.scale[d]
+            SY[d] = self.yaw0 * self.scale[d]
         return T, SX, SY
 
     def update(self, k: int, best: np.ndarray) -> np.ndarray:
-        """After step ``k`` with best costs ``best`` per row: the rows that start descending now."""
+        """After step ``k`` with best costs ``best`` per row: the rows whose chain restarts from its best
+        state now (it went under the threshold, or it starts polishing)."""
         if not self.early:
             return np.zeros(len(self.phase), bool)
         c = self.cfg
-        self.q[self.phase == self.DESCEND] += 1
-        self.phase[(self.phase == self.DESCEND) & (self.q >= c.settle_steps)] = self.DONE
+        self._polish(best)
         ex = self.phase == self.EXPLORE
         under = ex & (best < c.satisfied)
         # the window starts when the best goes under the threshold and again whenever it still
@@ -233,14 +258,53 @@ class Schedule:
         self.since[under & ((self.since < 0) | moved)] = k
         better = best < self.mark - 1e-3
         self.mark[better], self.improved[better] = best[better], k
-        settle = under & (k - self.since >= c.settle_window)
-        stall = ex & ~under & (k - self.improved >= c.stall_steps)
-        start = settle | stall
-        if settle.any():  # replicas of a settled group stop where they are
-            twins = ex & ~start & np.isin(self.sibling, self.sibling[settle])
-            self.phase[twins] = self.DONE
+        # a group whose best is still a fair share of the threshold gets a longer window: it is
+        # often a local minimum that more exploration leaves (the full schedule would)
+        window = np.where((best < c.satisfied * self.CLOSE) | self._agree(best, under), c.settle_window,
+                          c.settle_window * self.LONGER)
+        settle = under & (k - self.since >= window)
+        cooled = under & ~self.cool  # these restart from their best, at the low temperature
+        self.cool |= under
+        self.ready |= settle | (ex & ~under & (k - self.improved >= c.stall_steps))
+        if settle.any():  # replicas of a settled group: the group has its answer
+            self.ready |= ex & np.isin(self.sibling, self.sibling[settle])
+        # a step costs one batch whatever the number of rows still exploring, so a group that is
+        # ready goes on exploring (for free) until every group is; then all polish together
+        if not (ex.any() and self.ready[ex].all()):
+            return cooled
+        start = ex.copy()
         self.phase[start] = self.DESCEND
-        return start
+        self.scale[start], self.q[start], self.prev[start] = 1.0, 0, best[start]
+        self.phase[start & (best <= 0.0)] = self.DONE  # nothing left to polish
+        return start & (self.phase == self.DESCEND)
+
+    def _agree(self, best: np.ndarray, under: np.ndarray) -> np.ndarray:
+        """Per row: its group has no replicas, or another replica's best is under the threshold and
+        within AGREE of this row's (two chains from different starts found the same minimum)."""
+        n = len(best)
+        alone = np.bincount(self.sibling, minlength=self.sibling.max() + 1)[self.sibling] == 1
+        order = np.lexsort((best, self.sibling))
+        sib, b, u = self.sibling[order], best[order], under[order]
+        agree_sorted = np.zeros(n, bool)
+        pair = (sib[1:] == sib[:-1]) & u[1:] & u[:-1] & (b[1:] - b[:-1] <= self.AGREE)
+        agree_sorted[1:] |= pair
+        agree_sorted[:-1] |= pair
+        out = np.zeros(n, bool)
+        out[order] = agree_sorted
+        return alone | out
+
+    def _polish(self, best: np.ndarray) -> None:
+        """The polishing rows' step sizes after a step (grown where it lowered the cost), and which stop."""
+        d = self.phase == self.DESCEND
+        if not d.any():
+            return
+        gained = best < self.prev - 1e-12
+        self.scale[d] = np.minimum(np.where(gained[d], self.scale[d] * self.POLISH_GROW,
+                                            self.scale[d] * self.POLISH_SHRINK), 1.0)
+        self.prev[d] = best[d]
+        self.q[d] += 1
+        done = d & ((self.scale < self.scale_end) | (self.q >= self.cfg.settle_steps) | (best <= 0.0))
+        self.phase[done] = self.DONE
 
     @property
     def finished(self) -> bool:

@@ -31,9 +31,10 @@ class PlaceConfig:
     early_stop: bool = True
     """Stop a group's annealing once it has settled under ``satisfied`` (or stalled), instead of running every iteration; false keeps the full schedule for every group."""
     settle_window: int = 10
-    """Steps a group keeps exploring after its best cost went under ``satisfied``, before it settles."""
-    settle_steps: int = 20
-    """Steps of descent (only improvements, shrinking steps) from the best state of a settled or stalled group."""
+    """Steps without improvement under ``satisfied`` after which a group settles (ten times as many while its
+    cost is over a tenth of ``satisfied`` and no replica agrees with it)."""
+    settle_steps: int = 40
+    """Most polish steps (only improvements, an adaptive step size) once every group has settled or stalled."""
     stall_steps: int = 300
     """Steps without an improvement of 1e-3 after which a group above ``satisfied`` stops exploring (the budget of an infeasible constraint)."""
     passes: int = 4
