@@ -27,6 +27,11 @@ from .workdir import Workdir
 FIXTURES = ["tiny", "apartment", "restaurant", "office", "barbershop", "bar"]
 
 
+def load_avg() -> list[float]:
+    """The machine's 1, 5 and 15 minute load averages: how busy it was while a figure was measured."""
+    return [round(x, 2) for x in os.getloadavg()]
+
+
 def _log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
@@ -132,6 +137,7 @@ def bench_render(root: Path, fixtures: list[str], tmp: Path, views: int = 40) ->
         if not path.exists():
             continue
         scene = load_scene(path)
+        load0 = load_avg()
         rng = np.random.default_rng(0)
         pos = rv.camera_positions(scene, rv.RenderConfig(candidates=views), rng, build(scene))
         head, pitch = rv.camera_headings(scene, cfg, pos, rng)
@@ -161,7 +167,8 @@ def bench_render(root: Path, fixtures: list[str], tmp: Path, views: int = 40) ->
                      "candidate_over_limit": round(cand[0] / max(limit[0], 1e-9), 3),
                      "ids_over_limit": round(ids[0] / max(limit[0], 1e-9), 3),
                      "rgb_ms": {"cpu": round(rgb[0], 2), "wall": round(rgb[1], 2)},
-                     "rgb_over_ids": round(rgb[0] / max(ids[0], 1e-9), 2)}
+                     "rgb_over_ids": round(rgb[0] / max(ids[0], 1e-9), 2),
+                     "load_avg": {"before": load0, "after": load_avg()}}
         _log(f"render {name}: {out[name]}")
     return out
 
@@ -356,8 +363,9 @@ def bench_schedule(root: Path, fixtures: list[str], tmp: Path) -> dict:
         scene = load_scene(work / "scene.json", check_meshes=False)
         site = Site(scene, predictor(cfg.seat_predictor, kb.load()), cfg.body_radius, cfg.grid_resolution)
         cons = io.read_json(work / "constraints.json", "constraints")
+        load0 = load_avg()
         new, old = _place_all(site, cons, cfg), _place_all(site, cons, full)
-        out[name] = {"early_stop": new, "full_schedule": old,
+        out[name] = {"early_stop": new, "full_schedule": old, "load_avg": {"before": load0, "after": load_avg()},
                      "speedup": round(old["ms_per_character_keyframe"] / max(new["ms_per_character_keyframe"], 1e-9), 2),
                      "cost_no_worse": new["cost"] <= old["cost"] + 1e-3,
                      "satisfied_no_fewer": new["satisfied"] >= old["satisfied"]}
@@ -584,7 +592,9 @@ def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
         if not (scene / "scene.json").exists():
             continue
         work = tmp / f"run-{name}"
+        load0 = load_avg()
         res = run_in_child(scene, work)
+        res["load_avg"] = {"before": load0, "after": load_avg()}
         if "error" in res:
             out[name] = res
             continue
@@ -604,6 +614,7 @@ def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
             "keyframes": len(act["keyframes"]),
             "stage_s": timings,
             "stage_share": {k: round(v / total, 3) for k, v in timings.items()},
+            "load_avg": res["load_avg"],
         }
         _log(f"run {name}: {out[name]}")
     return out
@@ -723,7 +734,16 @@ def targets(results: dict) -> dict:
     shares = [r["validation_share"] for r in run.values() if "validation_share" in r]
     if shares:
         got["validation_share"] = max(shares)
-    return {k: {"target": TARGETS[k], "measured": v, "met": v <= TARGETS[k]} for k, v in got.items()}
+    load = {}  # the load average before each figure's measurement, to read it by
+    for key, section, name in (("office_run_s", run, "office"), ("office_peak_mb", run, "office"),
+                               ("office_render_views_s", run, "office"), ("apartment_run_s", run, "apartment")):
+        if "load_avg" in section.get(name, {}):
+            load[key] = section[name]["load_avg"]["before"]
+    for key, section in (("candidate_ms_per_core", rend), ("placement_ms_per_character_keyframe", sched)):
+        if section:
+            load[key] = max((r["load_avg"]["before"] for r in section.values() if "load_avg" in r), default=None)
+    return {k: {"target": TARGETS[k], "measured": v, "met": v <= TARGETS[k], **({"load_avg": load[k]} if load.get(k) else {})}
+            for k, v in got.items()}
 
 
 def _history_line(results: dict, root: Path) -> dict:
@@ -742,6 +762,7 @@ def _history_line(results: dict, root: Path) -> dict:
         if "wall_s" in r:
             line[f"run.{name}.wall_s"] = r["wall_s"]
             line[f"run.{name}.peak_rss_mb"] = r["peak_rss_mb"]
+            line[f"run.{name}.load_avg"] = r["load_avg"]["before"]
     for name, r in results.get("schedule", {}).items():
         line[f"schedule.{name}.speedup"] = r["speedup"]
     for name, r in results.get("render", {}).items():
@@ -769,10 +790,13 @@ def main(argv=None) -> int:
         ap.error(f"unknown section {unknown[0]!r}; choose from {', '.join(SECTIONS)}")
     results = {"vgact_version": __version__, "machine": {"python": platform.python_version(),
                "cpu": platform.processor() or platform.machine(), "cores": os.cpu_count()}}
+    results["load_avg"] = {}
     with tempfile.TemporaryDirectory(prefix="vgact-bench-") as tmp:
         for name, section in SECTIONS.items():
             if not only or name in only:
+                load0 = load_avg()
                 results[name] = section(root, fixtures, Path(tmp))
+                results["load_avg"][name] = {"before": load0, "after": load_avg()}
     results["targets"] = targets(results)
     io.write_json(args.out, results)
     history = args.history or args.out.parent / "history.jsonl"

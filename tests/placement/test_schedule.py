@@ -77,7 +77,7 @@ def test_an_infeasible_group_stalls_after_its_budget():
 
 def test_polish_grows_on_gains_shrinks_otherwise_and_stops_when_converged():
     sched = Schedule(CFG, 3, K)
-    sched.phase[:] = Schedule.DESCEND
+    sched.phase[:], sched.polishing = Schedule.DESCEND, True
     sched.prev[:] = [0.01, 0.01, 0.0]
     sched.scale[:] = 0.5
     sched.update(0, np.array([0.009, 0.01, 0.0]))  # row 0 gained, row 1 did not, row 2 is at zero

@@ -191,7 +191,7 @@ class Schedule:
 
     EXPLORE, DESCEND, DONE = 0, 1, 2
     POLISH_GROW, POLISH_SHRINK = 1.25, 0.8
-    CLOSE, LONGER = 0.1, 10  # under CLOSE x satisfied a group settles after the window, else LONGER windows
+    CLOSE, LONGER = 0.1, 2  # under CLOSE x satisfied a group settles after the window, else LONGER windows
     AGREE = 1e-3  # replicas whose bests differ by at most this have found the same minimum
     COOL = 0.02  # the temperature of a group under the threshold, as a share of it
 
@@ -205,10 +205,12 @@ class Schedule:
         self.mark = np.full(rows, np.inf)  # best cost at that step
         self.last = np.full(rows, np.inf)  # best cost when the settle window last started
         self.ready = np.zeros(rows, bool)  # settled, stalled, or a replica of a settled group
+        self.polishing = False  # every group was ready: they polish
         self.q = np.zeros(rows, np.int64)  # polish steps taken
         self.scale = np.ones(rows)  # polish step, as a share of its starting size
         self.prev = np.full(rows, np.inf)  # best cost before the last polish step
         self.sibling = np.arange(rows) if sibling is None else np.unique(np.asarray(sibling), return_inverse=True)[1].ravel()
+        self.alone = np.bincount(self.sibling)[self.sibling] == 1 if rows else np.zeros(0, bool)
         self.xy0, self.yaw0 = max(cfg.step_xy * 0.1, cfg.step_xy_min), max(cfg.step_yaw * 0.1, cfg.step_yaw_min)
         self.cool = np.zeros(rows, bool)  # went under the threshold: explores at t_cool from then on
         self.t_cool = cfg.satisfied * self.COOL
@@ -232,9 +234,13 @@ class Schedule:
             sxy, syaw = c.step_xy_min * shrink, c.step_yaw_min * shrink
         n = len(self.phase)
         T, SX, SY = np.full(n, t), np.full(n, sxy), np.full(n, syaw)
-        cool = self.cool & (self.phase == self.EXPLORE) & (T > self.t_cool)
-        if cool.any():  # under the threshold: explore near the best at a low temperature
-            T[cool], SX[cool], SY[cool] = self.t_cool, self.xy_cool, self.yaw_cool
+        if not self.early:
+            return T, SX, SY
+        if not self.polishing:
+            cool = self.cool & (T > self.t_cool)
+            if cool.any():  # under the threshold: explore near the best at a low temperature
+                T[cool], SX[cool], SY[cool] = self.t_cool, self.xy_cool, self.yaw_cool
+            return T, SX, SY
         d = self.phase == self.DESCEND
         if d.any():
             T[d] = 1e-12
@@ -248,7 +254,8 @@ class Schedule:
         if not self.early:
             return np.zeros(len(self.phase), bool)
         c = self.cfg
-        self._polish(best)
+        if self.polishing:
+            self._polish(best)
         ex = self.phase == self.EXPLORE
         under = ex & (best < c.satisfied)
         # the window starts when the best goes under the threshold and again whenever it still
@@ -260,11 +267,14 @@ class Schedule:
         self.mark[better], self.improved[better] = best[better], k
         # a group whose best is still a fair share of the threshold gets a longer window: it is
         # often a local minimum that more exploration leaves (the full schedule would)
-        window = np.where((best < c.satisfied * self.CLOSE) | self._agree(best, under), c.settle_window,
-                          c.settle_window * self.LONGER)
-        settle = under & (k - self.since >= window)
-        cooled = under & ~self.cool  # these restart from their best, at the low temperature
-        self.cool |= under
+        settle = cooled = under
+        if under.any():
+            cooled = under & ~self.cool  # these restart from their best, at the low temperature
+            self.cool |= under
+            settle = under & (k - self.since >= c.settle_window)
+            wait = settle & ~self.alone & (best >= c.satisfied * self.CLOSE)
+            if wait.any():  # the replicas must agree, or the window be LONGER times as long
+                settle &= ~wait | self._agree(best, under) | (k - self.since >= c.settle_window * self.LONGER)
         self.ready |= settle | (ex & ~under & (k - self.improved >= c.stall_steps))
         if settle.any():  # replicas of a settled group: the group has its answer
             self.ready |= ex & np.isin(self.sibling, self.sibling[settle])
@@ -273,6 +283,7 @@ class Schedule:
         if not (ex.any() and self.ready[ex].all()):
             return cooled
         start = ex.copy()
+        self.polishing = True
         self.phase[start] = self.DESCEND
         self.scale[start], self.q[start], self.prev[start] = 1.0, 0, best[start]
         self.phase[start & (best <= 0.0)] = self.DONE  # nothing left to polish
@@ -282,7 +293,6 @@ class Schedule:
         """Per row: its group has no replicas, or another replica's best is under the threshold and
         within AGREE of this row's (two chains from different starts found the same minimum)."""
         n = len(best)
-        alone = np.bincount(self.sibling, minlength=self.sibling.max() + 1)[self.sibling] == 1
         order = np.lexsort((best, self.sibling))
         sib, b, u = self.sibling[order], best[order], under[order]
         agree_sorted = np.zeros(n, bool)
@@ -291,7 +301,7 @@ class Schedule:
         agree_sorted[:-1] |= pair
         out = np.zeros(n, bool)
         out[order] = agree_sorted
-        return alone | out
+        return self.alone | out
 
     def _polish(self, best: np.ndarray) -> None:
         """The polishing rows' step sizes after a step (grown where it lowered the cost), and which stop."""

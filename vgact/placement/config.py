@@ -31,7 +31,7 @@ class PlaceConfig:
     early_stop: bool = True
     """Stop a group's annealing once it has settled under ``satisfied`` (or stalled), instead of running every iteration; false keeps the full schedule for every group."""
     settle_window: int = 10
-    """Steps without improvement under ``satisfied`` after which a group settles (ten times as many while its
+    """Steps without improvement under ``satisfied`` after which a group settles (twice as many while its
     cost is over a tenth of ``satisfied`` and no replica agrees with it)."""
     settle_steps: int = 40
     """Most polish steps (only improvements, an adaptive step size) once every group has settled or stalled."""
