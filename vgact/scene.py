@@ -258,8 +258,12 @@ def _check_mesh_path(rel: str, folder: Path, where: str, scene_path: Path) -> Pa
     return full
 
 
-def check_scene_data(data: dict, path: Path, check_meshes: bool = True) -> Scene:
-    """Check a parsed scene dict's schema and meaning; return the Scene or raise BadInput."""
+def check_scene_data(data: dict, path: Path, check_meshes: bool = True, object_meshes: bool = True) -> Scene:
+    """Check a parsed scene dict's schema and meaning; return the Scene or raise BadInput.
+
+    ``check_meshes`` loads the structure's meshes that give its boxes and, unless
+    ``object_meshes`` is false (a reader that needs only the structure), every object's mesh.
+    """
     io.check(data, "scene", path)
     folder = path.parent
     seen: dict[int, int] = {}
@@ -303,7 +307,7 @@ def check_scene_data(data: dict, path: Path, check_meshes: bool = True) -> Scene
     for r in rooms:
         lo, hi = np.minimum(lo[:2], r.polygon.min(0)), np.maximum(hi[:2], r.polygon.max(0))
     limits.check_extent(lo, hi, path)
-    if check_meshes:
+    if check_meshes and object_meshes:
         for i, o in enumerate(objects):
             if o.mesh is not None:
                 load_mesh(o.mesh)

@@ -302,7 +302,9 @@ def floor_grid(scene: dict, res: float, path=None) -> Floor | None:
     from ..scene import check_scene_data
 
     where = Path(path) if path is not None else Path("scene.json")
-    sc = check_scene_data(scene, where, check_meshes=path is not None)
+    # the structure alone: the objects' meshes are not walls (and loading each of them to check it
+    # was most of the stage on a scene of a few hundred meshes; areas checked them)
+    sc = check_scene_data(scene, where, check_meshes=path is not None, object_meshes=False)
     if path is None:  # no folder to load meshes from: structure given as boxes only
         sc.structure = [s for s in sc.structure if s.mesh is None]
     if not any(s.blocks_walking and (s.box is not None or s.mesh is not None) for s in sc.structure):
