@@ -35,10 +35,13 @@ def role_verbs(kb, stype, role_key) -> set[str]:
     verbs = {kb.activities[n].verb for n in names} | {kb.activities[n].lead_verb for n in names}
     if role.auto:
         verbs |= {u.verb for c in kb.categories.values() for u in c.uses}
+    script = kb.script_for(stype.name, role_key)  # its visit's steps: the haircut, the mirror, paying, leaving
+    if script is not None:
+        verbs |= {v for st in script.steps for v in st.verbs}
     return verbs
 
 
-COUNTS = {"tiny": (2, 2), "apartment": (4, 4), "restaurant": (26, 34), "office": (38, 42), "barbershop": (6, 10),
+COUNTS = {"tiny": (2, 2), "apartment": (3, 3), "restaurant": (26, 34), "office": (38, 42), "barbershop": (6, 10),
           "bar": (10, 18), "clinic": (8, 16), "library": (6, 14), "classroom": (20, 30), "gym": (8, 18)}
 
 
@@ -64,7 +67,8 @@ def test_every_fixture(works, name):
     if name == "bar":
         assert by_role["bartender"] >= 1 and by_role["patron"] >= 8, by_role
     if name == "apartment":
-        assert sorted(c["role"] for c in chars) == ["daughter", "father", "mother", "son"]
+        # two double beds: the parents share one, the daughter has the other (siblings would not share)
+        assert sorted(c["role"] for c in chars) == ["daughter", "father", "mother"]
         assert {c.get("party") for c in chars} == {"family"}
     # every role does something its role does
     for c in chars:
@@ -88,7 +92,8 @@ def test_every_fixture(works, name):
     for k, kf in enumerate(data["keyframes"][1:], 1):
         before = {s["character"]: s for s in data["keyframes"][k - 1]["states"]}
         for s in kf["states"]:
-            if s["reference"] != before[s["character"]]["reference"]:
+            was = before[s["character"]]["reference"]
+            if s["reference"] != was and s["reference"] and was:  # (arriving and leaving walk from and to an entrance)
                 p = s["path"]
                 assert p[0] == world.objects[before[s["character"]]["reference"]].area
                 assert p[-1] == world.objects[s["reference"]].area and world.is_walk(p)

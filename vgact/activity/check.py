@@ -5,11 +5,13 @@ editing activity.json):
 * every reference is an object of the scene, and the pose fits it: sitting on something one can
   sit on, lying on a bed or a sofa, standing anywhere;
 * no seat holds more people than it can (a chair, a stool, a toilet: one; a sofa by its width;
-  the same for lying);
+  the same for lying), and only a couple lies on one bed together;
 * an interaction's target is an object of the scene or another character (or null);
 * a character whose reference moves to another area writes the walk in ``thought``, as a chain
   of adjacent areas of the scene graph (``area_1:object_5-bed -> area_2 -> area_0:object_0-sink``);
 * a keyframe changes someone's state (a state change is what makes a new keyframe);
+* a character not in the scene has pose ``absent``, no reference and no target, and names the
+  entrance (of the activity's ``entrances``) it arrives through or left by;
 * a user avatar's fixed states are kept exactly.
 
 Each problem is one line that starts with the JSON path it concerns and says how to fix it, so
@@ -62,12 +64,12 @@ def _seat_hint(world: World, name: str) -> str:
 def check_keyframes(world: World, characters: list[dict], keyframes: list[dict], *,
                     history: Iterable[dict] = (), fixed: Mapping[tuple[int, str], Mapping] | None = None,
                     first_index: int | None = None, where: str = "$.keyframes",
-                    users: Iterable[str] = ()) -> list[str]:
+                    users: Iterable[str] = (), entrances: Iterable[str] | None = None) -> list[str]:
     """The problems of ``keyframes`` (see the module docstring), after the ``history`` keyframes.
 
     ``fixed`` maps (keyframe index, character) to the user avatar's state there; ``users`` are the
-    characters whose moves need no path (their states come from the user). Paths in the errors
-    are ``where[k]...`` for the k-th keyframe given.
+    characters whose moves need no path (their states come from the user); ``entrances`` the ids an
+    absent state may name (None: any). Paths in the errors are ``where[k]...`` for the k-th keyframe given.
     """
     errs: list[str] = []
     ids = [c["id"] for c in characters if isinstance(c.get("id"), str)]
@@ -103,8 +105,11 @@ def check_keyframes(world: World, characters: list[dict], keyframes: list[dict],
             ref = s.get("reference")
             pose = s.get("pose")
             obj = world.objects.get(ref) if isinstance(ref, str) else None
-            errs += _place_errors(world, q, c, ref, pose, obj, sitting, lying)
-            errs += _interaction_errors(world, q, c, s.get("interaction") or {}, ids)
+            if pose == "absent":
+                errs += _absent_errors(q, c, s, entrances)
+            else:
+                errs += _place_errors(world, q, c, ref, pose, obj, sitting, lying)
+                errs += _interaction_errors(world, q, c, s.get("interaction") or {}, ids)
             want = fixed.get((idx, c))
             if want is not None and fixed_mismatch(s, want):
                 wi = want.get("interaction") or {}
@@ -119,6 +124,7 @@ def check_keyframes(world: World, characters: list[dict], keyframes: list[dict],
                     errs.append(f"{q}.thought: {c} moves from {before['reference']} ({a0}) to {ref} ({obj.area}); write "
                                 f"the walk through adjacent areas of the scene graph in the thought, like "
                                 f"'{world.path_text(before['reference'], ref)}'")
+        errs += _shared_beds(world, characters, lying, p)
         for ref in sorted(set(sitting) | set(lying)):
             obj = world.objects[ref]
             if obj.sit and obj.lie and lying.get(ref) and len(sitting.get(ref, [])) + len(lying[ref]) * world.lie_room(ref) > obj.sit:
@@ -134,6 +140,41 @@ def check_keyframes(world: World, characters: list[dict], keyframes: list[dict],
             errs.append(f"{p}: keyframe {idx} repeats the keyframe before it — a new keyframe needs someone's state "
                         "to change (or leave it out)")
         prev = {**prev, **now}
+    return errs
+
+
+def _shared_beds(world: World, characters: list[dict], lying: Mapping[str, list[str]], p: str) -> list[str]:
+    """Two lying on one bed must be a couple (roles.toml ``couples``, one party): a sibling, a
+    guest or a colleague gets a bed of their own."""
+    pairs = {c for st in world.kb.scene_types.values() for r in st.roles.values() for c in r.couples}
+    who = {c.get("id"): c for c in characters}
+    errs = []
+    for ref, names in sorted(lying.items()):
+        for i, a in enumerate(names):
+            for b in names[i + 1:]:
+                ca, cb = who.get(a, {}), who.get(b, {})
+                ok = frozenset((ca.get("role"), cb.get("role"))) in pairs and ca.get("party") == cb.get("party")
+                if not ok:
+                    errs.append(f"{p}.states: {a} ({ca.get('role')}) and {b} ({cb.get('role')}) lie on {ref} together "
+                                "— only a couple shares a bed; give one of them another bed, a sofa, or another pose")
+    return errs
+
+
+def _absent_errors(q: str, c: str, s: Mapping, entrances: Iterable[str] | None) -> list[str]:
+    """The problems of an absent state: no reference, no target, a known entrance."""
+    errs = []
+    if s.get("reference") is not None:
+        errs.append(f"{q}.reference: {c} is absent, so it has no reference — set reference to null, or give it a pose")
+    if (s.get("interaction") or {}).get("target") is not None:
+        errs.append(f"{q}.interaction.target: {c} is absent and cannot interact with anyone — set target to null")
+    door = s.get("entrance")
+    known = sorted(entrances) if entrances is not None else None
+    if not door:
+        errs.append(f"{q}.entrance: name the entrance {c} arrives through or left by"
+                    + (f" ({', '.join(known)})" if known else ""))
+    elif known is not None and door not in known:
+        errs.append(f"{q}.entrance: {door} is not one of the activity's entrances "
+                    f"({', '.join(known) or 'none: add one to $.entrances'})")
     return errs
 
 
@@ -197,5 +238,17 @@ def check_activity(world: World, data: dict, where: str = "$") -> list[str]:
     chars = data["characters"]
     errs = check_characters(chars, f"{where}.characters")
     users = [c["id"] for c in chars if c.get("user")]
-    errs += check_keyframes(world, chars, data["keyframes"], where=f"{where}.keyframes", users=users)
+    known = [e["id"] for e in data.get("entrances") or []]
+    errs += check_keyframes(world, chars, data["keyframes"], where=f"{where}.keyframes", users=users, entrances=known)
+    errs += check_entrances(world, data.get("entrances") or [], f"{where}.entrances")
+    return errs
+
+
+def check_entrances(world: World, entrances: list[dict], where: str = "$.entrances") -> list[str]:
+    """Entrance ids unique (place puts each point on the walkable floor nearest to it)."""
+    errs, seen = [], set()
+    for i, e in enumerate(entrances):
+        if e["id"] in seen:
+            errs.append(f"{where}[{i}].id: {e['id']} is listed twice — give each entrance its own id")
+        seen.add(e["id"])
     return errs
