@@ -195,7 +195,11 @@ def test_the_others_respond_to_a_user_in_any_pose(works, tmp_path, fixture, stat
     data = _with_user(work, tmp_path, state)
     got = _responders(data, world_of(work))
     roles = {c["id"]: c for c in data["characters"]}
-    assert any(roles[c]["role"] == who or roles[c].get("party") == "family" == who for c in got), (got, data["keyframes"][1:3])
+    # (one who attends to the user from the first keyframe on answers it too: a nurse already
+    # checking on the patient on the bench)
+    first = {s["character"] for s in data["keyframes"][0]["states"] if s["interaction"]["target"] == "character_0"}
+    assert any(roles[c]["role"] == who or roles[c].get("party") == "family" == who for c in set(got) | first), \
+        (got, data["keyframes"][1:3])
     assert all(t.startswith("sees character_0") or "character_0" in t for t in got.values())
 
 

@@ -195,7 +195,7 @@ def serve(r: "Reasoner", step: Step) -> bool:
             continue  # (a user standing at the bar is served there)
         if o.id in r.lead or o.id in r.lead.values() or (o.id in r.had_service and not o.user):
             continue
-        if not o.user and not r.answer_allowed(o.id, a.verb):
+        if not (r.user_answer_allowed(o.id, st, a.verb) if o.user else r.answer_allowed(o.id, a.verb)):
             continue  # (no order taken twice, no food before the order)
         if start and st.target and CHAR_RE.match(st.target):
             continue

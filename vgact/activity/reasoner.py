@@ -40,7 +40,7 @@ from .check import CHAR_RE, state_key
 from .knowledge import Activity, Knowledge, SceneType
 from .behaviours import KINDS, PRIVATE_KINDS, Step
 from .seats import Seats
-from . import story
+from . import story, visits
 from .state import St, gerund, third
 from .world import World
 
@@ -119,8 +119,8 @@ class Reasoner:
                     continue
                 base.setdefault(name, 3.0)
         only = role.only
-        return {a: w * (4.0 if a in self.boosted else 1.0) for a, w in base.items()
-                if w > 0 and (a not in only or m.role_name in only[a])}
+        return visits.pace(self, m, {a: w * (4.0 if a in self.boosted else 1.0) for a, w in base.items()
+                                     if w > 0 and (a not in only or m.role_name in only[a])})
 
     def reachable(self, m: Member) -> list[str]:
         """The activities ``m`` can be in: its repertoire and what follows from it (``then``,
@@ -191,8 +191,11 @@ class Reasoner:
                     o = self.world.objects.get(st.ref)
                     if o is not None and o.kind == "barber_chair":
                         self.had_service.add(c)
-        self.progress = {c: story.progress(self.kb.script_for(self.members[c].role.scene_type, self.members[c].role.key),
-                                           story.runs_of(history, c)) for c in self.ids}
+        script = {c: self.kb.script_for(self.members[c].role.scene_type, self.members[c].role.key) for c in self.ids}
+        party = {c: self.members[c].party for c in self.ids}
+        shared = story.party_steps(history, script.get, party.get)
+        self.progress = {c: story.progress(script[c], story.runs_of(history, c), shared.get(party[c]), c)
+                         for c in self.ids}
         self.done_once = {n for n in self.favour for kf in history for s in kf["states"]
                           if (s.get("interaction") or {}).get("verb") == self.kb.activities[n].verb}
         self.stayed: set[str] = set()
@@ -235,12 +238,27 @@ class Reasoner:
     def allowed(self, c: str, verb: str) -> bool:
         """Whether ``c`` may begin a state with ``verb`` now (its script, scripts.toml)."""
         p = getattr(self, "progress", {}).get(c)
-        return p is None or p.allows(verb)
+        return p is None or (p.allows(verb) and visits.party_allows(self, c, verb))
 
     def answer_allowed(self, c: str, verb: str) -> bool:
         """Whether ``c`` may answer ``verb`` (a guest orders only once, after reading the menu)."""
         soc = self.kb.answer_of(verb)
         return soc is None or not soc.answer or self.allowed(c, soc.answer)
+
+    def user_answer_allowed(self, c: str, st: St, verb: str) -> bool:
+        """Whether the user ``c``, held in ``st``, may be answered with ``verb``: the answer is the
+        step the user is at, or one its script allows from there (a user reading the menu is asked
+        for its order, not brought its dishes)."""
+        soc = self.kb.answer_of(verb)
+        if soc is None or not soc.answer:
+            return True
+        m = self.members[c]
+        script = self.kb.script_for(m.role.scene_type, m.role.key)
+        if script is None or script.step_of(soc.answer) is None or script.step_of(st.verb) is None:
+            return True  # (a user off its script, waiting at the bar, may be served what it asks)
+        if script.step_of(soc.answer) == script.step_of(st.verb):
+            return True
+        return story.progress(script, [(0, st.verb)], None, c).allows(soc.answer)
 
     def _chatting(self, st: St) -> bool:
         """A conversation (talk, greet) with someone: when it ends, one goes back to what one was doing."""
@@ -280,10 +298,18 @@ class Reasoner:
         self.rng = rng
         hist = list(history)
         out = []
+        every = [m.id for m in self.cast.members]
         for t in indices:
+            self.ids = list(every)
             self._rebuild(hist)
             self._starting = False
-            states = self._start(t) if not hist else self._step(t)
+            if not hist:
+                states = self._start(t)
+            else:  # visitors who are away, leave or arrive are planned apart (activity/visits.py)
+                states, arriving = visits.before_step(self, t, hist)
+                states.update(self._step(t) if self.ids else {})
+                visits.arrive(self, t, arriving, states)
+            self.ids = list(every)
             kf = {"index": t, "states": [states[c].as_json(c) for c in self.ids]}
             out.append(kf)
             hist.append(kf)
@@ -301,6 +327,9 @@ class Reasoner:
             if st.ref in self.world.objects:
                 led.put(st.ref, st.pose, c)
         for m in self.cast.members:
+            gone = self.cur.get(m.id)
+            if gone is not None and gone.absent and gone.verb == visits.LEAVE:
+                continue  # (a seat of someone who has left is free again)
             if m.home and m.home in self.world.objects:
                 led.keep(m.home, m.role.home_pose if not m.user else "sitting", m.id)
         if keep_resume:
@@ -328,8 +357,9 @@ class Reasoner:
                        key=lambda m: (not m.role.client, self.rng.random()))
         origin_pool = [o.name for o in self.world.objects.values()]
         where, door = self.world.entrance()
+        away = visits.start(self, t)
         for m in order:
-            if m.id in new:
+            if m.id in new or m.id in away:
                 continue
             if m.arrives:  # a guest comes in through the entrance
                 led.put(door, "standing", m.id)
@@ -339,13 +369,14 @@ class Reasoner:
                 continue
             origin = m.home or self.rng.choice(origin_pool)
             done = False
-            for name in self.draw(self.repertoire(m, start=True)):
+            for name in visits.with_party(self, m, new, self.draw(self.repertoire(m, start=True))):
                 got = self._realize(m, self.activity(name), origin, led, new, t, start=True)
                 if got:
                     done = True
                     break
             if not done:
                 new.update(self.idle(m, origin, led, new, start=True))
+        new.update(away)
         for c in self.ids:
             if c not in new:  # a user without a state for the first keyframe: cannot happen (checked)
                 raise RuntimeError(f"no state planned for {c} at keyframe {t}")
@@ -511,7 +542,8 @@ class Reasoner:
         if named & {prev.ref, prev.target} or (st.target and CHAR_RE.match(st.target)):
             return st
         if prev.verb in ("wait", "stand by", "sit") and prev.ref == st.ref:
-            return replace(st, thought=f"{st.thought}, tired of {gerund(prev.verb)}")  # (not "done waiting")
+            # (not "done waiting": the wait is not over, only dull; where names the seat it began on)
+            return replace(st, thought=f"{st.thought}, tired of {gerund(prev.verb)}" + (f" on {prev.ref}" if prev.ref else ""))
         what = prev.target if prev.target else prev.ref
         return replace(st, thought=f"{st.thought}, done {gerund(prev.verb)} {'with' if CHAR_RE.match(what) else 'at'} {what}")
 
@@ -650,7 +682,7 @@ class Reasoner:
                  start: bool = False, partner: str | None = None) -> bool:
         if a is None:
             return False
-        if not self.allowed(m.id, a.verb):
+        if not self.allowed(m.id, a.verb) or not visits.party_free(self, m, a.verb, new):
             return False  # its script says not now (no meal before it is served, no second order)
         return KINDS[a.kind](self, Step(m, a, origin, led, new, t, start, partner))
 
@@ -754,7 +786,7 @@ class Reasoner:
             if start and o.id in new and new[o.id].target and CHAR_RE.match(new[o.id].target or ""):
                 continue
             st = new.get(o.id) if start else self.cur.get(o.id)
-            if st is None or (a.kind == "talk" and a.pose and st.pose != a.pose):
+            if st is None or st.absent or (a.kind == "talk" and a.pose and st.pose != a.pose):
                 continue  # (a hand is lent to someone standing at a task, not to someone at dinner)
             if self.world.objects[st.ref].kind in PRIVATE_KINDS or (a.kind == "talk" and st.pose == "lying"):
                 continue  # (nobody talks to someone on the toilet, in the shower, or lying in bed)

@@ -195,6 +195,7 @@ class Pose:
     chest: float = 0.0  # chest flexion over the spine (breathing, hunching over a desk)
     spread: tuple[float, float] = (0.0, 0.0)  # hip abduction (knees apart)
     ankles: tuple[float, float] | None = None  # None: the feet level with the hips
+    hidden: bool = False  # not in the scene (absent): drawn as nothing, scaled to 0 in animation.glb
 
     def ankle_angles(self) -> tuple[float, float]:
         if self.ankles is not None:
@@ -289,7 +290,9 @@ def local_quats(poses: list[Pose]) -> dict[str, np.ndarray]:
 def world_transforms_many(poses: list[Pose]) -> dict[str, np.ndarray]:
     """For many poses, each joint frame's world transform as (N, 3, 4) [rotation | translation]."""
     q = local_quats(poses)
-    rot = {k: quat_matrices(v) for k, v in q.items()}
+    keys = list(q)
+    mats = quat_matrices(np.concatenate([q[k] for k in keys])).reshape(len(keys), len(poses), 3, 3)
+    rot = dict(zip(keys, mats))  # one product for every joint: a frame poses all bodies in a few array calls
     anchor = np.array([p.anchor for p in poses], float)
     pelvis = np.array([p.pelvis for p in poses], float)
     out_r = {"root": rot["root"]}
@@ -371,6 +374,19 @@ def blend(p: Pose, q: Pose, u: float) -> Pose:
                   _lerp(p.arms.elbow, q.arms.elbow, u), _lerp(p.arms.wrist, q.arms.wrist, u)),
         chest=p.chest + (q.chest - p.chest) * u, spread=_lerp(p.spread, q.spread, u),
         ankles=None if p.ankles is None and q.ankles is None else _lerp(p.ankle_angles(), q.ankle_angles(), u))
+
+
+SOLE_POINTS = np.array([[-0.06, 0.0, -SOLE, 1.0], [0.17, 0.0, -SOLE, 1.0]])  # heel and toe, foot frame
+
+
+def planted(p: Pose) -> Pose:
+    """``p`` raised so that no sole is below the floor (z = 0): a blend between two poses with
+    the feet on the floor can dip them into it halfway (bent knees do not interpolate linearly)."""
+    tf = p.world_transforms()
+    low = min(float((tf[f] @ SOLE_POINTS.T)[2].min()) for f in ("foot_l", "foot_r"))
+    if low >= 0.0:
+        return p
+    return replace(p, pelvis=(p.pelvis[0], p.pelvis[1], p.pelvis[2] - low))
 
 
 def with_anchor(p: Pose, anchor, yaw: float | None = None) -> Pose:
@@ -456,19 +472,25 @@ class Mannequin:
         self.face_rgb = {j: np.asarray(m.visual.face_colors, float)[:, :3] / 255 for j, m in self.parts.items()}
 
 
-def posed_triangles(bodies: list[tuple[Mannequin, Pose]]) -> tuple[np.ndarray, np.ndarray]:
+def posed_triangles(bodies: list[tuple[Mannequin, Pose]], tf: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
     """All posed bodies' triangles (F, 3, 3) in world coordinates and their colours (F, 3).
 
     Every mannequin has the same geometry, so each joint's part is posed for all characters in
     one product: one array operation per joint and frame, however many characters there are.
+    ``tf`` is :func:`world_transforms_many` of the poses, when the caller has it already.
     """
     if not bodies:
         return np.zeros((0, 3, 3)), np.zeros((0, 3))
-    tf = world_transforms_many([p for _, p in bodies])
+    if tf is None:
+        tf = world_transforms_many([p for _, p in bodies])
+    hidden = np.array([p.hidden for _, p in bodies], bool)
     tris, cols = [], []
     for j in JOINTS:
         t = tf[j]  # (C, 3, 4)
         local = bodies[0][0].corners[j]  # (n, 4), the same for every mannequin
-        tris.append(np.matmul(local[None], t.transpose(0, 2, 1)).reshape(-1, 3))  # (C, n, 3)
+        part = np.matmul(local[None], t.transpose(0, 2, 1))  # (C, n, 3)
+        if hidden.any():  # an absent body keeps its triangles (the buffer's size), folded into one point
+            part[hidden] = t[hidden][:, None, :, 3]
+        tris.append(part.reshape(-1, 3))
         cols.append(np.concatenate([m.face_rgb[j] for m, _ in bodies]))
     return np.concatenate(tris).reshape(-1, 3, 3), np.concatenate(cols)
