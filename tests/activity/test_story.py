@@ -95,9 +95,12 @@ def test_a_birthday_party_in_the_apartment(works, seed):
     hero = data["scenario"]["celebrant"]
     assert hero and any(c["id"] == hero and c["role"] in ("son", "daughter") for c in data["characters"])
     guests = [c["id"] for c in data["characters"] if c["role"] == "guest"]
+    # the guests are outside at the first keyframe and walk in through the entrance at the next
     first = {s["character"]: s for s in data["keyframes"][0]["states"]}
-    assert len(guests) >= 2 and all(first[g]["interaction"]["verb"] == "arrive" for g in guests)
-    assert all("entrance" in first[g]["thought"] for g in guests)
+    then = {s["character"]: s for s in data["keyframes"][1]["states"]}
+    doors = {e["id"] for e in data["entrances"]}
+    assert len(guests) >= 2 and all(first[g]["pose"] == "absent" and first[g]["entrance"] in doors for g in guests)
+    assert all(then[g]["interaction"]["verb"] == "arrive" and "entrance" in then[g]["thought"] for g in guests)
     cakes = [(kf, s) for kf in data["keyframes"] for s in kf["states"] if s["interaction"]["verb"] == "bring the cake"]
     assert len(cakes) == 1, f"seed {seed}: {len(cakes)} cakes"
     kf, cake = cakes[0]

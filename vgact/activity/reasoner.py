@@ -361,7 +361,10 @@ class Reasoner:
         for m in order:
             if m.id in new or m.id in away:
                 continue
-            if m.arrives:  # a guest comes in through the entrance
+            if m.arrives and self.world.entrances:  # a guest is outside yet: it comes in next keyframe
+                new[m.id] = visits.invited(self, m)
+                continue
+            if m.arrives:  # (no way in known: the guest stands where the scene's edge is nearest)
                 led.put(door, "standing", m.id)
                 host = next((o.id for o in self.cast.members if o.party == m.party and not o.arrives), None)
                 new[m.id] = St("standing", door, "arrive", None, f"arrives through {where} at {door}" +

@@ -21,8 +21,9 @@ shop's shoppers. Its parties (a table of guests comes and goes together) are
 While a visitor is planned forward, the script's next step is favoured (``pace``), so that a
 guest who has eaten goes to pay, and one who has paid leaves, within a few keyframes.
 
-Homes have no visitors: a family lives there, and a party's guests (scenarios.toml) arrive at
-the entrance as their first state.
+Homes have no visitors: a family lives there. A party's guests (scenarios.toml) are outside at
+the first keyframe (absent, with the entrance nearest the scene's first entrance object) and come
+in at the next one: they stand inside the entrance and look for their host.
 """
 
 from __future__ import annotations
@@ -85,6 +86,32 @@ def start(r: "Reasoner", t: int) -> dict[str, St]:
     return out
 
 
+def invited(r: "Reasoner", m: "Member") -> St:
+    """A scenario's guest ``m`` at the first keyframe: outside yet, at the entrance it comes in by."""
+    e = r.world.entrances[0]
+    return St(ABSENT, None, AWAY, None, f"is on the way to the party: comes in through {where(e)} next",
+              entrance=e.id)
+
+
+def _guests_in(r: "Reasoner", t: int, states: dict[str, St]) -> None:
+    """The scenario's guests still outside come in now (into ``states``): each stands just inside
+    the entrance it was waiting at and looks for the one of the house who invited it."""
+    led = Seats(r.world)
+    for c, st in states.items():
+        if not st.absent:
+            led.put(st.ref, st.pose, c)
+    for m in r.cast.members:
+        st = states.get(m.id)
+        if not m.arrives or st is None or not st.absent or st.verb != AWAY:
+            continue
+        e = next((x for x in r.world.entrances if x.id == st.entrance), r.world.entrances[0])
+        door = r.world.near_entrance(e)
+        led.put(door, "standing", m.id)
+        host = next((o.id for o in r.cast.members if o.party == m.party and not o.arrives), None)
+        states[m.id] = St("standing", door, "arrive", None, f"arrives through {where(e)} at {door}" +
+                          (f" and looks for {host}, who invited them" if host else ""), "arrive")
+
+
 def _ready(r: "Reasoner", m: "Member", hist: list[dict], rng: random.Random) -> bool:
     """Whether ``m`` may leave now: its script's leave step may begin, else it has stayed long
     enough (and then with chance LEAVE_CHANCE a keyframe: not all who came together go together)."""
@@ -145,6 +172,10 @@ def before_step(r: "Reasoner", t: int, hist: list[dict]) -> tuple[dict[str, St],
                 what = f"with {prev.target}" if prev.target and CHAR_RE.match(prev.target) else f"at {prev.ref}"
                 out[m.id] = St(ABSENT, None, LEAVE, None, f"leaves through {where(e)}, done {gerund(prev.verb)} {what}",
                                entrance=e.id)
+    for m in r.cast.members:  # a party's guests outside: planned apart, they come in (arrive)
+        st = r.cur.get(m.id)
+        if m.arrives and st is not None and st.absent and st.verb == AWAY:
+            out[m.id] = st
     gone = set(out) | {m.id for ms in arriving for m in ms}
     for c in gone:
         r.cur.pop(c, None)
@@ -166,7 +197,9 @@ def _first_steps(r: "Reasoner", m: "Member") -> list[str]:
 
 def arrive(r: "Reasoner", t: int, parties: list[list["Member"]], states: dict[str, St]) -> None:
     """Plan the arriving ``parties`` into ``states`` (the keyframe planned so far): each comes in
-    through the entrance nearest its own place and begins what its role does on arriving."""
+    through the entrance nearest its own place and begins what its role does on arriving; a
+    scenario's guests waiting outside come in too."""
+    _guests_in(r, t, states)
     present = {c: s for c, s in states.items() if not s.absent}
     led = Seats(r.world)
     for c, st in present.items():
