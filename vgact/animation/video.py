@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import workers as worker_objects
 from . import mannequin as mq
 from .frames import Labels, label_marks, shade
 
@@ -230,24 +231,10 @@ def workers_for(jobs: int, frames: int) -> int:
 
 
 _read_pixels = None
-_painter: Painter | None = None
-_failed: BaseException | None = None
-
-
-def _init(job: VideoJob) -> None:
-    # an initializer that raises makes multiprocessing restart the worker forever: keep the
-    # error and raise it from the first task instead
-    global _painter, _failed
-    try:
-        _painter = Painter(job)
-    except Exception as e:
-        _failed = e
 
 
 def _paint(times: list[float]) -> list[np.ndarray]:
-    if _failed is not None:
-        raise _failed
-    return [_painter.frame(t) for t in times]
+    return [worker_objects.this().frame(t) for t in times]
 
 
 class Frames:
@@ -263,7 +250,8 @@ class Frames:
         if workers > 1:
             import multiprocessing
 
-            self.pool = multiprocessing.get_context("spawn").Pool(workers, initializer=_init, initargs=(job,))
+            self.pool = multiprocessing.get_context("spawn").Pool(workers, initializer=worker_objects.init,
+                                                                    initargs=(Painter, job))
 
     def paint(self):
         """Yield every frame, in time order."""

@@ -21,6 +21,7 @@ from typing import Iterable
 
 import numpy as np
 
+from .. import workers as worker_objects
 from .marks import MarkFilters, draw_som, surface_samples, view_marks
 from .render import Intrinsics, SceneRenderer
 
@@ -111,30 +112,12 @@ def depth_mm(depth: np.ndarray) -> np.ndarray:
     return np.clip(np.round(depth * 1000), 0, 65535).astype(np.uint16)
 
 
-_worker: Worker | None = None
-_failed: BaseException | None = None
-
-
-def _init(job: Job) -> None:
-    # an initializer that raises makes multiprocessing restart the worker forever: keep the
-    # error and raise it from the first task instead
-    global _worker, _failed
-    try:
-        _worker = Worker(job)
-    except Exception as e:
-        _failed = e
-
-
 def _candidate(pose):
-    if _failed is not None:
-        raise _failed
-    return _worker.candidate(pose)
+    return worker_objects.this().candidate(pose)
 
 
 def _images(args):
-    if _failed is not None:
-        raise _failed
-    return _worker.images(*args)
+    return worker_objects.this().images(*args)
 
 
 class Pool:
@@ -146,7 +129,7 @@ class Pool:
             self.local, self.pool = Worker(job), None
         else:
             self.local = None
-            self.pool = _context().Pool(jobs, initializer=_init, initargs=(job,))
+            self.pool = _context().Pool(jobs, initializer=worker_objects.init, initargs=(Worker, job))
 
     def candidates(self, poses: list[np.ndarray]) -> Iterable:
         """(marks, dropped, spill) per pose, in order."""
