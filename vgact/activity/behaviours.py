@@ -152,6 +152,15 @@ def stay(r: "Reasoner", step: Step) -> bool:
     return True
 
 
+def _take_beside(r: "Reasoner", c: str, pst: St | None, led) -> tuple[str, str] | None:
+    """(place, pose) beside the one in state ``pst``, taken for ``c`` in the seat ledger; None
+    where there is nobody or no room."""
+    spot = r.beside(c, pst, led) if pst is not None else None
+    if spot is not None:
+        led.put(spot[0], spot[1], c)
+    return spot
+
+
 def talk(r: "Reasoner", step: Step) -> bool:
     """Walk to a partner and talk; the partner answers."""
     m, a, origin, led, new, t, start, partner = step.parts()
@@ -161,13 +170,10 @@ def talk(r: "Reasoner", step: Step) -> bool:
         return False
     who = partner or r.pick(options)
     pst = new.get(who) or r.cur.get(who)
-    if pst is None:
-        return False
-    spot = r.beside(c, pst, led)
+    spot = _take_beside(r, c, pst, led)
     if spot is None:
         return False
     place, pose = spot
-    led.put(place, pose, c)
     moved = r.path(origin, place)
     text = r.say(a, place, who) + moved if moved or start else f"turns to {who} to {a.verb}"
     new[c] = St(pose, place, a.verb, who, text, a.name)
@@ -373,15 +379,12 @@ def join(r: "Reasoner", step: Step) -> bool:
     m, a, origin, led, new, t, start, partner = step.parts()
     c = m.id
     pst = new.get(partner) if partner else None
-    if pst is None:
-        return False
-    spot = r.beside(c, pst, led)
+    spot = _take_beside(r, c, pst, led)
     if spot is None:
         return False
     place, pose = spot
     share = (pose == pst.pose == "sitting" and pst.target is not None and pst.target in r.world.objects
              and pst.target != pst.ref and r.world.unmet(pst.verb, place, pst.target) is None)
-    led.put(place, pose, c)
     moved = r.path(origin, place)
     if share:
         new[c] = St(pose, place, pst.verb, pst.target, f"sits down beside {partner} on {place} to {pst.verb} "
