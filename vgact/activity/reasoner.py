@@ -801,6 +801,9 @@ class Reasoner:
             if math.isfinite(cost):
                 out.append((cost, o.id))
         out.sort()
+        if a.with_ == "party" and m.arrives:  # a guest who has just come in says hello to the hosts first
+            hosts = [x for _, x in out if not self.members[x].arrives]
+            return hosts or [x for _, x in out]
         return [x for _, x in out]
 
     def pick(self, options: list[str], k: int = 3) -> str:
