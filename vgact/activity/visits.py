@@ -112,6 +112,14 @@ def _guests_in(r: "Reasoner", t: int, states: dict[str, St]) -> None:
                           (f" and looks for {host}, who invited them" if host else ""), "arrive")
 
 
+def _gone(r: "Reasoner", st: St) -> St:
+    """An absent state carried on: one who left is gone (its thought says so once it has left)."""
+    if st.verb != LEAVE:
+        return st
+    e = next((x for x in r.world.entrances if x.id == st.entrance), None)
+    return replace(st, thought=f"has left, through {where(e)}" if e is not None else "has left")
+
+
 def _ready(r: "Reasoner", m: "Member", hist: list[dict], rng: random.Random) -> bool:
     """Whether ``m`` may leave now: its script's leave step may begin, else it has stayed long
     enough (and then with chance LEAVE_CHANCE a keyframe: not all who came together go together)."""
@@ -160,9 +168,9 @@ def before_step(r: "Reasoner", t: int, hist: list[dict]) -> tuple[dict[str, St],
                                                            or _waited(hist, ids) >= MAX_WAIT):
                 arriving.append(members)
             else:
-                out.update(cur)
+                out.update({c: _gone(r, st) for c, st in cur.items()})
             continue
-        out.update({c: cur[c] for c in away})
+        out.update({c: _gone(r, cur[c]) for c in away})
         here = [m for m in members if m.id not in away]
         if (all(_ready(r, m, hist, rng) for m in here) and any(r.hazard(m.id) >= 1.0 for m in here)
                 and not _busy_with(r, {m.id for m in here})):
