@@ -321,6 +321,8 @@ class Scenario:
     scale: float = 1.0
     guests: int = 0
     celebrant: bool = False
+    avoid: tuple[str, ...] = ()
+    """Activities nobody begins while it goes on (bed during a party)."""
 
 
 @dataclass(frozen=True)
@@ -759,11 +761,12 @@ def _scenarios(data: dict, src: str, types: Mapping[str, SceneType], acts: Mappi
     for name, body in (data.get("scenarios") or {}).items():
         r = _Reader(body, f"scenarios.{name}", src)
         sc = Scenario(name, r.get("description", str, name), tuple(w.lower() for w in r.strs("words")), r.strs("venues"),
-                      r.strs("favour"), r.get("scale", float, 1.0), r.get("guests", int, 0), r.get("celebrant", bool, False))
+                      r.strs("favour"), r.get("scale", float, 1.0), r.get("guests", int, 0), r.get("celebrant", bool, False),
+                      r.strs("avoid"))
         r.done()
-        for a in sc.favour:
+        for a in sc.favour + sc.avoid:
             if a not in acts:
-                raise r.fail(f"favours activity {a!r}, which activities.toml lacks")
+                raise r.fail(f"names activity {a!r} (favour, avoid), which activities.toml lacks")
         for v in sc.venues:
             if v not in types:
                 raise r.fail(f"names venue {v!r}, which no roles.toml or venues.toml has")

@@ -62,13 +62,15 @@ class Reasoner:
 
     def __init__(self, world: World, kb: Knowledge, cast: Cast, stype: SceneType, seed: int = 0,
                  boosted: Iterable[str] = (), max_change_share: float = 0.5,
-                 user_states: dict[int, dict] | None = None, guess: TypeGuess | None = None):
+                 user_states: dict[int, dict] | None = None, guess: TypeGuess | None = None,
+                 avoided: Iterable[str] = ()):
         self.world = world
         self.kb = kb
         self.cast = cast
         self.stype = stype
         self.seed = seed
         self.boosted = frozenset(boosted)
+        self.avoided = frozenset(avoided)  # (a scenario's: nobody goes to bed during the party)
         self.favour = tuple(a for a in self.boosted if kb.activities.get(a) is not None
                             and kb.activities[a].with_ == "celebrant")
         self.favour_all = tuple(sorted(a for a in self.boosted if kb.activities.get(a) is not None))
@@ -120,7 +122,7 @@ class Reasoner:
                 base.setdefault(name, 3.0)
         only = role.only
         return visits.pace(self, m, {a: w * (4.0 if a in self.boosted else 1.0) for a, w in base.items()
-                                     if w > 0 and (a not in only or m.role_name in only[a])})
+                                     if w > 0 and a not in self.avoided and (a not in only or m.role_name in only[a])})
 
     def reachable(self, m: Member) -> list[str]:
         """The activities ``m`` can be in: its repertoire and what follows from it (``then``,

@@ -148,7 +148,7 @@ def run(work_dir: Path, cfg: ActivityConfig, ctx: Context) -> list[Path]:
     builtin = None
     if cast is not None:
         reasoner = Reasoner(world, kb, cast, stype, seed, brief.boosted, cfg.max_change_share,
-                            user_states=fixed, guess=guess)
+                            user_states=fixed, guess=guess, avoided=brief.scenario.avoid if brief.scenario else ())
         builtin = _builtin_answer(reasoner, cast, guess, brief, characters)
     images = _view_images(work, areas, views) if views is not None and want_views else []
 
