@@ -108,6 +108,10 @@ def test_a_birthday_party_in_the_apartment(works, seed):
     h = next(s for s in kf["states"] if s["character"] == hero)
     assert h["pose"] == "sitting" and world.anchor(h["reference"]) == cake["reference"]  # the cake comes to the celebrant
     assert h["interaction"]["target"] == cake["character"] and "candles" in h["thought"]
+    # nobody goes to bed during the party (scenarios.toml: avoid)
+    for a, b in zip(data["keyframes"], data["keyframes"][1:]):
+        before = {s["character"]: s for s in a["states"]}
+        assert not [s["character"] for s in b["states"] if s["pose"] == "lying" and before[s["character"]]["pose"] != "lying"]
     # a gathering: three or more at one table in one keyframe
     assert any(max(Counter(world.anchor(s["reference"]) for s in kf["states"] if s["pose"] == "sitting").values() or [0]) >= 3
                for kf in data["keyframes"])
