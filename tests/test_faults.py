@@ -200,7 +200,9 @@ def test_a_full_disk_leaves_the_work_dir_as_before(tiny_run, tmp_path):
     used_kb = sum(p.stat().st_size for p in tiny_run.rglob("*") if p.is_file()) // 1024
     views = json.loads((tiny_run / "views.json").read_text())
     w, h = views["image_size"]
-    scratch_kb = len(views["candidates"]) * w * h * 4 // 1024  # render-views keeps each candidate's ids and depth
+    # render-views keeps each candidate's ids and depth, bridge rounds' candidates included (up to
+    # as many again as the views.json lists)
+    scratch_kb = 2 * len(views["candidates"]) * w * h * 4 // 1024
     real = _mount_tmpfs(mnt, 2 * used_kb + scratch_kb + 4096)  # room for the run, its scratch, a second set of views
     try:
         work = copy_of(tiny_run, mnt / "w")

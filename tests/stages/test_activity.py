@@ -329,7 +329,8 @@ def test_extend_needs_an_avatar_to_steer(tmp_path, cli, tiny):
 # --- end to end on the fixtures, with views rendered (slow) -----------------------------------
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name, lo, hi", [("tiny", 2, 2), ("apartment", 4, 4), ("restaurant", 26, 34),
+# (the apartment has two double beds: a couple and a child, or two children who would share one)
+@pytest.mark.parametrize("name, lo, hi", [("tiny", 2, 2), ("apartment", 3, 4), ("restaurant", 26, 34),
                                           ("office", 38, 42), ("barbershop", 6, 10), ("bar", 10, 18)])
 def test_every_fixture_end_to_end(tmp_path, cli, name, lo, hi):
     """areas, render-views, scene-graph, activity (8 and 32 keyframes), then place reads it."""

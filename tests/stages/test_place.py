@@ -73,9 +73,13 @@ def check_placement(work: Path) -> dict:
     cons_kf = {k["index"]: k for k in cons["keyframes"]}
     for kf in activity["keyframes"]:
         placed = {c["character"]: c for c in by_index[kf["index"]]["characters"]}
-        # every character placed, as the activity says
-        assert set(placed) == {s["character"] for s in kf["states"]}
-        for s in kf["states"]:
+        # every character present placed, as the activity says; the absent ones at their entrance
+        present = [s for s in kf["states"] if s["pose"] != "absent"]
+        assert set(placed) == {s["character"] for s in present}
+        away = {a["character"]: a for a in by_index[kf["index"]].get("absent", [])}
+        assert set(away) == {s["character"] for s in kf["states"] if s["pose"] == "absent"}
+        assert all(away[s["character"]]["entrance"] == s["entrance"] for s in kf["states"] if s["pose"] == "absent")
+        for s in present:
             c = placed[s["character"]]
             assert (c["pose"], c["reference"]) == (s["pose"], s["reference"])
         # no two characters closer than their body radii

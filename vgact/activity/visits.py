@@ -157,7 +157,7 @@ def before_step(r: "Reasoner", t: int, hist: list[dict]) -> tuple[dict[str, St],
         return {}, []  # (no way in or out: nobody comes or goes)
     rng = random.Random(f"vgact-visits:{r.seed}:{t}")
     out: dict[str, St] = {}
-    arriving = []
+    arriving, leaving = [], []
     freed = _left_just_now(hist)
     for key, members in _parties(r).items():
         ids = {m.id for m in members}
@@ -174,12 +174,14 @@ def before_step(r: "Reasoner", t: int, hist: list[dict]) -> tuple[dict[str, St],
         here = [m for m in members if m.id not in away]
         if (all(_ready(r, m, hist, rng) for m in here) and any(r.hazard(m.id) >= 1.0 for m in here)
                 and not _busy_with(r, {m.id for m in here})):
+            leaving.append([m.id for m in here])
             for m in here:
                 prev = r.cur[m.id]
                 e = r.world.entrance_for(prev.ref)
                 what = f"with {prev.target}" if prev.target and CHAR_RE.match(prev.target) else f"at {prev.ref}"
                 out[m.id] = St(ABSENT, None, LEAVE, None, f"leaves through {where(e)}, done {gerund(prev.verb)} {what}",
                                entrance=e.id)
+    _someone_stays(r, out, arriving, leaving)
     for m in r.cast.members:  # a party's guests outside: planned apart, they come in (arrive)
         st = r.cur.get(m.id)
         if m.arrives and st is not None and st.absent and st.verb == AWAY:
@@ -190,6 +192,23 @@ def before_step(r: "Reasoner", t: int, hist: list[dict]) -> tuple[dict[str, St],
     r.ids = [c for c in r.ids if c not in gone]
     r.lead = {a: b for a, b in r.lead.items() if a not in gone and b not in gone}
     return out, arriving
+
+
+def _someone_stays(r: "Reasoner", out: dict[str, St], arriving: list, leaving: list[list[str]]) -> None:
+    """Never an empty scene: where everyone would be away or gone, the last party to leave stays
+    one keyframe more, else the first party waiting outside comes in now."""
+    if arriving or any(m.id not in out or m.arrives for m in r.cast.members):
+        return
+    if leaving:
+        for c in leaving[-1]:
+            del out[c]
+        return
+    for members in _parties(r).values():
+        if all(out[m.id].verb == AWAY for m in members):
+            for m in members:
+                del out[m.id]
+            arriving.append(members)
+            return
 
 
 def _first_steps(r: "Reasoner", m: "Member") -> list[str]:
