@@ -222,6 +222,27 @@ def _staged(path: Path) -> Path | None:
     return None if tx is None else tx.staged(path)
 
 
+def _into_place(path: Path, fill) -> Path:
+    """Make ``path`` from a temporary file beside it that ``fill(tmp)`` writes, renamed into
+    place (inside a stage transaction, :mod:`vgact.txn`, into the stage's staging folder, and
+    into place when the stage commits); the temporary file goes on any failure."""
+    path = Path(path)
+    target = _staged(path) or path
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=target.parent)
+    os.close(fd)
+    try:
+        fill(tmp)
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; artifacts get the usual permissions
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    if target != path:
+        _tx().note(path, "file")
+    return path
+
+
 def atomic_write_bytes(path: Path, payload: bytes) -> Path:
     """Write ``payload`` to a temporary file beside ``path``, then rename it into place.
 
@@ -230,22 +251,12 @@ def atomic_write_bytes(path: Path, payload: bytes) -> Path:
     """
     from .txn import write_point
 
-    path = Path(path)
-    target = _staged(path) or path
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=target.parent)
-    try:
-        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; artifacts get the usual permissions
-        with os.fdopen(fd, "wb") as f:
+    def fill(tmp: str) -> None:
+        with open(tmp, "wb") as f:
             f.write(payload)
-        write_point(f"write {path.name}")
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    if target != path:
-        _tx().note(path, "file")
-    return path
+        write_point(f"write {Path(path).name}")
+
+    return _into_place(path, fill)
 
 
 def make_temp_dir(parent: Path, prefix: str) -> Path:
@@ -313,20 +324,7 @@ def copy_file(src: Path, dest: Path) -> Path:
     src, dest = Path(src), Path(dest)
     if exists(dest) and sha256_file(dest) == sha256_file(src):
         return dest
-    target = _staged(dest) or dest
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=target.parent)
-    os.close(fd)
-    try:
-        shutil.copyfile(src, tmp)
-        os.chmod(tmp, 0o666 & ~_UMASK)
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    if target != dest:
-        _tx().note(dest, "file")
-    return dest
+    return _into_place(dest, lambda tmp: shutil.copyfile(src, tmp))
 
 
 def remove(path: Path) -> None:
