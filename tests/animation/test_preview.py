@@ -35,7 +35,6 @@ def job(tmp_path_factory):
         times, job = animate.video_job(r, tls, kfs, duration, cfg)
         # the same shot rendered whole by pyrender, for comparison
         t = float(times[len(times) // 2])
-        r.set_bodies([], layer="still")
         r.set_bodies([(mq.Mannequin(tl.index), tl.pose_at(t)) for tl in tls])
         still = r.render()
     return times, job, t, still
@@ -45,11 +44,11 @@ def test_a_frame_is_the_scene_with_the_bodies_over_it(job):
     times, job, t, still = job
     painter = Painter(job.__class__(**{**job.__dict__, "labels": False}))
     try:
-        img = painter.frame(t)
+        img = painter.frame(t)[..., ::-1]  # the painter reads BGR back, for the encoder
     finally:
         painter.close()
     assert img.shape == (240, 320, 3) and img.dtype == np.uint8
-    # pyrender's picture of the same shot: the same pixels but for anti-aliased edges
+    # the multisampled still of the same shot: the same pixels but for anti-aliased edges
     diff = np.abs(img.astype(int) - still.astype(int)).max(axis=2)
     assert (diff > 40).mean() < 0.03
     shirts = [np.array(mq.shirt_colour(tl.index)) for tl in job.timelines]
@@ -62,8 +61,8 @@ def test_the_background_is_drawn_once_and_bodies_move(job):
     c = Canvas(160, 120)
     try:
         c.background(job.cam_pose, job.yfov, job.static_pos, job.static_rgba)
-        empty = c.frame(np.zeros((0, 3), np.float32), np.zeros((0, 4), np.float32))
-        again = c.frame(np.zeros((0, 3), np.float32), np.zeros((0, 4), np.float32))
+        empty = c.frame()
+        again = c.frame()
     finally:
         c.close()
     assert np.array_equal(empty, again)  # the background is kept, not redrawn differently

@@ -1,8 +1,8 @@
 """Pictures of an activity: the scene with posed mannequins, from a camera that shows them.
 
-One :class:`ActivityRenderer` (one pyrender scene, one offscreen context per picture size)
-renders the keyframe stills and every video frame: the scene's objects and structure coloured
-as :class:`vgact.views.render.SceneRenderer` colours them, with every wall and window in two versions,
+One :class:`ActivityRenderer` (one GL canvas, :mod:`vgact.animation.canvas`) renders the
+keyframe stills and frames the video: the scene's objects and structure coloured as
+:class:`vgact.views.render.SceneRenderer` colours them, with every wall and window in two versions,
 full height and a stub cut at ``cutaway`` metres. A wall that stands between the camera and a
 character is drawn as its stub (the cutaway view of architectural drawings), and so is every wall in the picture that
 begins nearer the camera than the nearest character: characters are never hidden behind walls,
@@ -21,11 +21,10 @@ import math
 import numpy as np
 import trimesh
 
-from ..gl import pyrender
-from ..errors import RenderError
 from ..views.render import STRUCTURE_COLOURS, Intrinsics, category_colour, look_pose
 from ..scene import Box, Scene
 from . import mannequin as mq
+from .canvas import AMBIENT, FILL, FILL_DIR, KEY, SKY, Canvas, joint_texture, key_light, shade  # noqa: F401
 
 CUT_KINDS = ("wall", "window")
 
@@ -80,6 +79,16 @@ def body_points(pose: mq.Pose) -> np.ndarray:
     head = tf["head"] @ np.array([0.0, 0.0, 0.26, 1.0])
     feet = [tf[k] @ np.array([0.0, 0.0, -mq.SOLE, 1.0]) for k in ("foot_l", "foot_r")]
     return np.array([head[:3], tf["hips"][:3, 3], feet[0][:3], feet[1][:3]])
+
+
+def body_points_many(poses: list[mq.Pose]) -> np.ndarray:
+    """:func:`body_points` of many poses at once, (N, 4, 3): all bodies posed in a few array operations."""
+    if not poses:
+        return np.zeros((0, 4, 3))
+    tf = mq.world_transforms_many(poses)
+    at = lambda j, p: np.einsum("nab,b->na", tf[j][:, :, :3], np.asarray(p, float)) + tf[j][:, :, 3]  # noqa: E731
+    sole = (0.0, 0.0, -mq.SOLE)
+    return np.stack([at("head", (0.0, 0.0, 0.26)), tf["hips"][:, :, 3], at("foot_l", sole), at("foot_r", sole)], axis=1)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -176,45 +185,13 @@ class _Geometry:
         """Vertex positions (3F, 3) and RGBA (3F, 4), Lambert lighting from ``key`` baked in."""
         return shade(self.tris, self.colours, key)
 
-    def shaded(self, key: np.ndarray):
-        """A pyrender mesh of the triangles, Lambert lighting from ``key`` baked into vertex colours."""
-        if not len(self.tris):
-            return None
-        pos, rgba = self.arrays(key)
-        prim = pyrender.Primitive(positions=pos, color_0=rgba, mode=pyrender.constants.GLTF.TRIANGLES)
-        return pyrender.Mesh([prim])
-
-
-def shade(tris: np.ndarray, colours: np.ndarray, key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Triangles (F, 3, 3) with face colours (F, 3) as vertex positions (3F, 3) and RGBA (3F, 4),
-    float32, Lambert lighting from ``key`` baked in."""
-    n = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
-    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
-    light = AMBIENT + SKY * n[:, 2] + KEY * np.clip(n @ -key, 0, None) + FILL * np.clip(n @ -FILL_DIR, 0, None)
-    rgb = np.clip(colours * light[:, None], 0, 1)
-    rgba = np.ones((len(rgb), 3, 4), np.float32)
-    rgba[:, :, :3] = rgb[:, None, :]
-    return tris.reshape(-1, 3).astype(np.float32), rgba.reshape(-1, 4)
-
-
-# Baked lighting: a key light along the camera's heading, tilted down (faces turned to the viewer
-# are lit), a fixed fill from above, ambient light brighter on upward faces.
-AMBIENT, SKY, KEY, FILL = 0.42, 0.1, 0.5, 0.2
-FILL_DIR = -look_pose([0, 0, 0], 0.7, -1.2)[:3, 2]
-
-
-def key_light(cam_pose: np.ndarray) -> np.ndarray:
-    """The key light's direction of travel for a camera pose (as vgact.views.render lights its views)."""
-    heading = math.atan2(-cam_pose[1, 2], -cam_pose[0, 2])
-    return -look_pose([0, 0, 0], heading, -0.6)[:3, 2]
-
 
 class ActivityRenderer:
     """The scene, its cutaway walls and the mannequins, rendered offscreen.
 
-    Lighting is baked into vertex colours on the CPU (per shot for the scene, per frame for the
-    bodies) and drawn with pyrender's FLAT shader, and all static geometry is one mesh: on
-    llvmpipe that is about six times faster than pyrender's lit pass over a node per object.
+    The scene's light is baked into vertex colours on the CPU once per shot, all static geometry
+    is one vertex buffer, and the bodies are posed and lit on the GPU
+    (:class:`~vgact.animation.canvas.Canvas`, 4x multisampled for the stills).
     """
 
     def __init__(self, scene: Scene, intr: Intrinsics, cutaway: float = 0.3):
@@ -239,32 +216,19 @@ class ActivityRenderer:
         self.cut = np.zeros(len(self.walls), bool)
         # tall furniture that can hide a person (for choosing the camera heading)
         self.occluders = [o.box for o in scene.objects if o.box.top > 1.3 and o.box.size[2] > 0.8]
-        self.pr = pyrender.Scene(ambient_light=np.ones(3), bg_color=np.array([0.93, 0.94, 0.96, 1.0]))
-        self.camera = self.pr.add(pyrender.PerspectiveCamera(yfov=intr.yfov, znear=0.05, zfar=80.0))
-        self._scene_node = None
-        self._bodies: dict[str, object] = {}
-        self._key = None
-        self._shot_geometry = None
-        self.renderer = None
-        self.resize(intr.width, intr.height)
+        self.cam_pose = np.eye(4)
+        # the shot's lit triangles (positions, RGBA) and its key light
+        self._shot = (np.zeros((0, 3), np.float32), np.zeros((0, 4), np.float32), key_light(self.cam_pose))
+        self._drawn = False  # whether the canvas's background is the current shot at the current size
+        self._joints = None
+        self.canvas = Canvas(intr.width, intr.height, samples=4)
 
     def resize(self, width: int, height: int) -> None:
-        if self.renderer is not None and (width, height) == (self.intr.width, self.intr.height):
-            return
-        if self.renderer is not None:
-            self.renderer.delete()
-        self.intr = Intrinsics(width, height, self.intr.yfov)
-        try:
-            self.renderer = pyrender.OffscreenRenderer(width, height)
-        except Exception as e:
-            raise RenderError(
-                f"cannot open an offscreen GL context ({' '.join(str(e).split())[:100]}) — install libosmesa6 "
-                "(make setup) and keep PYOPENGL_PLATFORM=osmesa, or set it to egl on a GPU machine") from None
-
-    def _swap(self, node, mesh):
-        if node is not None:
-            self.pr.remove_node(node)
-        return None if mesh is None else self.pr.add(mesh)
+        """Render pictures of ``width`` x ``height`` pixels from now on."""
+        if (width, height) != (self.intr.width, self.intr.height):
+            self.intr = Intrinsics(width, height, self.intr.yfov)
+            self.canvas.resize(width, height)
+            self._drawn = False
 
     def set_shot(self, cam_pose: np.ndarray, targets: np.ndarray) -> int:
         """Aim the camera; cut the walls between it and ``targets``; bake the scene's light. Returns walls cut."""
@@ -289,32 +253,36 @@ class ActivityRenderer:
                 parts.append(full)
             elif stub is not None:
                 parts.append(stub)
-        self._key = key_light(cam_pose)
-        self._shot_geometry = _Geometry.join(parts)
-        self._scene_node = self._swap(self._scene_node, self._shot_geometry.shaded(self._key))
-        self.pr.set_pose(self.camera, cam_pose)
+        key = key_light(cam_pose)
+        self.cam_pose = np.asarray(cam_pose, float)
+        self._shot = (*_Geometry.join(parts).arrays(key), key)
+        self._drawn = False  # drawn when a picture is asked for (the video's shot is only handed on)
         return int(self.cut.sum())
 
     def shot_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The scene as the last :meth:`set_shot` lit and cut it: vertex positions, RGBA, the key light."""
-        pos, rgba = self._shot_geometry.arrays(self._key)
-        return pos, rgba, self._key
+        return self._shot
 
-    def set_bodies(self, bodies: list[tuple[mq.Mannequin, mq.Pose]], layer: str = "moving") -> None:
-        """Pose the mannequins of ``layer``: "moving" (posed every frame) or "still" (kept while
-        its characters hold still, so that a video frame only poses who moves)."""
-        geo = _Geometry()
-        geo.tris, geo.colours = mq.posed_triangles(bodies)
-        self._bodies[layer] = self._swap(self._bodies.get(layer), geo.shaded(self._key))
+    def set_bodies(self, bodies: list[tuple[mq.Mannequin, mq.Pose]]) -> None:
+        """Pose these mannequins for the next :meth:`render` (an empty list: no bodies)."""
+        if not bodies:
+            self._joints = None
+            return
+        self.canvas.set_mannequins([m for m, _ in bodies])
+        poses = [p for _, p in bodies]
+        self._joints = joint_texture(mq.world_transforms_many(poses), [p.hidden for p in poses])
 
     def render(self) -> np.ndarray:
-        colour, _ = self.renderer.render(self.pr, flags=pyrender.RenderFlags.FLAT)
-        return np.ascontiguousarray(colour[..., :3])
+        """The shot with the bodies, (H, W, 3) uint8 RGB."""
+        if not self._drawn:
+            pos, rgba, _ = self._shot
+            self.canvas.background(self.cam_pose, self.intr.yfov, pos, rgba)
+            self._drawn = True
+        return self.canvas.frame(self._joints, order="rgb")
 
     def close(self) -> None:
-        if self.renderer is not None:
-            self.renderer.delete()
-            self.renderer = None
+        """Release the GL context."""
+        self.canvas.close()
 
     def __enter__(self):
         return self
@@ -326,8 +294,7 @@ class ActivityRenderer:
 def sight_targets(poses: list[mq.Pose], rough: bool = False) -> np.ndarray:
     """Points of each body that should stay in sight: feet level, pelvis, head (deduplicated)."""
     out = []
-    for p in poses:
-        pts = body_points(p) if not rough else rough_points(p)
+    for p, pts in zip(poses, _points(poses, rough)):
         feet = (pts[2] + pts[3]) / 2 if len(pts) > 3 else pts[2]
         out += [pts[0], pts[1], feet + np.array([0, 0, 0.1])]
     pts = np.array(out).reshape(-1, 3)
@@ -346,12 +313,15 @@ def rough_points(pose: mq.Pose) -> np.ndarray:
     return np.array([head, pelvis, feet])
 
 
+def _points(poses: list[mq.Pose], rough: bool) -> list[np.ndarray]:
+    return [rough_points(p) for p in poses] if rough else list(body_points_many(poses))
+
+
 def frame_points(poses: list[mq.Pose], pad: float = 0.5, rough: bool = False) -> np.ndarray:
     """Points a shot must contain: each body's feet and head, widened by ``pad`` metres around it."""
     out = []
     ring = np.array([[pad, 0], [-pad, 0], [0, pad], [0, -pad]])
-    for p in poses:
-        pts = rough_points(p) if rough else body_points(p)
+    for p, pts in zip(poses, _points(poses, rough)):
         top = pts[0, 2] + 0.15
         for dx, dy in ring:
             out.append([p.anchor[0] + dx, p.anchor[1] + dy, 0.0])
@@ -386,19 +356,22 @@ def label_marks(timelines, mannequins, tf: dict, clips_now, crowd: int, hidden=N
 
 
 class Labels:
-    """Tags above the heads, each drawn once (text, colour) and pasted where the head is after."""
+    """Tags above the heads, each drawn once (text, colour) and pasted where the head is after;
+    ``bgr``: pictures in OpenCV's channel order (the tags' colours are given in RGB)."""
 
-    def __init__(self):
+    def __init__(self, bgr: bool = False):
+        self.bgr = bgr
         self._sprites: dict[tuple, np.ndarray] = {}
 
     def sprite(self, text: str, colour, scale: float) -> np.ndarray:
+        """The tag ``text`` on ``colour`` (RGB), drawn once and kept."""
         import cv2
 
         key = (text, tuple(int(c) for c in colour[:3]), scale)
         if key not in self._sprites:
             (tw, th), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)
             img = np.empty((th + base + 3, tw + 7, 3), np.uint8)
-            img[:] = key[1]
+            img[:] = key[1][::-1] if self.bgr else key[1]
             lum = 0.299 * colour[0] + 0.587 * colour[1] + 0.114 * colour[2]
             ink = (0, 0, 0) if lum > 150 else (255, 255, 255)
             cv2.putText(img, text, (3, th + 2), cv2.FONT_HERSHEY_SIMPLEX, scale, ink, 1, cv2.LINE_AA)
@@ -414,19 +387,23 @@ class Labels:
         out = np.ascontiguousarray(img.copy() if copy else img)
         h, w = out.shape[:2]
         scale = 0.38 if w < 800 else 0.45
-        for head, text, colour in labels:
-            uv, depth = intr.project(cam_pose, np.asarray(head, float)[None])
-            if depth[0] <= 0:
-                continue
-            sp = self.sprite(text, colour, scale)
-            u, v = int(round(uv[0, 0])), int(round(uv[0, 1])) - 6
-            x0, y0 = u - sp.shape[1] // 2, v - sp.shape[0]
-            if x0 < 0 or y0 < 0 or x0 + sp.shape[1] >= w or v >= h:
-                continue
-            out[y0:v, x0:x0 + sp.shape[1]] = sp
+        if labels:  # every anchor projected in one array operation
+            uv, depth = intr.project(cam_pose, np.array([head for head, _, _ in labels], float).reshape(-1, 3))
+            with np.errstate(invalid="ignore"):
+                px = np.where(depth[:, None] > 0, np.round(np.clip(uv, -1e6, 1e6)), 0).astype(int)
+            for (_, text, colour), (u, v), d in zip(labels, px, depth):
+                if d <= 0:
+                    continue
+                sp = self.sprite(text, colour, scale)
+                v -= 6
+                x0, y0 = u - sp.shape[1] // 2, v - sp.shape[0]
+                if x0 < 0 or y0 < 0 or x0 + sp.shape[1] >= w or v >= h:
+                    continue
+                out[y0:v, x0:x0 + sp.shape[1]] = sp
         if caption:
             (tw, th), base = cv2.getTextSize(caption, cv2.FONT_HERSHEY_SIMPLEX, 0.5, 1)
-            cv2.rectangle(out, (0, 0), (tw + 12, th + base + 10), (32, 32, 36), -1)
+            box = (36, 32, 32) if self.bgr else (32, 32, 36)
+            cv2.rectangle(out, (0, 0), (tw + 12, th + base + 10), box, -1)
             cv2.putText(out, caption, (6, th + 5), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (240, 240, 240), 1, cv2.LINE_AA)
         return out
 

@@ -8,7 +8,7 @@ Reads scene.json, activity.json and placement.json. Writes
   ...), and the total duration;
 * frames/keyframe_NN.png: each keyframe rendered with the characters as mannequins;
 * preview.mp4: the whole timeline in real time (``video_speed`` 1) at ``video_fps``, the bodies
-  posed in place in one vertex buffer and the labels drawn once per character and clip
+  posed on the GPU from their joints' transforms and the labels drawn once per character and clip
   (``video_max_frames``, when set, cuts it and says so on stderr);
 * animation.glb: the scene and the animated mannequins (glTF 2.0, see vgact.animation.gltf).
 
@@ -214,7 +214,6 @@ def render_keyframes(r, timelines, mannequins, keyframes, cfg: AnimateConfig, ou
         shot = frame_shot(frame_points(poses), np.array([p.yaw for p in poses]), r.intr, cfg.camera_pitch,
                           occluders=r.occluders, look_at=chests)
         r.set_shot(shot.pose, sight_targets(poses))
-        r.set_bodies([], layer="still")
         r.set_bodies(list(zip(mannequins, poses)))
         img = r.render()
         if cfg.labels:
@@ -257,14 +256,15 @@ def video_job(r, timelines, keyframes, duration: float, cfg: AnimateConfig, log=
     shot = frame_shot(pts, np.array([p.yaw for p in poses0]), r.intr, cfg.camera_pitch, occluders=r.occluders,
                       look_at=chests)
     r.set_shot(shot.pose, sight_targets(at_events, rough=True))
-    pos, rgba, key = r.shot_arrays()
-    job = VideoJob(cfg.video_width, cfg.video_height, cfg.yfov, shot.pose, key, pos, rgba, timelines, keyframes,
+    pos, rgba, _ = r.shot_arrays()
+    job = VideoJob(cfg.video_width, cfg.video_height, cfg.yfov, shot.pose, pos, rgba, timelines, keyframes,
                    cfg.labels, CROWD)
     return times, job
 
 
 def write_video(frames, times: np.ndarray, job, cfg: AnimateConfig, path: Path, progress=None) -> dict:
-    """Encode ``frames`` (an iterator of RGB pictures at ``times``) as preview.mp4; its entry in animation.json."""
+    """Encode ``frames`` (an iterator of BGR pictures at ``times``, as the painters read them back) as
+    preview.mp4; its entry in animation.json."""
     import cv2
 
     writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), float(cfg.video_fps),
@@ -273,7 +273,7 @@ def write_video(frames, times: np.ndarray, job, cfg: AnimateConfig, path: Path, 
         raise RenderError(f"{path}: OpenCV cannot write MPEG-4 video here — set [animate] video = false")
     try:
         for img in frames:
-            writer.write(cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+            writer.write(img)
             if progress:
                 progress()
     finally:
