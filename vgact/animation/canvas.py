@@ -111,22 +111,25 @@ void main() { frag = c; }
 """
 
 
+REST = np.dtype([("corner", np.float32, 3), ("normal", np.float32, 3), ("colour", np.float32, 3),
+                 ("bone", np.int32, 2)])
+
+
 def rest_arrays(mannequins: list[mq.Mannequin]) -> np.ndarray:
-    """The mannequins' triangles unposed, one record per vertex (corner, face normal, colour in the
-    joint's frame; joint and character index), ordered joint by joint as :func:`mannequin.posed_triangles`."""
-    rec = np.dtype([("corner", np.float32, 3), ("normal", np.float32, 3), ("colour", np.float32, 3),
-                    ("bone", np.int32, 2)])
+    """The mannequins' triangles unposed, one REST record per vertex (corner, face normal, colour in
+    the joint's frame; joint and character index), ordered joint by joint as
+    :func:`mannequin.posed_triangles` orders them (every mannequin has the same geometry)."""
     parts = []
-    for j, name in enumerate(mq.JOINTS):
-        for c, m in enumerate(mannequins):
-            corners = m.corners[name][:, :3]
-            a = np.zeros(len(corners), rec)
-            a["corner"] = corners
-            a["normal"] = np.repeat(face_normals(corners.reshape(-1, 3, 3)), 3, axis=0)
-            a["colour"] = np.repeat(m.face_rgb[name], 3, axis=0)
-            a["bone"] = (j, c)
-            parts.append(a)
-    return np.concatenate(parts) if parts else np.zeros(0, rec)
+    for j, name in enumerate(mq.JOINTS if mannequins else ()):
+        corners = mannequins[0].corners[name][:, :3]
+        a = np.zeros((len(mannequins), len(corners)), REST)
+        a["corner"] = corners
+        a["normal"] = np.repeat(face_normals(corners.reshape(-1, 3, 3)), 3, axis=0)
+        a["colour"] = np.repeat(np.stack([m.face_rgb[name] for m in mannequins]), 3, axis=1)
+        a["bone"][..., 0] = j
+        a["bone"][..., 1] = np.arange(len(mannequins))[:, None]
+        parts.append(a.reshape(-1))
+    return np.concatenate(parts) if parts else np.zeros(0, REST)
 
 
 def joint_texture(tf: dict, hidden) -> np.ndarray:
@@ -167,9 +170,12 @@ class Canvas:
         self._static, self._static_count, self._static_size = self._scene_buffers(), 0, 0
         self._body_vao, self._body_vbo, self._body_count, self._characters = GL.glGenVertexArrays(1), GL.glGenBuffers(1), 0, 0
         self._texture = GL.glGenTextures(1)
-        self.mannequins: list = []
+        self._ids: list[int] | None = []  # the mannequins uploaded (None: rest arrays given as such)
         self.mvp = np.eye(4, dtype=np.float32)
         self.key = np.array([0.0, 0.0, -1.0])
+        # False: the background is kept in its own buffer; True: it lies in the picture buffer, for
+        # one picture only; None: there is none (yet, or any more)
+        self._once = None
         self._fbs: list[int] = []
         self._rbs: list[int] = []
         self.width = self.height = self.samples = None
@@ -191,8 +197,9 @@ class Canvas:
             GL.glDeleteRenderbuffers(len(self._rbs), self._rbs)
         self._fbs, self._rbs = [], []
         self.width, self.height, self.samples = width, height, samples
-        self.back, self.front = self._framebuffer(samples, True), self._framebuffer(samples, True)
+        self.front, self.back = self._framebuffer(samples, True), None  # back: made for a background kept
         self._pixels = np.empty((height, width, 4), np.uint8)
+        self._once = None  # no background at this size yet
         # a multisampled picture is resolved into a plain one before it is read
         self.resolved = self._framebuffer(0, False) if samples else self.front
 
@@ -226,9 +233,12 @@ class Canvas:
         GL.glBindVertexArray(0)
         return vao, vbo
 
-    def background(self, cam_pose: np.ndarray, yfov: float, pos: np.ndarray, rgba: np.ndarray) -> None:
+    def background(self, cam_pose: np.ndarray, yfov: float, pos: np.ndarray, rgba: np.ndarray,
+                   keep: bool = True) -> None:
         """Aim the camera (OpenGL camera-to-world pose) and draw the scene's triangles (positions
-        (3F, 3), lit RGBA (3F, 4)) once; the bodies are lit from this camera's key light."""
+        (3F, 3), lit RGBA (3F, 4)) once; the bodies are lit from this camera's key light.
+        ``keep``: for every following :meth:`frame`; else for the next one only (a still: the
+        scene is drawn straight into the picture, without a copy)."""
         GL = self.gl
         self._current()
         flip = np.diag([1.0, -1.0, 1.0, 1.0])  # the picture's top row first in memory
@@ -243,7 +253,10 @@ class Canvas:
         elif data.nbytes:
             GL.glBufferSubData(GL.GL_ARRAY_BUFFER, 0, data.nbytes, data)
         self._static_count = len(pos)
-        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.back)
+        self._once = not keep
+        if keep and self.back is None:
+            self.back = self._framebuffer(self.samples, True)
+        GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.back if keep else self.front)
         GL.glViewport(0, 0, self.width, self.height)
         GL.glClearColor(*BACKGROUND)
         GL.glClear(GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT)
@@ -262,28 +275,32 @@ class Canvas:
     # --- the bodies ---------------------------------------------------------------------------------
     def set_mannequins(self, mannequins: list[mq.Mannequin]) -> None:
         """Upload these mannequins' rest triangles (once; again only for other mannequins)."""
-        if [m.index for m in mannequins] == [m.index for m in self.mannequins] and self._characters == len(mannequins):
-            return
+        ids = [m.index for m in mannequins]
+        if ids != self._ids:
+            self.set_rest(rest_arrays(mannequins), len(mannequins))
+            self._ids = ids
+
+    def set_rest(self, rest: np.ndarray, characters: int) -> None:
+        """Upload ``characters`` mannequins' rest triangles (:func:`rest_arrays`)."""
         GL = self.gl
         self._current()
-        data = rest_arrays(mannequins)
         GL.glBindVertexArray(self._body_vao)
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self._body_vbo)
-        GL.glBufferData(GL.GL_ARRAY_BUFFER, max(data.nbytes, 4), data if len(data) else None, GL.GL_STATIC_DRAW)
-        stride = data.dtype.itemsize
-        for loc, off in enumerate((0, 12, 24)):
+        GL.glBufferData(GL.GL_ARRAY_BUFFER, max(rest.nbytes, 4), rest if len(rest) else None, GL.GL_STATIC_DRAW)
+        stride = REST.itemsize
+        for loc, name in enumerate(("corner", "normal", "colour")):
             GL.glEnableVertexAttribArray(loc)
-            GL.glVertexAttribPointer(loc, 3, GL.GL_FLOAT, GL.GL_FALSE, stride, ctypes.c_void_p(off))
+            GL.glVertexAttribPointer(loc, 3, GL.GL_FLOAT, GL.GL_FALSE, stride, ctypes.c_void_p(REST.fields[name][1]))
         GL.glEnableVertexAttribArray(3)
-        GL.glVertexAttribIPointer(3, 2, GL.GL_INT, stride, ctypes.c_void_p(36))
+        GL.glVertexAttribIPointer(3, 2, GL.GL_INT, stride, ctypes.c_void_p(REST.fields["bone"][1]))
         GL.glBindVertexArray(0)
         GL.glBindTexture(GL.GL_TEXTURE_2D, self._texture)
         GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MIN_FILTER, GL.GL_NEAREST)  # no mipmaps: complete
         GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MAG_FILTER, GL.GL_NEAREST)
-        if mannequins:
-            GL.glTexImage2D(GL.GL_TEXTURE_2D, 0, GL.GL_RGBA32F, 3 * len(mq.JOINTS), len(mannequins), 0,
+        if characters:
+            GL.glTexImage2D(GL.GL_TEXTURE_2D, 0, GL.GL_RGBA32F, 3 * len(mq.JOINTS), characters, 0,
                             GL.GL_RGBA, GL.GL_FLOAT, None)
-        self.mannequins, self._characters, self._body_count = list(mannequins), len(mannequins), len(data)
+        self._characters, self._body_count, self._ids = characters, len(rest), None
 
     def _draw_bodies(self, joints: np.ndarray) -> None:
         GL = self.gl
@@ -311,9 +328,14 @@ class Canvas:
         GL = self.gl
         self._current()
         w, h = self.width, self.height
-        GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self.back)
-        GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, self.front)
-        GL.glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT, GL.GL_NEAREST)
+        if self._once is None:
+            raise RuntimeError("a picture drawn over a background not kept needs background() again")
+        if not self._once:
+            GL.glBindFramebuffer(GL.GL_READ_FRAMEBUFFER, self.back)
+            GL.glBindFramebuffer(GL.GL_DRAW_FRAMEBUFFER, self.front)
+            GL.glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL.GL_COLOR_BUFFER_BIT | GL.GL_DEPTH_BUFFER_BIT, GL.GL_NEAREST)
+        else:
+            self._once = None  # the bodies go over the scene in the picture itself, once
         GL.glBindFramebuffer(GL.GL_FRAMEBUFFER, self.front)
         if joints is not None:
             self._draw_bodies(joints)

@@ -219,7 +219,6 @@ class ActivityRenderer:
         self.cam_pose = np.eye(4)
         # the shot's lit triangles (positions, RGBA) and its key light
         self._shot = (np.zeros((0, 3), np.float32), np.zeros((0, 4), np.float32), key_light(self.cam_pose))
-        self._drawn = False  # whether the canvas's background is the current shot at the current size
         self._joints = None
         self.canvas = Canvas(intr.width, intr.height, samples=4)
 
@@ -228,7 +227,6 @@ class ActivityRenderer:
         if (width, height) != (self.intr.width, self.intr.height):
             self.intr = Intrinsics(width, height, self.intr.yfov)
             self.canvas.resize(width, height)
-            self._drawn = False
 
     def set_shot(self, cam_pose: np.ndarray, targets: np.ndarray) -> int:
         """Aim the camera; cut the walls between it and ``targets``; bake the scene's light. Returns walls cut."""
@@ -256,7 +254,6 @@ class ActivityRenderer:
         key = key_light(cam_pose)
         self.cam_pose = np.asarray(cam_pose, float)
         self._shot = (*_Geometry.join(parts).arrays(key), key)
-        self._drawn = False  # drawn when a picture is asked for (the video's shot is only handed on)
         return int(self.cut.sum())
 
     def shot_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -274,10 +271,8 @@ class ActivityRenderer:
 
     def render(self) -> np.ndarray:
         """The shot with the bodies, (H, W, 3) uint8 RGB."""
-        if not self._drawn:
-            pos, rgba, _ = self._shot
-            self.canvas.background(self.cam_pose, self.intr.yfov, pos, rgba)
-            self._drawn = True
+        pos, rgba, _ = self._shot  # a still is rendered once: the scene straight into the picture
+        self.canvas.background(self.cam_pose, self.intr.yfov, pos, rgba, keep=False)
         return self.canvas.frame(self._joints, order="rgb")
 
     def close(self) -> None:
@@ -341,17 +336,18 @@ def label_points(tf: dict) -> np.ndarray:
     return centre + np.array([0.0, 0.0, LABEL_LIFT])
 
 
-def label_marks(timelines, mannequins, tf: dict, clips_now, crowd: int, hidden=None) -> list:
+def label_marks(timelines, colours, tf: dict, clips_now, crowd: int, hidden=None) -> list:
     """(point, text, colour) per character present: its number and clip, the number alone past
-    ``crowd`` characters (``hidden[i]``: character ``i`` is not in the scene, so it has no tag)."""
+    ``crowd`` characters, in its shirt's colour (``colours``, RGB; ``hidden[i]``: character ``i``
+    is not in the scene, so it has no tag)."""
     out = []
     many = len(timelines) > crowd
     hidden = hidden if hidden is not None else [False] * len(timelines)
-    for tl, man, point, clip, gone in zip(timelines, mannequins, label_points(tf), clips_now, hidden):
+    for tl, colour, point, clip, gone in zip(timelines, colours, label_points(tf), clips_now, hidden):
         if gone:
             continue
         number = tl.character.split("_")[-1]
-        out.append((point, number if many else f"{number} {clip}", man.colour))
+        out.append((point, number if many else f"{number} {clip}", colour))
     return out
 
 

@@ -39,6 +39,8 @@ class VideoJob:
     cam_pose: np.ndarray  # the camera (OpenGL camera-to-world); the bodies are lit from its key light
     static_pos: np.ndarray  # the scene's triangles for this shot, (3F, 3) float32
     static_rgba: np.ndarray  # and their lit colours, (3F, 4) float32
+    rest: np.ndarray  # the mannequins' rest triangles (canvas.rest_arrays), one per timeline
+    colours: list  # each timeline's shirt colour (RGB), for its tag
     timelines: list
     keyframes: list[dict]
     labels: bool
@@ -54,8 +56,7 @@ class Painter:
         self.job = job
         self.canvas = Canvas(job.width, job.height)
         self.canvas.background(job.cam_pose, job.yfov, job.static_pos, job.static_rgba)
-        self.mannequins = [mq.Mannequin(tl.index) for tl in job.timelines]
-        self.canvas.set_mannequins(self.mannequins)
+        self.canvas.set_rest(job.rest, len(job.timelines))
         self.kf_times = [k["time"] for k in job.keyframes]
         self.kf_index = [k["index"] for k in job.keyframes]
         self.labels = Labels(bgr=True)
@@ -71,7 +72,7 @@ class Painter:
         img = self.canvas.frame(joint_texture(tf, hidden), order="bgr")
         if job.labels:
             k = max(i for i, kt in enumerate(self.kf_times) if kt <= t + 1e-9)
-            marks = label_marks(job.timelines, self.mannequins, tf, [s.clip for s in segs], job.crowd, hidden=hidden)
+            marks = label_marks(job.timelines, job.colours, tf, [s.clip for s in segs], job.crowd, hidden=hidden)
             img = self.labels.draw(img, self.intr, job.cam_pose, marks,
                                    caption=f"t = {t:5.1f} s   keyframe {self.kf_index[k]}", copy=False)
         return img

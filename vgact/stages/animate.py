@@ -218,7 +218,7 @@ def render_keyframes(r, timelines, mannequins, keyframes, cfg: AnimateConfig, ou
         img = r.render()
         if cfg.labels:
             clips = [tl.segment_at(t).clip for tl in timelines]
-            marks = label_marks(timelines, mannequins, mq.world_transforms_many(poses), clips, CROWD,
+            marks = label_marks(timelines, [m.colour for m in mannequins], mq.world_transforms_many(poses), clips, CROWD,
                                 hidden=[p.hidden for p in poses])
             img = draw_labels(img, r.intr, shot.pose, marks, caption=f"keyframe {kf['index']}   t = {t:.1f} s")
         p = out_dir / f"keyframe_{kf['index']:02d}.png"
@@ -237,9 +237,11 @@ def video_times(duration: float, fps: float, max_frames: int, speed: float = 1.0
     return np.arange(n) * (speed / fps)
 
 
-def video_job(r, timelines, keyframes, duration: float, cfg: AnimateConfig, log=None):
+def video_job(r, timelines, keyframes, duration: float, cfg: AnimateConfig, log=None, mannequins=None):
     """The preview's frame times and its VideoJob: one camera and one set of cut walls for the whole
     video, framing every body at every event (each character at its segment ends and waypoints)."""
+    from ..animation import mannequin as mq
+    from ..animation.canvas import rest_arrays
     from ..animation.frames import frame_points, frame_shot, sight_targets
     from ..animation.video import VideoJob
 
@@ -257,8 +259,9 @@ def video_job(r, timelines, keyframes, duration: float, cfg: AnimateConfig, log=
                       look_at=chests)
     r.set_shot(shot.pose, sight_targets(at_events, rough=True))
     pos, rgba, _ = r.shot_arrays()
-    job = VideoJob(cfg.video_width, cfg.video_height, cfg.yfov, shot.pose, pos, rgba, timelines, keyframes,
-                   cfg.labels, CROWD)
+    mannequins = mannequins or [mq.Mannequin(tl.index) for tl in timelines]
+    job = VideoJob(cfg.video_width, cfg.video_height, cfg.yfov, shot.pose, pos, rgba, rest_arrays(mannequins),
+                   [m.colour for m in mannequins], timelines, keyframes, cfg.labels, CROWD)
     return times, job
 
 
@@ -349,7 +352,7 @@ def pictures(scene: Scene, timelines, mannequins, keyframes, duration: float, cf
     try:
         with ActivityRenderer(scene, Intrinsics(cfg.frame_width, cfg.frame_height, cfg.yfov), cfg.cutaway) as r:
             if cfg.video:
-                times, job = video_job(r, timelines, keyframes, duration, cfg, log)
+                times, job = video_job(r, timelines, keyframes, duration, cfg, log, mannequins)
                 frames = Frames(job, times, workers_for(cfg.jobs, len(times)))
             frame_paths, shots = render_keyframes(r, timelines, mannequins, keyframes, cfg, tmp_dir)
         t2 = time.perf_counter()
