@@ -92,10 +92,19 @@ def test_pictures_are_upright_and_in_the_order_asked(canvas):
 
 def test_rest_arrays_hold_every_triangle_in_the_cpu_order():
     mans, _ = _bodies()
-    rest = rest_arrays(mans)
-    assert len(rest) == 3 * sum(len(m.face_rgb[j]) for m in mans for j in mq.JOINTS)
-    first = mq.JOINTS[0]
-    n = len(mans[0].corners[first])
-    assert np.array_equal(rest["bone"][:n], np.tile([0, 0], (n, 1)))
-    assert np.array_equal(rest["bone"][n:2 * n], np.tile([0, 1], (n, 1)))  # joint by joint, then character
-    assert np.allclose(np.linalg.norm(rest["normal"], axis=1), 1.0, atol=1e-5)
+    verts, index = rest_arrays(mans)
+    faces = index.reshape(-1, 3)
+    assert len(faces) == sum(len(m.face_rgb[j]) for m in mans for j in mq.JOINTS)
+    assert len(verts) < len(index)  # vertices are shared between faces
+    last = faces[:, 2]
+    assert len(np.unique(last)) == len(faces)  # each face's colour on a vertex of its own
+    # joint by joint, then character, as posed_triangles orders them
+    n = len(mans[0].face_rgb[mq.JOINTS[0]])
+    assert set(map(tuple, verts["bone"][faces[:n].ravel()])) == {(0, 0)}
+    assert set(map(tuple, verts["bone"][faces[n:2 * n].ravel()])) == {(0, 1)}
+    # the turned faces are the parts' triangles, windings kept
+    tris = verts["corner"][faces]
+    cpu = np.concatenate([m.corners[j][:, :3].reshape(-1, 3, 3) for j in mq.JOINTS for m in mans])
+    same = [np.allclose(np.roll(t, r, axis=0), c, atol=1e-6) for t, c in zip(tris, cpu) for r in (0, 1, 2)]
+    assert np.array(same).reshape(-1, 3).any(axis=1).all()
+    assert np.allclose(np.linalg.norm(verts["normal"][last], axis=1), 1.0, atol=1e-5)

@@ -3,7 +3,8 @@
 A :class:`Canvas` draws a shot's scene (triangles with their light baked into vertex colours)
 once into a background framebuffer. Each picture copies that background (colour and depth) and
 draws the mannequins over it. Their rest triangles (corners in their joint's frame, the face's
-normal and colour, and which joint of which character moves them) are uploaded once; a picture
+normal and colour, and which joint of which character moves them; vertices shared between
+faces, each face's colour on a vertex of its own) are uploaded once; a picture
 uploads only every joint's world transform, (characters x joints) 3x4 matrices in a float
 texture, and the vertex shader poses and lights each triangle (flat, per face, with the
 constants of :func:`shade`). A body whose transforms are all zero folds into one point and
@@ -115,21 +116,51 @@ REST = np.dtype([("corner", np.float32, 3), ("normal", np.float32, 3), ("colour"
                  ("bone", np.int32, 2)])
 
 
-def rest_arrays(mannequins: list[mq.Mannequin]) -> np.ndarray:
-    """The mannequins' triangles unposed, one REST record per vertex (corner, face normal, colour in
-    the joint's frame; joint and character index), ordered joint by joint as
-    :func:`mannequin.posed_triangles` orders them (every mannequin has the same geometry)."""
-    parts = []
+def provoking(faces: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Index triangles (F, 3) over ``n`` vertices for flat shading from shared vertices: each face
+    is turned (cyclically, its winding kept) so that its last corner, the one whose colour GL
+    uses for the whole face, provokes no other face; a face whose corners all provoke others
+    gets a copy of one. Returns the turned faces, the vertex each vertex of the result copies,
+    and the face each one provokes (-1: none)."""
+    source, provokes = list(range(n)), [-1] * n
+    out = np.empty((len(faces), 3), np.int64)
+    for f, tri in enumerate(np.asarray(faces, int).tolist()):
+        k = next((k for k in (2, 0, 1) if provokes[tri[k]] < 0), None)
+        if k is None:
+            source.append(tri[2])
+            provokes.append(f)
+            tri, k = [tri[0], tri[1], len(source) - 1], 2
+        else:
+            provokes[tri[k]] = f
+        out[f] = (tri[(k + 1) % 3], tri[(k + 2) % 3], tri[k])
+    return out, np.array(source, np.int64), np.array(provokes, np.int64)
+
+
+def rest_arrays(mannequins: list[mq.Mannequin]) -> tuple[np.ndarray, np.ndarray]:
+    """The mannequins unposed, as shared vertices (REST records: corner, and the normal and colour
+    of the face the vertex provokes, in the joint's frame; joint and character index) and uint32
+    triangle indices, ordered joint by joint as :func:`mannequin.posed_triangles` orders the
+    triangles (every mannequin has the same geometry). Each vertex is shaded once, not once per
+    face that shares it."""
+    verts, index, base = [], [], 0
     for j, name in enumerate(mq.JOINTS if mannequins else ()):
-        corners = mannequins[0].corners[name][:, :3]
-        a = np.zeros((len(mannequins), len(corners)), REST)
-        a["corner"] = corners
-        a["normal"] = np.repeat(face_normals(corners.reshape(-1, 3, 3)), 3, axis=0)
-        a["colour"] = np.repeat(np.stack([m.face_rgb[name] for m in mannequins]), 3, axis=1)
+        part = mannequins[0].parts[name]
+        v, f = np.asarray(part.vertices, float), np.asarray(part.faces, int)
+        faces, source, provokes = provoking(f, len(v))
+        normals = np.vstack([face_normals(v[f]), np.zeros((1, 3))])  # row -1: a vertex provoking nothing
+        a = np.zeros((len(mannequins), len(source)), REST)
+        a["corner"] = v[source]
+        a["normal"] = normals[provokes]
+        rgb = np.stack([np.vstack([m.face_rgb[name], np.zeros((1, 3))]) for m in mannequins])  # (C, F + 1, 3)
+        a["colour"] = rgb[:, provokes]
         a["bone"][..., 0] = j
         a["bone"][..., 1] = np.arange(len(mannequins))[:, None]
-        parts.append(a.reshape(-1))
-    return np.concatenate(parts) if parts else np.zeros(0, REST)
+        verts.append(a.reshape(-1))
+        index.append((faces[None] + base + len(source) * np.arange(len(mannequins))[:, None, None]).reshape(-1))
+        base += a.size
+    if not verts:
+        return np.zeros(0, REST), np.zeros(0, np.uint32)
+    return np.concatenate(verts), np.concatenate(index).astype(np.uint32)
 
 
 def joint_texture(tf: dict, hidden) -> np.ndarray:
@@ -168,7 +199,8 @@ class Canvas:
         self._uniforms = {n: GL.glGetUniformLocation(self.body_program, n) for n in ("mvp", "joints", "key", "fill", "light")}
         self._scene_mvp = GL.glGetUniformLocation(self.scene_program, "mvp")
         self._static, self._static_count, self._static_size = self._scene_buffers(), 0, 0
-        self._body_vao, self._body_vbo, self._body_count, self._characters = GL.glGenVertexArrays(1), GL.glGenBuffers(1), 0, 0
+        self._body_vao, self._body_vbo, self._body_ibo = GL.glGenVertexArrays(1), GL.glGenBuffers(1), GL.glGenBuffers(1)
+        self._body_count, self._characters = 0, 0
         self._texture = GL.glGenTextures(1)
         self._ids: list[int] | None = []  # the mannequins uploaded (None: rest arrays given as such)
         self.mvp = np.eye(4, dtype=np.float32)
@@ -280,19 +312,23 @@ class Canvas:
             self.set_rest(rest_arrays(mannequins), len(mannequins))
             self._ids = ids
 
-    def set_rest(self, rest: np.ndarray, characters: int) -> None:
-        """Upload ``characters`` mannequins' rest triangles (:func:`rest_arrays`)."""
+    def set_rest(self, rest: tuple[np.ndarray, np.ndarray], characters: int) -> None:
+        """Upload ``characters`` mannequins' rest triangles (:func:`rest_arrays`: vertices, indices)."""
         GL = self.gl
         self._current()
+        verts, index = rest
         GL.glBindVertexArray(self._body_vao)
         GL.glBindBuffer(GL.GL_ARRAY_BUFFER, self._body_vbo)
-        GL.glBufferData(GL.GL_ARRAY_BUFFER, max(rest.nbytes, 4), rest if len(rest) else None, GL.GL_STATIC_DRAW)
+        GL.glBufferData(GL.GL_ARRAY_BUFFER, max(verts.nbytes, 4), verts if len(verts) else None, GL.GL_STATIC_DRAW)
         stride = REST.itemsize
         for loc, name in enumerate(("corner", "normal", "colour")):
             GL.glEnableVertexAttribArray(loc)
             GL.glVertexAttribPointer(loc, 3, GL.GL_FLOAT, GL.GL_FALSE, stride, ctypes.c_void_p(REST.fields[name][1]))
         GL.glEnableVertexAttribArray(3)
         GL.glVertexAttribIPointer(3, 2, GL.GL_INT, stride, ctypes.c_void_p(REST.fields["bone"][1]))
+        GL.glBindBuffer(GL.GL_ELEMENT_ARRAY_BUFFER, self._body_ibo)  # kept by the vertex array
+        index = np.ascontiguousarray(index, np.uint32)
+        GL.glBufferData(GL.GL_ELEMENT_ARRAY_BUFFER, max(index.nbytes, 4), index if len(index) else None, GL.GL_STATIC_DRAW)
         GL.glBindVertexArray(0)
         GL.glBindTexture(GL.GL_TEXTURE_2D, self._texture)
         GL.glTexParameteri(GL.GL_TEXTURE_2D, GL.GL_TEXTURE_MIN_FILTER, GL.GL_NEAREST)  # no mipmaps: complete
@@ -300,7 +336,7 @@ class Canvas:
         if characters:
             GL.glTexImage2D(GL.GL_TEXTURE_2D, 0, GL.GL_RGBA32F, 3 * len(mq.JOINTS), characters, 0,
                             GL.GL_RGBA, GL.GL_FLOAT, None)
-        self._characters, self._body_count, self._ids = characters, len(rest), None
+        self._characters, self._body_count, self._ids = characters, len(index), None
 
     def _draw_bodies(self, joints: np.ndarray) -> None:
         GL = self.gl
@@ -319,7 +355,8 @@ class Canvas:
         GL.glUniform3f(u["fill"], *map(float, FILL_DIR))
         GL.glUniform4f(u["light"], AMBIENT, SKY, KEY, FILL)
         GL.glBindVertexArray(self._body_vao)
-        GL.glDrawArrays(GL.GL_TRIANGLES, 0, self._body_count)
+        GL.glProvokingVertex(GL.GL_LAST_VERTEX_CONVENTION)  # GL's default, which provoking() relies on
+        GL.glDrawElements(GL.GL_TRIANGLES, self._body_count, GL.GL_UNSIGNED_INT, ctypes.c_void_p(0))
         GL.glBindVertexArray(0)
 
     def frame(self, joints: np.ndarray | None = None, order: str = "rgb") -> np.ndarray:

@@ -39,7 +39,7 @@ class VideoJob:
     cam_pose: np.ndarray  # the camera (OpenGL camera-to-world); the bodies are lit from its key light
     static_pos: np.ndarray  # the scene's triangles for this shot, (3F, 3) float32
     static_rgba: np.ndarray  # and their lit colours, (3F, 4) float32
-    rest: np.ndarray  # the mannequins' rest triangles (canvas.rest_arrays), one per timeline
+    rest: tuple  # the mannequins' rest triangles (canvas.rest_arrays: vertices, indices), one per timeline
     colours: list  # each timeline's shirt colour (RGB), for its tag
     timelines: list
     keyframes: list[dict]
