@@ -45,6 +45,22 @@ def test_the_highest_candidate_is_the_direct_support():
     assert direct_supports(boxes) == {1: 0, 2: 1}  # rug, mat on it, box on the mat (within 6 cm of both)
 
 
+def test_a_box_sunk_into_another_rests_in_it():
+    # imported boxes overlap where meshes only touch: a laptop (open, 0.31 m tall) whose box
+    # starts 25 cm below a bed box's top and sticks out of it rests on the bed
+    bed = _box(0, 0, 1.3, 2.0, 0.83)
+    laptop = _box(0.2, -0.3, 0.48, 0.3, 0.31, 0.58)
+    assert direct_supports([bed, laptop]) == {1: 0}
+    assert direct_supports([bed, _box(0.2, -0.3, 0.48, 0.3, 0.31, 0.0)]) == {}  # from the floor: beside it
+
+
+def test_what_lies_on_a_table_is_not_in_the_chair_under_it():
+    table = _box(0, 0, 1.4, 0.9, 0.75)
+    chair = _box(0.4, 0.35, 0.45, 0.45, 1.0)  # pushed under the table, its back above the top
+    vase = _box(0.4, 0.35, 0.1, 0.1, 0.25, 0.75)  # over the chair's seat, standing on the table
+    assert direct_supports([table, chair, vase]) == {2: 0}
+
+
 def test_supports_by_id_speaks_of_ids():
     objs = [{"id": 7, "box": _box(0, 0, 1, 1, 0.7).to_json()}, {"id": 3, "box": _box(0, 0, 0.2, 0.2, 0.2, 0.7).to_json()}]
     assert supports_by_id(objs) == {3: 7}

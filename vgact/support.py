@@ -2,9 +2,11 @@
 
 An object *rests on* another (its support) when its centre lies over the other's footprint
 (grown by :data:`MARGIN`), the other's footprint is larger, and either its bottom is within
-``tol`` of the other's top (a cup on a table) or its box lies inside the other's height above
-the other's bottom (a book in a shelf). Among several such objects the highest one is its direct
-support (ties: the first in the given order); following direct supports to an object that rests
+``tol`` of the other's top (a cup on a table) or its bottom lies inside the other's height, above
+the other's bottom (a book in a shelf; a laptop whose box sinks into a bed's). Among several
+such objects its direct support is one it rests on the top of before one it only sinks into (a
+vase on a table, not in the chair pushed under it), then the highest (ties: the first in the
+given order); following direct supports to an object that rests
 on nothing gives its root support (a cup on a book on a shelf: the shelf).
 
 Candidate pairs come from a k-d tree over the footprint centres, so the cost grows with the pairs
@@ -47,10 +49,14 @@ def direct_supports(boxes: Sequence[Box], tol: float = TOLERANCE) -> dict[int, i
     loc_x, loc_y = d[:, 0] * c + d[:, 1] * s, -d[:, 0] * s + d[:, 1] * c  # i's centre in j's frame
     inside_xy = (np.abs(loc_x) <= size[j, 0] / 2 + MARGIN) & (np.abs(loc_y) <= size[j, 1] / 2 + MARGIN)
     on_top = np.abs(bottom[i] - top[j]) <= tol
-    within = (bottom[i] >= bottom[j] - tol) & (top[i] <= top[j] + tol) & (bottom[i] > bottom[j] + tol)
+    # its bottom inside the other's height: a book in a shelf, a laptop sunk into a bed's box,
+    # a sink set into a counter (imported boxes overlap where the meshes only touch)
+    within = (bottom[i] > bottom[j] + tol) & (bottom[i] <= top[j] + tol)
     ok = inside_xy & (on_top | within)
-    i, j = i[ok], j[ok]
-    order = np.lexsort((j, -top[j], i))  # per box its highest support, ties: the first in order
+    i, j, rests = i[ok], j[ok], on_top[ok]
+    # per box: a support it rests on (before one it only sinks into: a vase on a table, not in
+    # the chair pushed under it), then the highest, ties: the first in order
+    order = np.lexsort((j, -top[j], ~rests, i))
     support: dict[int, int] = {}
     for a, b in zip(i[order].tolist(), j[order].tolist()):
         support.setdefault(a, b)

@@ -249,3 +249,24 @@ def test_ledger_a_person_lying_on_a_sofa_takes_it_all(works):
     led = Ledger(world)
     led.put("object_15-bed", "lying", "a")
     assert led.free("object_15-bed", "lying", "b")  # a double bed takes two
+
+
+def test_a_computer_has_one_user_and_is_not_used_from_under_it(tmp_path):
+    """On the real ProcTHOR house (a laptop on a dining table with four chairs, one lying on a
+    bed): nobody shares a computer in a keyframe, and nobody works at a laptop from the bed it
+    lies on, back turned to it."""
+    scene = procthor_scene(tmp_path)
+    if scene is None:
+        pytest.skip("../shared/data/procthor is not there")
+    work = graph_only_work(tmp_path / "w", str(scene))
+    world = world_of(work)
+    assert world.objects["object_89-laptop"].support == "object_86-bed"  # its box sinks into the bed's
+    for seed in range(4):
+        data = make(work, seed=seed, keyframes=8)
+        for kf in data["keyframes"]:
+            users = [s["interaction"]["target"] for s in kf["states"] if s["interaction"]["verb"] == "use computer"]
+            assert len(users) == len(set(users)), (seed, kf["index"], users)
+            for s in kf["states"]:
+                t = s["interaction"]["target"]
+                if s["interaction"]["verb"] == "use computer" and t in world.objects:
+                    assert s["reference"] != world.objects[t].support, (seed, kf["index"], s)

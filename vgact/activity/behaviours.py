@@ -83,6 +83,8 @@ def use(r: "Reasoner", step: Step) -> bool:
         if a.unoccupied and r.in_use(o.name, new):
             continue
         pose, from_seat, tk = r.pose_of(a, o.kind)
+        if a.alone and r.used_with(o.name, a.verb, new, c):
+            continue
         if from_seat:
             places = [s for s in r.world.seats_of(o.name)
                       if r.world.objects[s].kind not in ("toilet", "barber_chair") and led.free(s, "sitting", c)]

@@ -120,6 +120,7 @@ class Activity:
     client_at: tuple[str, ...] = ()
     client_then: str = ""
     unoccupied: bool = False
+    alone: bool = False
     done: bool = False
 
     def partner_roles(self) -> tuple[str, ...]:
@@ -532,7 +533,7 @@ def _activities(data: dict, src: str, cats: Mapping[str, Category]) -> dict[str,
             keywords=tuple(k.lower() for k in r.strs("keywords")), size=r.ints2("size", (2, 4)),
             lead_verb=r.get("lead_verb", str, ""), lead_at=r.strs("lead_at"), client_at=r.strs("client_at"),
             client_then=r.get("client_then", str, ""), unoccupied=r.get("unoccupied", bool, False),
-            done=r.get("done", bool, False))
+            alone=r.get("alone", bool, False), done=r.get("done", bool, False))
         r.done()
         if not a.verb:
             raise r.fail("needs a verb")

@@ -662,6 +662,9 @@ class Reasoner:
             target, verb = None, "wait"
         if back.ref not in self.world.objects or not led.free(back.ref, back.pose, c, soft=True):
             return False
+        act = self.activity(back.act) if back.act else None
+        if act is not None and act.alone and self.used_with(target or back.ref, verb, new, c):
+            return False  # someone else took the computer meanwhile
         if target and CHAR_RE.match(target):
             other = new.get(target) or self.cur.get(target)
             if other is None or (other.ref != back.ref and self.world.anchor(other.ref) != self.world.anchor(back.ref)) \
@@ -736,6 +739,14 @@ class Reasoner:
         for c in self.ids:
             st = new.get(c) or self.cur.get(c)
             if st is not None and (st.ref in places or st.target == name):
+                return True
+        return False
+
+    def used_with(self, name: str, verb: str, new: dict[str, St], but: str) -> bool:
+        """Whether someone other than ``but`` does ``verb`` with ``name`` (a computer in use)."""
+        for c in self.ids:
+            st = new.get(c) or self.cur.get(c)
+            if c != but and st is not None and st.verb == verb and name in (st.target, st.ref):
                 return True
         return False
 

@@ -334,6 +334,8 @@ class World:
             fp = ref.box.footprint()
             for k in np.flatnonzero(d <= rad + seat_rad + reach):
                 s = seats[k]
+                if s.name in (o.support, ref.support):
+                    continue  # a laptop lying on a bed is not used from the bed's edge, back turned to it
                 gap = _rect_gap(fp, s.box.footprint())
                 if gap > reach:
                     continue
