@@ -24,7 +24,7 @@ import trimesh
 from ..views.render import STRUCTURE_COLOURS, Intrinsics, category_colour, look_pose
 from ..scene import Box, Scene
 from . import mannequin as mq
-from .canvas import AMBIENT, FILL, FILL_DIR, KEY, SKY, Canvas, joint_texture, key_light, shade  # noqa: F401
+from .canvas import Canvas, joint_texture, key_light, shade
 
 CUT_KINDS = ("wall", "window")
 
