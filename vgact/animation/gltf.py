@@ -53,6 +53,7 @@ from .. import __version__
 from ..views.render import STRUCTURE_COLOURS, category_colour
 from ..scene import Scene
 from . import mannequin as mq
+from . import sampled
 from .timeline import Timeline
 
 FLOAT, UINT, USHORT, UBYTE = 5126, 5125, 5123, 5121
@@ -171,10 +172,9 @@ def sample_times(tl: Timeline, fps: float) -> np.ndarray:
 
 def channels(tl: Timeline, times: np.ndarray) -> dict[str, np.ndarray]:
     """Per animated property ('root.translation', 'root.rotation', '<joint>.rotation', ...), its values at ``times``."""
-    poses = [tl.pose_at(float(t)) for t in times]
-    quats = mq.local_quats(poses)
-    out = {"root.translation": np.array([p.anchor for p in poses], float), "root.rotation": quats.pop("root"),
-           "hips.translation": np.array([p.pelvis for p in poses], float)}
+    f = sampled.timeline_fields(tl, times)  # every segment's keys in one array pass, as pose_at gives them
+    quats = mq.local_quats_of(f)
+    out = {"root.translation": f["anchor"], "root.rotation": quats.pop("root"), "hips.translation": f["pelvis"]}
     out.update({f"{j}.rotation": quats[j] for j in mq.JOINTS})
     for k, a in out.items():
         if k.endswith("rotation") and len(a) > 1:  # keep consecutive quaternions in one hemisphere

@@ -267,11 +267,20 @@ def local_quats(poses: list[Pose]) -> dict[str, np.ndarray]:
     """For many poses, each joint's rotation relative to its parent as (N, 4) quaternions,
     plus 'root' (the body yaw about z). The same rotations as :meth:`Pose.local_rotations`."""
     g = lambda f: np.array([f(p) for p in poses], float)  # noqa: E731
-    yaw, lean, hy, hp = g(lambda p: p.yaw), g(lambda p: p.lean), g(lambda p: p.head_yaw), g(lambda p: p.head_pitch)
-    sh, ab, el = g(lambda p: p.arms.shoulder), g(lambda p: p.arms.abduct), g(lambda p: p.arms.elbow)
-    wr, chest, spread = g(lambda p: p.arms.wrist), g(lambda p: p.chest), g(lambda p: p.spread)
-    hips, knees, ank = g(lambda p: p.hips), g(lambda p: p.knees), g(lambda p: p.ankle_angles())
-    tilt = g(lambda p: p.tilt)
+    return local_quats_of({
+        "yaw": g(lambda p: p.yaw), "lean": g(lambda p: p.lean), "head_yaw": g(lambda p: p.head_yaw),
+        "head_pitch": g(lambda p: p.head_pitch), "shoulder": g(lambda p: p.arms.shoulder),
+        "abduct": g(lambda p: p.arms.abduct), "elbow": g(lambda p: p.arms.elbow), "wrist": g(lambda p: p.arms.wrist),
+        "chest": g(lambda p: p.chest), "spread": g(lambda p: p.spread), "hips": g(lambda p: p.hips),
+        "knees": g(lambda p: p.knees), "ankles": g(lambda p: p.ankle_angles()), "tilt": g(lambda p: p.tilt)})
+
+
+def local_quats_of(f: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """:func:`local_quats` from the poses' fields as arrays, one row per pose (``ankles`` as
+    :meth:`Pose.ankle_angles` gives them; see :mod:`vgact.animation.sampled`)."""
+    yaw, lean, hy, hp = f["yaw"], f["lean"], f["head_yaw"], f["head_pitch"]
+    sh, ab, el, wr = f["shoulder"], f["abduct"], f["elbow"], f["wrist"]
+    chest, spread, hips, knees, ank, tilt = f["chest"], f["spread"], f["hips"], f["knees"], f["ankles"], f["tilt"]
     return {
         "root": _q_axis(2, yaw), "hips": tilt / np.linalg.norm(tilt, axis=1, keepdims=True),
         "spine": _q_axis(1, lean), "chest": _q_axis(1, chest), "neck": _q_axis(2, hy / 3),
