@@ -38,27 +38,7 @@ class Furniture:
         """Object ``i``'s parts: a convex one as half-space equations (K, 4), inside where every
         n.p + d < 0; a closed part far from convex as its mesh."""
         if i not in self._pieces:
-            from scipy.spatial import ConvexHull, QhullError
-
-            import trimesh
-
-            mesh = self.scene.object_mesh(self.scene.objects[i])
-            # merged corners, so that a box drawn with a vertex per face is one part, not six
-            mesh = trimesh.Trimesh(np.round(mesh.vertices, 5), mesh.faces, process=True)
-            out = []
-            for part in mesh.split(only_watertight=False) if len(mesh.faces) else []:
-                v = np.unique(np.round(np.asarray(part.vertices, float), 5), axis=0)
-                if len(v) < 4 or np.ptp(v, axis=0).min() < 1e-3:
-                    continue  # flat: nothing to cut into
-                try:
-                    hull = ConvexHull(v)
-                except QhullError:
-                    continue
-                if part.is_watertight and part.volume < 0.95 * hull.volume:
-                    out.append(part)  # not convex (a bed's frame and headboard joined): tested by rays
-                else:
-                    out.append(hull.equations)
-            self._pieces[i] = out
+            self._pieces[i] = mesh_pieces(self.scene.object_mesh(self.scene.objects[i]))
         return self._pieces[i]
 
     def near(self, points_xy: np.ndarray, reach: float = REACH) -> list[int]:
@@ -88,6 +68,62 @@ class Furniture:
                 if len(cand):
                     hit[cand] = piece.contains(points[cand])
         return hit
+
+
+def mesh_pieces(mesh) -> list:
+    """A mesh's connected parts (faces joined by shared edges, corners merged to 10 micrometres),
+    each as :meth:`Furniture.pieces` gives it; flat parts are left out.
+
+    The parts are what ``trimesh.Trimesh(vertices, faces, process=True).split(only_watertight=False)``
+    returns, found with trimesh's own graph functions on plain arrays: a trimesh object is built
+    only for a part that is not closed (to fill its holes as split does) or far from convex.
+    """
+    from scipy.spatial import ConvexHull, QhullError
+
+    import trimesh
+    from trimesh import graph, grouping, triangles
+
+    faces = np.asarray(mesh.faces, np.int64)
+    if not len(faces):
+        return []
+    verts = np.round(np.asarray(mesh.vertices, float), 5)
+    # merged corners, so that a box drawn with a vertex per face is one part, not six (trimesh's merge)
+    used = np.zeros(len(verts), bool)
+    used[faces] = True
+    key = (verts * 10 ** trimesh.util.decimal_to_digits(trimesh.tol.merge)).round().astype(np.int64)
+    first, inverse = grouping.unique_rows(key[used], keep_order=True)
+    remap = np.zeros(len(verts), np.int64)
+    remap[used] = inverse
+    verts, faces = verts[np.flatnonzero(used)[first]], remap[faces]
+    out = []
+    for index in graph.connected_components(graph.face_adjacency(faces=faces), nodes=np.arange(len(faces)),
+                                            min_len=1):
+        current = faces[index]
+        corners = np.unique(current.reshape(-1))
+        local = np.zeros(len(verts), np.int64)
+        local[corners] = np.arange(len(corners))
+        pv, pf = verts[corners], local[current]
+        v = np.unique(np.round(pv, 5), axis=0)
+        if len(v) < 4 or np.ptp(v, axis=0).min() < 1e-3:
+            continue  # flat: nothing to cut into
+        try:
+            hull = ConvexHull(v)
+        except QhullError:
+            continue
+        part = None
+        closed = graph.is_watertight(graph.faces_to_edges(pf))[0]
+        if not closed and len(pf) >= 4:  # split fills small holes of a part
+            part = trimesh.Trimesh(pv, pf, process=False)
+            closed = part.fill_holes()
+        if closed:
+            tri = (part.triangles if part is not None else pv[pf])
+            volume = part.volume if part is not None else triangles.mass_properties(
+                tri, crosses=triangles.cross(tri), skip_inertia=False).volume
+            if volume < 0.95 * hull.volume:  # not convex (a bed's frame and headboard joined): tested by rays
+                out.append(part if part is not None else trimesh.Trimesh(pv, pf, process=False))
+                continue
+        out.append(hull.equations)
+    return out
 
 
 # The body as capsules (joint, axis start, axis end in the joint's frame, radius), after the
