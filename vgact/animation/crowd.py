@@ -143,6 +143,15 @@ class Scheduler:
             self._cache[key] = (track, track.sample(self._t))
         return self._cache[key][1]
 
+    def _stack(self):
+        """The reserved walkers' samples stacked (positions, walking, waiting), kept while the grid stays."""
+        key = ("stack", len(self._reserved))
+        if key not in self._cache:
+            got = [self._samples(o) for _, o in self._reserved]
+            self._cache[key] = (np.stack([g[0] for g in got]), np.stack([g[1] for g in got]),
+                                np.stack([g[2] for g in got]))
+        return self._cache[key]
+
     def _conflict(self, track: Track, strict: bool):
         """The first sample where ``track`` walks closer than the separation to a reserved walker
         (``strict``: or to a waiting one), as (index, metres walked), or None."""
@@ -151,12 +160,14 @@ class Scheduler:
         active = walking | (waiting if strict else False)
         if not active.any():
             return None
+        if not self._reserved:
+            return None
+        oxy, ow, owait = self._stack()  # every reserved walker at once: (R, T, 2), (R, T), (R, T)
+        both = (walking & (ow | (owait if strict else False))) | (strict & waiting & ow)
+        r, k = np.nonzero(both)
+        near = np.linalg.norm(xy[k] - oxy[r, k], axis=1) < self.sep  # only where both move: the same distances
         bad = np.zeros(len(self._t), bool)
-        for _, other in self._reserved:
-            oxy, ow, owait, _ = self._samples(other)
-            both = (walking & (ow | (owait if strict else False))) | (strict & waiting & ow)
-            if both.any():
-                bad |= both & (np.linalg.norm(xy - oxy, axis=1) < self.sep)
+        bad[k[near]] = True
         if not bad.any():
             return None
         i = int(np.argmax(bad))

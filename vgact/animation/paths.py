@@ -103,10 +103,16 @@ class WalkGrid:
         u = np.linspace(0.0, 1.0, n)[:, None]
         return a + (b - a) * u
 
+    def _cells(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rows and columns of world points (N, 2), clipped to the grid: ``FloorGrid.to_cell``'s
+        cells, as two index arrays (the searches call this thousands of times)."""
+        cr = np.floor((xy - self.grid.origin) / self.grid.resolution).astype(int)
+        h, w = self.grid.shape
+        return np.clip(cr[:, 1], 0, h - 1), np.clip(cr[:, 0], 0, w - 1)
+
     def clear_line(self, a, b, mask: np.ndarray) -> bool:
         """True when every grid cell the segment a-b passes over is True in ``mask``."""
-        cells = self.grid.to_cell(self._samples(a, b))
-        return bool(mask[cells[:, 0], cells[:, 1]].all())
+        return bool(mask[self._cells(self._samples(a, b))].all())
 
     def _clear_lines(self, a, targets: np.ndarray, mask: np.ndarray) -> np.ndarray:
         """For each target point, whether the segment from ``a`` to it stays on ``mask``."""
@@ -115,8 +121,7 @@ class WalkGrid:
         n = max(2, int(math.ceil(d.max() / (self.resolution * 0.4))) + 1) if len(d) else 2
         u = np.linspace(0.0, 1.0, n)
         pts = a[None, None, :] + (targets[:, None, :] - a[None, None, :]) * u[None, :, None]
-        cells = self.grid.to_cell(pts.reshape(-1, 2)).reshape(len(targets), n, 2)
-        return mask[cells[..., 0], cells[..., 1]].all(axis=1)
+        return mask[self._cells(pts.reshape(-1, 2))].reshape(len(targets), n).all(axis=1)
 
     def _own_mask(self, xy, own: list[str]) -> np.ndarray:
         """Free floor plus the footprints of the objects in ``own`` (a seat one gets up from)."""
