@@ -74,14 +74,13 @@ def mesh_pieces(mesh) -> list:
     """A mesh's connected parts (faces joined by shared edges, corners merged to 10 micrometres),
     each as :meth:`Furniture.pieces` gives it; flat parts are left out.
 
-    The parts are what ``trimesh.Trimesh(vertices, faces, process=True).split(only_watertight=False)``
-    returns, found with trimesh's own graph functions on plain arrays: a trimesh object is built
-    only for a part that is not closed (to fill its holes as split does) or far from convex.
+    The parts are those of ``trimesh.Trimesh(vertices, faces, process=True).split(only_watertight=False)``,
+    found with trimesh's own graph functions on plain arrays, and closedness and volume are
+    worked out for all parts at once: a trimesh object is built only for a part that is open
+    (to fill its holes as split does) or far from convex.
     """
-    from scipy.spatial import ConvexHull, QhullError
-
     import trimesh
-    from trimesh import graph, grouping, triangles
+    from trimesh import graph, grouping
 
     faces = np.asarray(mesh.faces, np.int64)
     if not len(faces):
@@ -95,35 +94,72 @@ def mesh_pieces(mesh) -> list:
     remap = np.zeros(len(verts), np.int64)
     remap[used] = inverse
     verts, faces = verts[np.flatnonzero(used)[first]], remap[faces]
+    parts = graph.connected_components(graph.face_adjacency(faces=faces), nodes=np.arange(len(faces)), min_len=1)
+    label = np.zeros(len(faces), np.int64)
+    for k, index in enumerate(parts):
+        label[index] = k
+    closed, volume = _closed_and_volume(verts, faces, label, len(parts))
+    # each part's corners in the order np.unique(axis=0) sorts them: by label, then x, y, z
+    pairs = np.unique(label[:, None] * len(verts) + faces)
+    owner, corner = pairs // len(verts), pairs % len(verts)
+    pts = np.round(verts[corner], 5)
+    order = np.lexsort((pts[:, 2], pts[:, 1], pts[:, 0], owner))
+    owner, pts = owner[order], pts[order]
+    bounds = np.searchsorted(owner, np.arange(len(parts) + 1))
     out = []
-    for index in graph.connected_components(graph.face_adjacency(faces=faces), nodes=np.arange(len(faces)),
-                                            min_len=1):
-        current = faces[index]
+    for k, index in enumerate(parts):
+        piece = _piece(pts[bounds[k]:bounds[k + 1]], verts, faces[index], closed[k], volume[k])
+        if piece is not None:
+            out.append(piece)
+    return out
+
+
+def _closed_and_volume(verts: np.ndarray, faces: np.ndarray, label: np.ndarray, n: int) -> tuple:
+    """Per part: closed (every edge of it in exactly two of its faces, trimesh's is_watertight) and
+    its volume by the divergence theorem (trimesh's formula, summed per part)."""
+    from trimesh import graph
+
+    edges = np.sort(graph.faces_to_edges(faces), axis=1)
+    rows = np.c_[np.repeat(label, 3), edges]
+    uniq, counts = np.unique(rows, axis=0, return_counts=True)
+    closed = np.ones(n, bool)
+    closed[uniq[counts != 2, 0]] = False
+    tri = verts[faces]
+    crosses = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    volume = np.bincount(label, crosses[:, 0] * tri.sum(axis=1)[:, 0], minlength=n) / 6.0
+    return closed, volume
+
+
+def _piece(v: np.ndarray, verts: np.ndarray, current: np.ndarray, closed: bool, volume: float):
+    """One part as a piece: its hull's half-spaces, its mesh when closed and far from convex,
+    None when flat."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    import trimesh
+
+    if len(v) < 4 or np.ptp(v, axis=0).min() < 1e-3:
+        return None  # flat: nothing to cut into
+    try:
+        hull = ConvexHull(v)
+    except QhullError:
+        return None
+    def own() -> trimesh.Trimesh:  # the part alone, as split makes it
         corners = np.unique(current.reshape(-1))
         local = np.zeros(len(verts), np.int64)
         local[corners] = np.arange(len(corners))
-        pv, pf = verts[corners], local[current]
-        v = np.unique(np.round(pv, 5), axis=0)
-        if len(v) < 4 or np.ptp(v, axis=0).min() < 1e-3:
-            continue  # flat: nothing to cut into
-        try:
-            hull = ConvexHull(v)
-        except QhullError:
-            continue
-        part = None
-        closed = graph.is_watertight(graph.faces_to_edges(pf))[0]
-        if not closed and len(pf) >= 4:  # split fills small holes of a part
-            part = trimesh.Trimesh(pv, pf, process=False)
-            closed = part.fill_holes()
-        if closed:
-            tri = (part.triangles if part is not None else pv[pf])
-            volume = part.volume if part is not None else triangles.mass_properties(
-                tri, crosses=triangles.cross(tri), skip_inertia=False).volume
-            if volume < 0.95 * hull.volume:  # not convex (a bed's frame and headboard joined): tested by rays
-                out.append(part if part is not None else trimesh.Trimesh(pv, pf, process=False))
-                continue
-        out.append(hull.equations)
-    return out
+        return trimesh.Trimesh(verts[corners], local[current], process=False)
+
+    part = None
+    if not closed and len(current) >= 4:  # split fills a part's small holes
+        part = own()
+        closed = part.fill_holes()
+        volume = part.volume
+    elif closed and abs(volume - 0.95 * hull.volume) < 1e-6 * abs(hull.volume):
+        part = own()
+        volume = part.volume  # too near to call on the summed figure: trimesh's own
+    if closed and volume < 0.95 * hull.volume:  # not convex (a bed's frame and headboard joined): tested by rays
+        return part if part is not None else own()
+    return hull.equations
 
 
 # The body as capsules (joint, axis start, axis end in the joint's frame, radius), after the
