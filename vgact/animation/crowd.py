@@ -65,15 +65,20 @@ class Track:
             return xy, walking, waiting, walked
         xy[:] = self.moves[0].begin.anchor[:2]
         clock, done = -self.total, 0.0
+        ordered = bool(np.all(t[1:] >= t[:-1]))  # the scheduler's grid: index ranges instead of masks
         for m, d in zip(self.moves, self.durs):
             d = d / 1000
-            sel = (t >= clock - 1e-9) & (t <= clock + d + 1e-9)
+            if ordered:
+                lo, hi = np.searchsorted(t, clock - 1e-9, "left"), np.searchsorted(t, clock + d + 1e-9, "right")
+                sel, later = slice(lo, max(lo, hi)), slice(hi, None)
+            else:
+                sel, later = (t >= clock - 1e-9) & (t <= clock + d + 1e-9), t > clock + d + 1e-9
             u = np.clip((t[sel] - clock) / max(d, 1e-9), 0.0, 1.0)
             if m.move == "walk":
                 pts = np.asarray(m.route.waypoints, float)
                 cum = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))]
                 s = u * cum[-1]
-                xy[sel] = np.c_[np.interp(s, cum, pts[:, 0]), np.interp(s, cum, pts[:, 1])]
+                xy[sel, 0], xy[sel, 1] = np.interp(s, cum, pts[:, 0]), np.interp(s, cum, pts[:, 1])
                 walking[sel] = True
                 walked[sel] = done + s
                 done += cum[-1]
@@ -82,7 +87,6 @@ class Track:
                 xy[sel] = a + (b - a) * u[:, None]
                 waiting[sel] = m.move == "wait"
                 walked[sel] = done
-            later = t > clock + d + 1e-9
             xy[later] = m.finish.anchor[:2]
             walked[later] = done
             clock += d

@@ -178,7 +178,8 @@ def channels(tl: Timeline, times: np.ndarray) -> dict[str, np.ndarray]:
     out.update({f"{j}.rotation": quats[j] for j in mq.JOINTS})
     for k, a in out.items():
         if k.endswith("rotation") and len(a) > 1:  # keep consecutive quaternions in one hemisphere
-            signs = np.sign(np.sum(a[1:] * a[:-1], axis=1))
+            d = a[1:] * a[:-1]
+            signs = np.sign(d[:, 0] + d[:, 1] + d[:, 2] + d[:, 3])  # np.sum's order, without its per-row cost
             signs[signs == 0] = 1
             a[1:] *= np.cumprod(signs)[:, None]
     return {k: a.astype(np.float32) for k, a in out.items()}
