@@ -103,3 +103,32 @@ def test_speeds_vary_by_character_and_are_fixed_by_the_id():
     assert all(0.92 <= v <= 1.08 for v in f) and len(set(f)) > 6
     assert f == [speed_factor(f"character_{i}", 0.08) for i in range(12)]
     assert speed_factor("character_0", 0.0) == 1.0
+
+
+def test_track_samples_on_the_ordered_grid_equal_the_masked_ones():
+    """Track.sample takes index ranges on an ordered grid; on any order it equals the same samples."""
+    from vgact.animation import mannequin as mq
+    from vgact.animation.crowd import Track
+    from vgact.animation.paths import Route
+    from vgact.animation.plan import Move
+
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        moves, at = [], np.zeros(2)
+        for _ in range(int(rng.integers(1, 5))):
+            kind = rng.choice(["walk", "wait", "turn"])
+            pose = mq.standing((float(at[0]), float(at[1]), 0.0), 0.0)
+            if kind == "walk":
+                pts = np.vstack([at, at + np.cumsum(rng.uniform(-2, 2, (int(rng.integers(1, 4)), 2)), axis=0)])
+                route = Route(pts, float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()), 0.25)
+                end = mq.standing((float(pts[-1, 0]), float(pts[-1, 1]), 0.0), 0.0)
+                moves.append(Move("walk", float(rng.uniform(0.2, 5)), pose, end, {}, {}, route))
+                at = pts[-1]
+            else:
+                moves.append(Move(str(kind), float(rng.choice([0.0, rng.uniform(0.1, 3)])), pose, pose, {}, {}))
+        track = Track(moves)
+        t = -np.arange(int(track.total / 0.05) + 30, -1, -1) * 0.05
+        shuffled = rng.permutation(len(t))
+        back = np.argsort(shuffled)
+        for a, b in zip(track.sample(t), track.sample(t[shuffled])):
+            assert np.array_equal(a, b[back])
