@@ -259,21 +259,51 @@ def segment_fields(seg, t: np.ndarray) -> dict:
     return blend(constant(seg.begin, n), constant(seg.finish, n), smoothstep(u))
 
 
+def _eased(seg, t: np.ndarray) -> tuple[list, list, np.ndarray, bool]:
+    """A move other than a walk as blends: per time, the two poses, the weight, whether the feet
+    are planted (a move through via poses, as :meth:`Segment.pose_at` eases from pose to pose)."""
+    u = np.minimum(np.maximum((t - seg.start) / seg.duration, 0.0), 1.0)
+    if not seg.extra.get("via"):
+        return [seg.begin] * len(t), [seg.finish] * len(t), smoothstep(u), False
+    chain = (seg.begin, *seg.extra["via"], seg.finish)
+    at = [0.0, *(seg.extra.get("via_at") or np.linspace(0, 1, len(chain))[1:-1]), 1.0]
+    idx = np.minimum(np.maximum(np.searchsorted(np.asarray(at, float), u, side="right") - 1, 0), len(chain) - 2)
+    w = np.empty(len(t))
+    for i in np.unique(idx):
+        sel = idx == i
+        w[sel] = smoothstep((u[sel] - at[i]) / max(at[i + 1] - at[i], 1e-9))
+    return [chain[i] for i in idx], [chain[i + 1] for i in idx], w, True
+
+
 def timeline_fields(tl, times: np.ndarray) -> dict:
     """Array twin of ``[tl.pose_at(t) for t in times]``: the field set, ``ankles`` as
-    :meth:`Pose.ankle_angles` gives them."""
+    :meth:`Pose.ankle_angles` gives them. Every eased move of the timeline is blended (and
+    planted) in one pass: the twins work row by row, so batching changes no number."""
     times = np.asarray(times, float)
     starts = np.array([s.start for s in tl.segments], float)
     idx = np.minimum(np.maximum(np.searchsorted(starts, times, side="right") - 1, 0), len(tl.segments) - 1)
-    out = None
+    out = constant(mq.Pose((0.0, 0.0, 0.0), 0.0), len(times))
+    rows, ps, qs, ws, plant = [], [], [], [], []
     for i in np.unique(idx):
         sel = np.flatnonzero(idx == i)
-        f = segment_fields(tl.segments[i], times[sel])
-        if out is None:
-            out = {k: np.zeros((len(times), *v.shape[1:])) for k, v in f.items()}
-        for k, v in f.items():
+        seg = tl.segments[i]
+        if seg.kind == "move" and seg.end > seg.start and seg.move != "walk":
+            p, q, w, planted_ = _eased(seg, times[sel])
+            rows.append(sel), ps.extend(p), qs.extend(q), ws.append(w), plant.append(np.full(len(sel), planted_))
+            continue
+        for k, v in segment_fields(seg, times[sel]).items():
             out[k][sel] = v
-    if out is None:
-        return constant(mq.Pose((0.0, 0.0, 0.0), 0.0), 0)
+    if rows:
+        rows, plant = np.concatenate(rows), np.concatenate(plant)
+        distinct = {id(p): p for p in ps + qs}
+        order = {k: n for n, k in enumerate(distinct)}
+        f = of_poses(list(distinct.values()))
+        pick = lambda chosen: {k: v[[order[id(c)] for c in chosen]] for k, v in f.items()}  # noqa: E731
+        mixed = blend(pick(ps), pick(qs), np.concatenate(ws))
+        if plant.any():
+            for k, v in planted({k: v[plant] for k, v in mixed.items()}).items():
+                mixed[k][plant] = v
+        for k, v in mixed.items():
+            out[k][rows] = v
     out["ankles"] = ankle_angles(out)
     return out
