@@ -185,7 +185,8 @@ def test_workers_give_the_same_views_as_one_process(tmp_path):
 
     assert workers_for(2, 70) == 2 and workers_for(8, 70) == 2 and workers_for(0, 10) == 1
     src = write_scene(tmp_path / "scene", two_room_scene())
-    (tmp_path / "c.toml").write_text("[render_views]\ncandidates = 70\nwidth = 160\nheight = 120\n")
+    # 180 candidates: 135 sampled first (a quarter kept for bridges), enough for two workers
+    (tmp_path / "c.toml").write_text("[render_views]\ncandidates = 180\nwidth = 160\nheight = 120\n")
     runner = CliRunner()
     outs = []
     for jobs in (1, 2):
@@ -196,6 +197,10 @@ def test_workers_give_the_same_views_as_one_process(tmp_path):
         r = runner.invoke(app, ["render-views", str(work), "--config", str(tmp_path / f"j{jobs}.toml"), "--seed", "4"])
         assert r.exit_code == 0, r.output
         assert not [p.name for p in work.rglob(".*") if p.name.startswith((".views.", ".render-scratch."))]  # scratch gone
+        details = json.loads((work / "ledger.json").read_text())["stages"]["render-views"]["details"]
+        assert set(details["phases"]) == {"setup", "candidates", "bridges", "select", "images", "write"}
+        # two workers write the likely views' images ahead while the main process selects
+        assert (details["written_ahead"]["started"] > 0) == (jobs == 2)
         outs.append({p.relative_to(work).as_posix(): p.read_bytes()
                      for p in [work / "views.json", *sorted((work / "views").glob("*.png"))]})
     assert outs[0].keys() == outs[1].keys() and len(outs[0]) > 4

@@ -126,3 +126,27 @@ def test_anchor_on_the_bounding_box_equals_the_whole_image():
         boxes = ndimage.find_objects(ids)
         for code in np.unique(ids[ids > 0]).tolist():
             assert _anchor_in(ids, code, boxes[code - 1]) == label_anchor(ids == code), (trial, code)
+
+
+def test_look_pose_and_project_are_numpy_cross_and_division_to_the_bit():
+    """look_pose builds its axes with np.cross's products in np.cross's order, project divides
+    as the plain formula does: poses and pixels (and so marks) are the same bits, signed zeros kept."""
+    rng = np.random.default_rng(11)
+    yaws = [*rng.uniform(-4, 4, 300), 0.0, -0.0, math.pi, -math.pi / 2]
+    pitches = [*rng.uniform(-1.5, 1.5, 300), 0.0, -0.0, 0.0, -0.9]
+    for yaw, pitch in zip(yaws, pitches):
+        pos = rng.uniform(-9, 9, 3)
+        f = np.array([math.cos(pitch) * math.cos(yaw), math.cos(pitch) * math.sin(yaw), math.sin(pitch)])
+        r = np.cross(f, [0.0, 0.0, 1.0])
+        r /= np.linalg.norm(r)
+        want = np.eye(4)
+        want[:3, 0], want[:3, 1], want[:3, 2], want[:3, 3] = r, np.cross(r, f), -f, pos
+        got = look_pose(pos, yaw, pitch)
+        assert got.tobytes() == want.tobytes()
+        pts = rng.uniform(-9, 9, (40, 3))
+        rel = (pts - got[:3, 3]) @ got[:3, :3]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            uv = np.c_[INTR.cx + INTR.fx * rel[:, 0] / -rel[:, 2], INTR.cy - INTR.fy * rel[:, 1] / -rel[:, 2]]
+        puv, depth = INTR.project(got, pts)
+        assert puv.tobytes() == uv.tobytes() and depth.tobytes() == (-rel[:, 2]).tobytes()
+    assert INTR.project(np.eye(4), np.zeros((0, 3)))[0].shape == (0, 2)

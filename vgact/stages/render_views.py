@@ -18,6 +18,7 @@ import dataclasses
 import math
 import shutil
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,6 +27,7 @@ import numpy as np
 
 from .. import floorplan, io, limits
 from ..errors import BadInput
+from ..views.ahead import Ahead
 from ..views.bridges import Samples, bridge_cameras
 from ..views.floor import MIN_CLEARANCE, camera_floor
 from ..views.candidates import Job, Pool, workers_for
@@ -212,6 +214,7 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
     work.require(work.scene_json)
     areas = work.read(work.areas_json, "areas")
     work.guard_edits("render-views", ctx.force)
+    clock = _Phases()
     scene = load_scene(work.scene_json)
     if not scene.objects:
         raise BadInput(f"{work.scene_json}: $.objects: the scene has no objects — nothing to render")
@@ -235,13 +238,17 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
     pool = None
     try:
         pool = Pool(job, workers_for(cfg.jobs, len(poses)))  # before the progress bar's thread starts
+        # images written ahead on the cores the main process leaves idle (none with one worker)
+        ahead = Ahead(pool, 0 if pool.pool is None or cfg.save_candidates else pool.jobs - 1)
+        clock.lap("setup")
         rendered = []
         with _progress() as prog:
             task = prog.add_task("render-views", total=len(poses))
             for r in pool.candidates(poses):
                 rendered.append(r)
                 prog.advance(task)
-            more = _bridges(scene, cfg, grid, rendered, pool, prog, budget)
+            clock.lap("candidates")
+            more = _bridges(scene, cfg, grid, rendered, pool, prog, budget, _Guess(ahead, poses, rendered, tmp))
             if budget is not None and len(more) < budget:
                 extra = first_cameras(scene, cfg, rng, grid, area_of, budget - len(more), doors=False)
                 more += list(zip(*extra))
@@ -250,13 +257,15 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
                 poses.append(pose)
                 headings = np.append(headings, yaw)
                 pitches = np.append(pitches, pitch)
+            clock.lap("bridges")
+        _Guess(ahead, poses, rendered, tmp).start()  # while the selection runs
         views, chosen = _select(work, scene, cfg, intr, list(zip(poses, headings, pitches)), rendered)
-        keep = range(len(poses)) if cfg.save_candidates else chosen
-        tasks = [(i, poses[i], views["candidates"][i]["marks"], rendered[i][2], i in chosen, tmp) for i in keep]
-        for i, images in zip(keep, pool.images(tasks)):
-            views["candidates"][i]["images"] = images
+        ahead.stop()
+        clock.lap("select")
+        written = _write_images(views, chosen, poses, rendered, pool, ahead, cfg, tmp)
         pool.close()
         pool = None
+        clock.lap("images")
         io.check(io.json_roundtrip(views), "views", work.views_json)
         io.replace_dir(tmp, work.views_dir)
     finally:
@@ -267,8 +276,64 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
                 shutil.rmtree(d, ignore_errors=True)
     io.write_json(work.views_json, views, "views", checked=True)  # checked before the images went in place
     outputs = [work.views_json] + io.glob(work.views_dir, "*.png")
-    work.ledger.record("render-views", cfg, ctx, [work.scene_json, work.areas_json], outputs)
+    clock.lap("write")
+    work.ledger.record("render-views", cfg, ctx, [work.scene_json, work.areas_json], outputs,
+                       details={"phases": clock.phases, "candidates": len(poses), "selected": len(chosen),
+                                "written_ahead": written})
     return [work.views_json] + io.glob(work.views_dir, "som_*.png")
+
+
+class _Phases:
+    """Seconds per phase of the stage, for the ledger entry's details (where the time goes)."""
+
+    def __init__(self):
+        self.phases: dict[str, float] = {}
+        self._t = time.perf_counter()
+
+    def lap(self, name: str) -> None:
+        """Close phase ``name`` now."""
+        now = time.perf_counter()
+        self.phases[name] = round(now - self._t, 3)
+        self._t = now
+
+
+@dataclass
+class _Guess:
+    """The views the selection most likely keeps, offered to ``ahead``: the greedy cover of the
+    candidates rendered so far (``poses`` first, then ``bridged`` ones' poses), in its order."""
+
+    ahead: Ahead
+    poses: list
+    rendered: list
+    dest: Path
+    bridged: list = dataclasses.field(default_factory=list)
+
+    def start(self) -> None:
+        """Offer the guess and let it run (the main process is about to be busy)."""
+        if not self.ahead.slots:
+            return
+        pose = lambda i: self.poses[i] if i < len(self.poses) else self.bridged[i - len(self.poses)][0]  # noqa: E731
+        cover = [{m["object"] for m in r[0]} for r in self.rendered]
+        self.ahead.offer([(i, pose(i), self.rendered[i][0], self.rendered[i][2], True, self.dest)
+                          for i in greedy_cover(cover)])
+        self.ahead.start()
+
+
+def _write_images(views: dict, chosen: list[int], poses: list, rendered: list, pool, ahead: Ahead,
+                  cfg: RenderConfig, dest: Path) -> dict:
+    """Write the kept views' images into ``dest`` (those written ahead are taken as they are, the
+    rest rendered now), name them in ``views``; how many were written ahead and how many used."""
+    keep = range(len(poses)) if cfg.save_candidates else chosen
+    todo = [i for i in keep if i not in ahead]
+    tasks = [(i, poses[i], views["candidates"][i]["marks"], rendered[i][2], i in chosen, dest) for i in todo]
+    fresh = pool.images(tasks)
+    for i in keep:
+        if i in ahead:
+            views["candidates"][i]["images"] = ahead.take(i)
+    for i, images in zip(todo, fresh):
+        views["candidates"][i]["images"] = images
+    unused = ahead.discard(dest)
+    return {"started": ahead.started, "used": ahead.started - unused}
 
 
 def first_cameras(scene: Scene, cfg: RenderConfig, rng: np.random.Generator, grid: floorplan.FloorGrid,
@@ -290,9 +355,10 @@ def first_cameras(scene: Scene, cfg: RenderConfig, rng: np.random.Generator, gri
     return poses, headings, pitches
 
 
-def _bridges(scene: Scene, cfg: RenderConfig, grid, rendered: list, pool, prog, budget: int | None) -> list[tuple]:
+def _bridges(scene: Scene, cfg: RenderConfig, grid, rendered: list, pool, prog, budget: int | None,
+             guess: _Guess) -> list[tuple]:
     """Render rounds of bridge views (vgact.views.bridges) into ``rendered``, at most ``budget`` of
-    them (None: no limit); their (pose, yaw, pitch)."""
+    them (None: no limit); their (pose, yaw, pitch). ``guess`` runs while the cameras are searched."""
     walls = floorplan.build(scene, include_objects=False)
     # a bridge camera may stand closer to furniture (a person in a small bathroom does)
     free, tried, out = grid.free(min(cfg.clearance, 0.22)), {}, []
@@ -301,8 +367,11 @@ def _bridges(scene: Scene, cfg: RenderConfig, grid, rendered: list, pool, prog, 
         cover = [{m["object"] for m in r[0]} for r in rendered]
         # objects seen whole but always too small: each joins as a component of its own
         small = {d["object"] for r in rendered for d in r[1] if d["reasons"] == ["small"]}
+        guess.bridged = out
+        guess.start()
         xy, head, pitch = bridge_cameras(scene, cover, free, grid, walls, intr, cfg.eye_height, tried, samples,
                                          seen=small - set().union(*cover))
+        guess.ahead.stop()
         if budget is not None:
             xy, head, pitch = xy[: budget - len(out)], head[: budget - len(out)], pitch[: budget - len(out)]
         if not len(xy):

@@ -143,6 +143,11 @@ class Pool:
             return (self.local.images(*t) for t in tasks)
         return self.pool.imap(_images, tasks)
 
+    def image_async(self, task: tuple, done):
+        """Start one images task in a worker (not with jobs 1); ``done`` is called with its
+        result or error on the pool's result thread; the AsyncResult."""
+        return self.pool.apply_async(_images, (task,), callback=done, error_callback=done)
+
     def close(self) -> None:
         """Let the workers finish and exit."""
         if self.local is not None:

@@ -27,12 +27,18 @@ STRUCTURE_COLOURS = {"wall": (225, 220, 210, 255), "floor": (170, 150, 125, 255)
 
 def look_pose(position, yaw: float, pitch: float) -> np.ndarray:
     """Camera-to-world pose (OpenGL axes: looks along -z, +y up) at ``position``, heading ``yaw``."""
-    f = np.array([math.cos(pitch) * math.cos(yaw), math.cos(pitch) * math.sin(yaw), math.sin(pitch)])
-    r = np.cross(f, [0.0, 0.0, 1.0])
+    cp = math.cos(pitch)
+    f0, f1, f2 = cp * math.cos(yaw), cp * math.sin(yaw), math.sin(pitch)
+    # the two cross products as np.cross computes them (same products, same order, zeros kept for
+    # their signs) on Python floats: a pose is built thousands of times by the bridge search
+    r = np.array([f1 * 1.0 - f2 * 0.0, f2 * 0.0 - f0 * 1.0, f0 * 0.0 - f1 * 0.0])
     r /= np.linalg.norm(r)
-    u = np.cross(r, f)
+    r0, r1, r2 = r.tolist()
     pose = np.eye(4)
-    pose[:3, 0], pose[:3, 1], pose[:3, 2], pose[:3, 3] = r, u, -f, position
+    pose[:3, 0] = r
+    pose[:3, 1] = r1 * f2 - r2 * f1, r2 * f0 - r0 * f2, r0 * f1 - r1 * f0
+    pose[:3, 2] = -f0, -f1, -f2
+    pose[:3, 3] = position
     return pose
 
 
@@ -65,10 +71,12 @@ class Intrinsics:
         """World points (N, 3) to pixels (N, 2) [u right, v down] and depths (N,) along the view."""
         rel = (np.asarray(pts, float) - pose[:3, 3]) @ pose[:3, :3]
         depth = -rel[:, 2]
+        fy = self.fy
+        uv = np.empty((len(rel), 2))
         with np.errstate(divide="ignore", invalid="ignore"):
-            u = self.cx + self.fx * rel[:, 0] / depth
-            v = self.cy - self.fy * rel[:, 1] / depth
-        return np.c_[u, v], depth
+            uv[:, 0] = self.cx + fy * rel[:, 0] / depth
+            uv[:, 1] = self.cy - fy * rel[:, 1] / depth
+        return uv, depth
 
     def ray_scale(self) -> np.ndarray:
         """Per pixel, Euclidean distance per unit of depth (to turn z-depth into range)."""
