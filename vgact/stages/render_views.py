@@ -30,7 +30,7 @@ from ..errors import BadInput
 from ..views.ahead import Ahead
 from ..views.bridges import Samples, bridge_cameras
 from ..views.floor import MIN_CLEARANCE, camera_floor
-from ..views.candidates import Job, Pool, workers_for
+from ..views.candidates import Job, Pool, image_names, start_early, workers_for
 from ..views.marks import MarkFilters
 from ..views.render import Intrinsics, look_pose
 from ..scene import Scene, load_scene
@@ -215,6 +215,7 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
     areas = work.read(work.areas_json, "areas")
     work.guard_edits("render-views", ctx.force)
     clock = _Phases()
+    start_early(cfg.jobs)
     scene = load_scene(work.scene_json)
     if not scene.objects:
         raise BadInput(f"{work.scene_json}: $.objects: the scene has no objects — nothing to render")
@@ -237,7 +238,7 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
     job = Job(work.scene_json, intr, cfg.filters, scratch, cfg.som_outline)
     pool = None
     try:
-        pool = Pool(job, workers_for(cfg.jobs, len(poses)))  # before the progress bar's thread starts
+        pool = Pool(job, workers_for(cfg.jobs, len(poses)), scene)  # before the progress bar's thread starts
         # images written ahead on the cores the main process leaves idle (none with one worker)
         ahead = Ahead(pool, 0 if pool.pool is None or cfg.save_candidates else pool.jobs - 1)
         clock.lap("setup")
@@ -262,11 +263,12 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
         views, chosen = _select(work, scene, cfg, intr, list(zip(poses, headings, pitches)), rendered)
         ahead.stop()
         clock.lap("select")
-        written = _write_images(views, chosen, poses, rendered, pool, ahead, cfg, tmp)
+        # views.json is checked while the workers write the images it names
+        written = _write_images(views, chosen, poses, rendered, pool, ahead, cfg, tmp,
+                                lambda: io.check(io.json_roundtrip(views), "views", work.views_json))
         pool.close()
         pool = None
         clock.lap("images")
-        io.check(io.json_roundtrip(views), "views", work.views_json)
         io.replace_dir(tmp, work.views_dir)
     finally:
         if pool is not None:
@@ -320,18 +322,21 @@ class _Guess:
 
 
 def _write_images(views: dict, chosen: list[int], poses: list, rendered: list, pool, ahead: Ahead,
-                  cfg: RenderConfig, dest: Path) -> dict:
-    """Write the kept views' images into ``dest`` (those written ahead are taken as they are, the
-    rest rendered now), name them in ``views``; how many were written ahead and how many used."""
+                  cfg: RenderConfig, dest: Path, meanwhile) -> dict:
+    """Name the kept views' images in ``views`` and write them into ``dest`` (those written ahead
+    are taken as they are, the rest rendered now), calling ``meanwhile()`` while the workers render;
+    how many were written ahead and how many of them used."""
     keep = range(len(poses)) if cfg.save_candidates else chosen
-    todo = [i for i in keep if i not in ahead]
-    tasks = [(i, poses[i], views["candidates"][i]["marks"], rendered[i][2], i in chosen, dest) for i in todo]
-    fresh = pool.images(tasks)
     for i in keep:
-        if i in ahead:
-            views["candidates"][i]["images"] = ahead.take(i)
-    for i, images in zip(todo, fresh):
-        views["candidates"][i]["images"] = images
+        views["candidates"][i]["images"] = image_names(i, i in chosen)
+    todo = [i for i in keep if i not in ahead]
+    fresh = pool.images([(i, poses[i], views["candidates"][i]["marks"], rendered[i][2], i in chosen, dest)
+                         for i in todo])
+    meanwhile()
+    got = [(i, ahead.take(i)) for i in keep if i in ahead] + list(zip(todo, fresh))
+    wrong = [i for i, images in got if images != views["candidates"][i]["images"]]
+    if wrong:
+        raise RuntimeError(f"render-views: the images of view {wrong[0]} are not those views.json names")
     unused = ahead.discard(dest)
     return {"started": ahead.started, "used": ahead.started - unused}
 

@@ -49,11 +49,11 @@ def workers_for(jobs: int, candidates: int) -> int:
 class Worker:
     """One renderer over the scene; renders candidates and writes the selected views' images."""
 
-    def __init__(self, job: Job):
+    def __init__(self, job: Job, scene=None):
         from ..scene import load_scene
 
         self.job = job
-        scene = load_scene(job.scene_json)
+        scene = load_scene(job.scene_json) if scene is None else scene
         self.renderer = SceneRenderer(scene, job.intr)
         self.samples = surface_samples(scene)
         self.names = {o.id: o.name for o in scene.objects}
@@ -82,17 +82,19 @@ class Worker:
         _png(dest / f"rgb_{index:03d}.png", rgb)
         _png(dest / f"seg_{index:03d}.png", ids)
         _png(dest / f"depth_{index:03d}.png", dmm)
-        images = {"rgb": f"views/rgb_{index:03d}.png", "seg": f"views/seg_{index:03d}.png",
-                  "depth": f"views/depth_{index:03d}.png"}
         if som:
             _png(dest / f"som_{index:03d}.png", draw_som(rgb, ids, marks, self.job.som_outline))
-            images["som"] = f"views/som_{index:03d}.png"
-        return images
+        return image_names(index, som)
 
     def close(self) -> None:
         """Close the scratch file and the GL context."""
         self._spill.close()
         self.renderer.close()
+
+
+def image_names(index: int, som: bool) -> dict:
+    """The images of kept candidate ``index`` as views.json names them (relative to the work dir)."""
+    return {kind: f"views/{kind}_{index:03d}.png" for kind in ("rgb", "seg", "depth", "som")[: 4 if som else 3]}
 
 
 def _png(path: Path, image: np.ndarray) -> None:
@@ -121,15 +123,19 @@ def _images(args):
 
 
 class Pool:
-    """``jobs`` workers (1: in this process, no pool) behind two ordered maps."""
+    """``jobs`` workers (1: in this process, no pool) behind two ordered maps.
 
-    def __init__(self, job: Job, jobs: int):
+    ``scene``, the scene of ``job.scene_json`` loaded already, is handed to the workers (inherited
+    by a fork, else pickled: a few MB) instead of each loading it again.
+    """
+
+    def __init__(self, job: Job, jobs: int, scene=None):
         self.jobs = jobs
         if jobs == 1:
-            self.local, self.pool = Worker(job), None
+            self.local, self.pool = Worker(job, scene), None
         else:
             self.local = None
-            self.pool = _context().Pool(jobs, initializer=worker_objects.init, initargs=(Worker, job))
+            self.pool = _context().Pool(jobs, initializer=worker_objects.init, initargs=(Worker, job, scene))
 
     def candidates(self, poses: list[np.ndarray]) -> Iterable:
         """(marks, dropped, spill) per pose, in order."""
@@ -163,6 +169,18 @@ class Pool:
             self.pool.join()
         elif self.local is not None:
             self.local.close()
+
+
+def start_early(jobs: int) -> None:
+    """Start the fork server now when a pool of ``jobs`` workers would use one, so that it imports
+    vgact on another core while this process loads the scene and samples the cameras."""
+    if workers_for(jobs, MIN_PER_WORKER * 2) == 1:
+        return
+    ctx = _context()
+    if ctx.get_start_method() == "forkserver":
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
 
 
 def _context():
