@@ -272,6 +272,7 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
         io.replace_dir(tmp, work.views_dir)
     finally:
         if pool is not None:
+            ahead.stop()  # no task started from a callback into the stopping pool
             pool.terminate()
         for d in (tmp, scratch):
             if d.exists():
