@@ -236,6 +236,8 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
     tmp = io.make_temp_dir(work.root, ".views.")
     scratch = io.make_temp_dir(work.root, ".render-scratch.")  # the candidates' ids and depth
     job = Job(work.scene_json, intr, cfg.filters, scratch, cfg.som_outline)
+    for o in scene.objects:  # built here while the fork server still imports, handed to the workers
+        scene.object_mesh(o)
     pool = None
     try:
         pool = Pool(job, workers_for(cfg.jobs, len(poses)), scene)  # before the progress bar's thread starts
