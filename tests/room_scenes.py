@@ -81,3 +81,44 @@ def small_bedroom() -> dict:
         o["room"] = "bedroom"
     s["rooms"] = [{"id": "bedroom", "type": "bedroom", "polygon": [[0, 0], [3, 0], [3, 3], [0, 3]]}]
     return s
+
+
+def suite() -> dict:
+    """Three rooms with room polygons and door structures: a 5 x 4 m bedroom and a 5 x 4 m living
+    room side by side through a 0.9 m door, and north of the living room, through a 0.8 m door,
+    a narrow 5 x 1.6 m bathroom with the toilet at one end and the sink at the other."""
+    walls = wall_x(0, 10, 0) + wall_y(0, 4, 0) + wall_y(0, 5.6, 10) + wall_x(0, 5, 4) + wall_x(5, 10, 5.6)
+    walls += wall_y(0, 4, 5, gaps=[(1.5, 2.4)]) + wall_x(5, 10, 4, gaps=[(7.0, 7.8)]) + wall_y(4, 5.6, 5)
+    objects = [("bed", box(1.2, 2.0, 1.4, 2.0, 0.6)), ("wardrobe", box(4.65, 3.2, 1.0, 0.6, 2.0, yaw=math.pi / 2)),
+               ("desk", box(4.2, 0.35, 1.2, 0.6, 0.75)), ("chair", box(4.2, 0.95, 0.45, 0.5, 0.9, yaw=math.pi)),
+               ("sofa", box(7.5, 0.5, 2.0, 0.9, 0.85)), ("coffee_table", box(7.5, 1.6, 1.0, 0.6, 0.45)),
+               ("tv", box(9.8, 2.2, 1.2, 0.3, 1.1, yaw=math.pi / 2)), ("armchair", box(5.7, 3.3, 0.85, 0.8, 0.85)),
+               ("plant", box(9.7, 3.7, 0.5, 0.5, 1.1)),
+               ("toilet", box(5.4, 4.8, 0.5, 0.7, 0.8, yaw=-math.pi / 2)), ("sink", box(9.7, 4.8, 0.6, 0.5, 0.9, yaw=math.pi / 2)),
+               ("washing_machine", box(6.4, 5.25, 0.6, 0.6, 0.85, yaw=math.pi))]
+    doors = [box(5.0, 1.95, 0.1, 0.9, 2.1), box(7.4, 4.0, 0.8, 0.1, 2.1)]
+    s = _scene("suite", walls, [(5, 2.8, 10, 5.6)], objects, doors)
+    rooms = {"bedroom": [[0, 0], [5, 0], [5, 4], [0, 4]], "living_room": [[5, 0], [10, 0], [10, 4], [5, 4]],
+             "bathroom": [[5, 4], [10, 4], [10, 5.6], [5, 5.6]]}
+    s["rooms"] = [{"id": k, "type": k, "polygon": p} for k, p in rooms.items()]
+    for o in s["objects"]:
+        x, y = o["box"]["center"][:2]
+        o["room"] = "bedroom" if x < 5 else ("living_room" if y < 4 else "bathroom")
+    for d, pair in zip(s["structure"][-2:], (["bedroom", "living_room"], ["living_room", "bathroom"])):
+        d["rooms"] = pair
+    return s
+
+
+def open_l() -> dict:
+    """An open-plan L of 3.5 m wide arms, 9 m each way, with no inner walls and no room polygons:
+    a sitting corner at the east end, a dining corner at the north end, a reading corner where
+    the arms meet (ends 7 m apart: no one view shows both)."""
+    walls = wall_x(0, 9, 0) + wall_y(0, 3.5, 9) + wall_x(3.5, 9, 3.5) + wall_y(3.5, 9, 3.5) + wall_x(0, 3.5, 9)
+    walls += wall_y(0, 9, 0)
+    objects = [("sofa", box(8.4, 1.75, 2.0, 0.9, 0.85, yaw=math.pi / 2)), ("coffee_table", box(7.2, 1.75, 0.6, 1.0, 0.45)),
+               ("tv", box(5.2, 0.2, 1.2, 0.3, 1.1)),
+               ("dining_table", box(1.75, 7.6, 1.4, 0.9, 0.75)), ("chair", box(1.2, 6.9, 0.45, 0.5, 0.9)),
+               ("chair", box(2.3, 6.9, 0.45, 0.5, 0.9)), ("cabinet", box(1.75, 8.7, 1.2, 0.5, 1.0, yaw=math.pi)),
+               ("armchair", box(0.6, 0.6, 0.8, 0.8, 0.85)), ("bookshelf", box(2.2, 0.2, 1.2, 0.35, 1.8)),
+               ("floor_lamp", box(0.35, 1.6, 0.35, 0.35, 1.6))]
+    return _scene("open-l", walls, [(4.5, 1.75, 9, 3.5), (1.75, 6.25, 3.5, 5.5)], objects)

@@ -84,7 +84,9 @@ def test_seg_matches_marks_and_anchor_inside(rendered):
             u, v = m["anchor"]
             assert seg[v, u] == m["id"] + 1  # the label sits on the object's own pixels
             assert (seg == m["id"] + 1).mean() == pytest.approx(m["share"], abs=1e-4)
-            assert m["share"] >= 0.04 and m["out_of_view"] <= 0.2 and m["distance"] <= 10
+            bridge = c.get("bridge", {"pair": [], "min_share": 0.04})  # a bridge view's pair: its own share
+            floor = bridge["min_share"] if m["object"] in bridge["pair"] else 0.04
+            assert m["share"] >= floor and m["out_of_view"] <= 0.2 and m["distance"] <= 10
 
 
 def test_rgb_is_lit_not_flat(rendered):

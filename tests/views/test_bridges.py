@@ -56,7 +56,7 @@ def test_far_apart_objects_join_through_stepping_stones(tmp_path):
     tried: dict = {}
     samples = bridges.Samples(scene)
     for _ in range(5):
-        xy, head, pitch = bridges.bridge_cameras(scene, cover, grid.free(0.22), grid, walls, INTR, 1.6, tried, samples)
+        xy, head, pitch, _ = bridges.bridge_cameras(scene, cover, grid.free(0.22), grid, walls, INTR, 1.6, tried, samples)
         if not len(xy):
             break
         for p, h, t in zip(xy, head, pitch):
@@ -78,7 +78,7 @@ def test_an_object_seen_but_too_small_is_framed_beside_a_neighbour(tmp_path):
     args = (scene, [{sofa}], grid.free(0.22), grid, walls, INTR, 1.6)
     assert len(bridges.bridge_cameras(*args, {})[0]) == 0  # one component: nothing to join
     tried: dict = {}
-    xy, head, pitch = bridges.bridge_cameras(*args, tried, seen={shelf})
+    xy, head, pitch, _ = bridges.bridge_cameras(*args, tried, seen={shelf})
     assert len(xy) and all(shelf in pair for pair, n in tried.items() if n > 0), tried  # (-1: no camera frames it)
     worker = Worker(Job(folder / "scene.json", INTR, MarkFilters(), tmp_path, True))
     marked = [{m["object"] for m in worker.candidate(look_pose(np.array([p[0], p[1], 1.6]), float(h), float(t)))[0]}

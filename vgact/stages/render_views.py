@@ -60,6 +60,7 @@ class RenderConfig:
     door_views: int = 3  # candidates on each side of every door, looking through it
     bridge_rounds: int = 5  # rounds of bridge views joining the candidate graph's components (0: none)
     min_mark_share: float = 0.04
+    bridge_min_share: float = 0.02  # the share a bridge view's two framed objects need (the rest: min_mark_share)
     max_mark_distance: float = 10.0
     max_out_of_view: float = 0.2
     max_occluded: float = 0.5
@@ -77,6 +78,8 @@ class RenderConfig:
             raise BadInput("--jobs must be >= 0 (0 = one per core)")
         if self.candidates < 0:
             raise BadInput("--candidates must be >= 0 (0 = automatic)")
+        if not 0.0 < self.bridge_min_share <= self.min_mark_share:
+            raise BadInput("[render_views] bridge_min_share must be above 0 and at most min_mark_share")
 
     @property
     def filters(self) -> MarkFilters:
@@ -231,7 +234,7 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
     poses, headings, pitches = first_cameras(scene, cfg, rng, grid, area_of, cfg.candidates - (budget or 0))
     tmp = io.make_temp_dir(work.root, ".views.")
     scratch = io.make_temp_dir(work.root, ".render-scratch.")  # the candidates' ids and depth
-    job = Job(work.scene_json, intr, cfg.filters, scratch, cfg.som_outline)
+    job = Job(work.scene_json, intr, cfg.filters, scratch, cfg.som_outline, cfg.bridge_min_share)
     pool = None
     try:
         pool = Pool(job, workers_for(cfg.jobs, len(poses)))  # before the progress bar's thread starts
@@ -246,11 +249,12 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
                 extra = first_cameras(scene, cfg, rng, grid, area_of, budget - len(more), doors=False)
                 more += list(zip(*extra))
                 rendered += list(pool.candidates(extra[0]))
-            for pose, yaw, pitch in more:
+            pairs = {len(poses) + k: c[3] for k, c in enumerate(more) if len(c) > 3}  # bridge views' pairs
+            for pose, yaw, pitch, *_ in more:
                 poses.append(pose)
                 headings = np.append(headings, yaw)
                 pitches = np.append(pitches, pitch)
-        views, chosen = _select(work, scene, cfg, intr, list(zip(poses, headings, pitches)), rendered)
+        views, chosen = _select(work, scene, cfg, intr, list(zip(poses, headings, pitches)), rendered, pairs)
         keep = range(len(poses)) if cfg.save_candidates else chosen
         tasks = [(i, poses[i], views["candidates"][i]["marks"], rendered[i][2], i in chosen, tmp) for i in keep]
         for i, images in zip(keep, pool.images(tasks)):
@@ -301,16 +305,18 @@ def _bridges(scene: Scene, cfg: RenderConfig, grid, rendered: list, pool, prog, 
         cover = [{m["object"] for m in r[0]} for r in rendered]
         # objects seen whole but always too small: each joins as a component of its own
         small = {d["object"] for r in rendered for d in r[1] if d["reasons"] == ["small"]}
-        xy, head, pitch = bridge_cameras(scene, cover, free, grid, walls, intr, cfg.eye_height, tried, samples,
-                                         seen=small - set().union(*cover))
-        if budget is not None:
-            xy, head, pitch = xy[: budget - len(out)], head[: budget - len(out)], pitch[: budget - len(out)]
-        if not len(xy):
+        # cameras whose estimate is a little under the share the pair is marked from (as the
+        # estimate of a box's drawn shape runs a little over the rendered pixels)
+        xy, head, pitch, pair = bridge_cameras(scene, cover, free, grid, walls, intr, cfg.eye_height, tried, samples,
+                                               seen=small - set().union(*cover),
+                                               min_share=0.875 * cfg.bridge_min_share)
+        cut = len(xy) if budget is None else budget - len(out)
+        cams = [(look_pose(np.array([p[0], p[1], cfg.eye_height]), float(y), float(t)), float(y), float(t), q)
+                for p, y, t, q in list(zip(xy, head, pitch, pair))[:cut]]
+        if not cams:
             break
-        cams = [(look_pose(np.array([p[0], p[1], cfg.eye_height]), float(y), float(t)), float(y), float(t))
-                for p, y, t in zip(xy, head, pitch)]
         task = prog.add_task("render-views: bridges", total=len(cams))
-        for r in pool.candidates([c[0] for c in cams]):
+        for r in pool.candidates([c[0] for c in cams], [c[3] for c in cams]):
             rendered.append(r)
             prog.advance(task)
         out += cams
@@ -327,10 +333,12 @@ def _summary(scene: Scene, cover: list[set], chosen: list[int], g: nx.Graph) -> 
             "scene_coverage": round(len(covered) / n, 4) if n else 0.0}
 
 
-def _select(work: Workdir, scene: Scene, cfg: RenderConfig, intr: Intrinsics, cams: list, rendered: list):
+def _select(work: Workdir, scene: Scene, cfg: RenderConfig, intr: Intrinsics, cams: list, rendered: list,
+            pairs: dict):
     """views.json's content (images still to add) from the candidates' marks, and the selected indices.
 
-    ``cams`` holds (pose, yaw, pitch) per candidate, ``rendered`` (marks, dropped, _) per candidate.
+    ``cams`` holds (pose, yaw, pitch) per candidate, ``rendered`` (marks, dropped, _) per candidate,
+    ``pairs`` the pair of objects each bridge view frames, by candidate index.
     """
     candidates, cover, seen, filtered = [], [], set(), {}
     for i, ((pose, yaw, pitch), (marks, dropped, _)) in enumerate(zip(cams, rendered)):
@@ -345,6 +353,8 @@ def _select(work: Workdir, scene: Scene, cfg: RenderConfig, intr: Intrinsics, ca
                        "pitch": round(float(pitch), 5), "yfov": cfg.yfov, "intrinsics": intr.to_json(),
                        "pose": [[round(float(v), 6) for v in row] for row in pose]},
             "marks": marks, "dropped": dropped})
+        if i in pairs:  # its pair's objects are marked from the bridge share
+            candidates[-1]["bridge"] = {"pair": list(pairs[i]), "min_share": cfg.bridge_min_share}
     if not any(cover):
         raise BadInput(f"{work.root}: no candidate view shows any object past the mark filters — "
                        "check [render_views] eye_height, pitch and yfov, or lower min_mark_share")
@@ -375,6 +385,6 @@ def _select(work: Workdir, scene: Scene, cfg: RenderConfig, intr: Intrinsics, ca
             "components": sorted([sorted(c) for c in nx.connected_components(g)]),
         },
         "uncovered": uncovered,
-        "summary": _summary(scene, cover, chosen, g),
+        "summary": {**_summary(scene, cover, chosen, g), "bridge_min_share": cfg.bridge_min_share},
     }
     return views, chosen

@@ -63,14 +63,37 @@ def _sight_clear(walls: FloorGrid, a: np.ndarray, b: np.ndarray, end: float = 0.
     return not walls.blocked[rc[:, 0], rc[:, 1]].any()
 
 
+def _faces(box) -> list[np.ndarray]:
+    """The middles of a box's four side faces, in plan."""
+    c, half = np.asarray(box.center[:2], float), np.asarray(box.size[:2], float) / 2
+    rot = box.transform()[:2, :2]
+    return [c + rot @ (half * d) for d in ((1, 0), (-1, 0), (0, 1), (0, -1))]
+
+
 def _in_sight(walls: FloorGrid, p: np.ndarray, box) -> bool:
     """Whether a wall-free sight line runs from ``p`` to the middle of some face of ``box`` (a
     picture or a screen on a wall is seen from its own room, not through the wall behind it)."""
-    c, half = np.asarray(box.center[:2], float), np.asarray(box.size[:2], float) / 2
-    rot = box.transform()[:2, :2]
-    faces = [c + rot @ (half * d) for d in ((1, 0), (-1, 0), (0, 1), (0, -1))]
+    faces = _faces(box)
     # the last 5 cm left out: a face flush with a wall lies in the wall's (grown) cells
     return any(_sight_clear(walls, p, f, end=0.05) for f in sorted(faces, key=lambda f: float(np.linalg.norm(f - p))))
+
+
+def _faces_see(walls: FloorGrid, a, b, end: float = 0.05) -> bool:
+    """Whether a wall-free line joins a face middle of box ``a`` to one of box ``b`` (``end``
+    metres left out at both ends): two objects of neighbouring rooms in sight through a doorway
+    though their centres are not (a sink beside the door seen from the room outside)."""
+    fa, fb = np.array(_faces(a)), np.array(_faces(b))
+    p, q = np.repeat(fa, len(fb), 0), np.tile(fb, (len(fa), 1))
+    d = q - p
+    length = np.linalg.norm(d, axis=1)
+    n = max(2, int(length.max() / (walls.resolution * 0.5)) + 1)
+    t = np.linspace(0.0, 1.0, n)[None, :]
+    lo, hi = end / np.maximum(length, 1e-9), 1.0 - end / np.maximum(length, 1e-9)
+    t = lo[:, None] + (hi - lo)[:, None] * t  # (16, n) fractions along each line
+    pts = p[:, None, :] + d[:, None, :] * t[..., None]
+    rc = walls.to_cell(pts.reshape(-1, 2))
+    blocked = walls.blocked[rc[:, 0], rc[:, 1]].reshape(len(p), n)
+    return bool(((hi > lo) & ~blocked.any(1)).any())
 
 
 class Samples:
@@ -118,9 +141,12 @@ def _frame(p: np.ndarray, pts: list[np.ndarray], eye: float, intr: Intrinsics, o
 
 
 def _pair_cameras(scene: Scene, a: str, b: str, free: np.ndarray, grid: FloorGrid, walls: FloorGrid,
-                  samples: Samples, intr: Intrinsics, eye_height: float, per_pair: int, min_share: float) -> list:
+                  samples: Samples, intr: Intrinsics, eye_height: float, per_pair: int, min_share: float,
+                  apart: bool = False) -> list:
     """Up to ``per_pair`` (position, (heading, pitch, share)) framing objects ``a`` and ``b``
-    together, best estimated share first, at least 0.5 m apart, with clear sight lines to both."""
+    together, best estimated share first, at least 0.5 m apart, with clear sight lines to both.
+    Objects ``apart`` (in two rooms) are seen together from few places, near the doorway: there
+    the sight lines are checked before the framing, not after."""
     by_name = scene.by_name
     boxes = (by_name[a].box, by_name[b].box)
     pa, pb = np.array(boxes[0].center[:2]), np.array(boxes[1].center[:2])
@@ -148,6 +174,9 @@ def _pair_cameras(scene: Scene, a: str, b: str, free: np.ndarray, grid: FloorGri
     found = []
     # the most promising first, and no more than needed: the projection is the costly part
     order = sorted(np.flatnonzero(ok), key=lambda k: (-round(float(bound[k]), 9), int(k)))
+    if apart:
+        order = [k for k in order[: 40 * per_pair]
+                 if _in_sight(walls, cand[k], boxes[0]) and _in_sight(walls, cand[k], boxes[1])]
     for k in order[: 6 * per_pair]:
         f = _frame(cand[k], pts, eye_height, intr)
         if f is not None and f[2] >= min_share:
@@ -180,6 +209,12 @@ def object_rooms(scene: Scene, names: list[str]) -> dict[str, int]:
     """The room (floorplan.floor_rooms' index: the scene's rooms, or those found on its floor)
     each object stands in: the room of the floor cell nearest its centre (a picture's centre
     lies in its wall), -1 where no floor is within a metre."""
+    return _rooms(scene, names)[0]
+
+
+def _rooms(scene: Scene, names: list[str]) -> tuple[dict[str, int], set[tuple[int, int]]]:
+    """:func:`object_rooms`, and the pairs of rooms whose free floor touches (an opening or a
+    doorway between them, not a wall)."""
     from ..floorplan import build, floor_rooms
     from scipy import ndimage
 
@@ -190,18 +225,24 @@ def object_rooms(scene: Scene, names: list[str]) -> dict[str, int]:
     for n in names:
         r, c = grid.to_cell(np.array([scene.by_name[n].box.center[:2]]))[0]
         out[n] = int(labels[rr[r, c], cc[r, c]]) if dist[r, c] * grid.resolution <= 1.0 else -1
-    return out
+    floor = np.where(grid.inside & ~grid.blocked, labels, -1)
+    links = set()
+    for u, v in ((floor[1:], floor[:-1]), (floor[:, 1:], floor[:, :-1])):
+        touch = (u >= 0) & (v >= 0) & (u != v)
+        links.update(zip(np.minimum(u, v)[touch].tolist(), np.maximum(u, v)[touch].tolist()))
+    return out, links
 
 
 def _object_graph(scene: Scene, names: list[str], walls: FloorGrid, hfov: float, yfov: float,
                   min_share: float) -> nx.Graph:
-    """Pairs of objects that one view may plausibly mark together: in the same room or in sight of
-    each other (through a doorway), and near enough that each can still fill ``min_share``
+    """Pairs of objects that one view may plausibly mark together: in the same room, in sight of
+    each other, or in two rooms open to each other (a camera in the doorway may see both; such
+    pairs weigh more, as fewer cameras frame them), and near enough that each can still fill ``min_share``
     (both in the frame side by side or one behind the other). Edge weight: one view, plus a
     little for the gap (shorter first)."""
     by_name = scene.by_name
     centre = {n: np.array(by_name[n].box.center[:2]) for n in names}
-    room = object_rooms(scene, names)
+    room, links = _rooms(scene, names)
     area = {n: float(np.prod(sorted(np.asarray(by_name[n].box.size, float))[-2:])) for n in names}
     g = nx.Graph()
     g.add_nodes_from(names)
@@ -216,10 +257,15 @@ def _object_graph(scene: Scene, names: list[str], walls: FloorGrid, hfov: float,
         behind = 0.7 * max(area[a], area[b]) / (gap + 0.8) ** 2 / (hfov * yfov)
         if max(side, behind) < min_share:
             continue
-        if not ((room[a] >= 0 and room[a] == room[b])
-                or (_sight_clear(walls, centre[a], centre[b]) and _sight_clear(walls, centre[b], centre[a]))):
-            continue
-        g.add_edge(a, b, weight=1.0 + 0.5 * gap / MAX_PAIR_GAP)
+        weight = 1.0 + 0.5 * gap / MAX_PAIR_GAP
+        if room[a] >= 0 and room[a] == room[b]:
+            g.add_edge(a, b, weight=weight)
+        elif _sight_clear(walls, centre[a], centre[b]) and _sight_clear(walls, centre[b], centre[a]):
+            g.add_edge(a, b, weight=weight, apart=True)
+        elif (min(room[a], room[b]), max(room[a], room[b])) in links:
+            # rooms open to each other: a camera in the doorway may see both (tried after the rest)
+            g.add_edge(a, b, weight=weight + (0.25 if _faces_see(walls, by_name[a].box, by_name[b].box) else 0.5),
+                       apart=True)
     return g
 
 
@@ -259,7 +305,7 @@ def _framed_chain(scene: Scene, g: nx.Graph, i: int, j: int, banned: set, framed
         for h in hops:
             if h not in framed:
                 framed[h] = _pair_cameras(scene, *h, free, grid, walls, samples, intr, eye_height,
-                                          RETRIES * per_pair, min_share)
+                                          RETRIES * per_pair, min_share, g.edges[h].get("apart", False))
         bad = [h for h in hops if len(framed[h]) <= tried.get(h, 0)]
         if not bad:
             return hops, comps
@@ -273,8 +319,10 @@ RETRIES = 3  # rounds in which a pair whose views all failed the real filters ge
 def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: FloorGrid, walls: FloorGrid,
                    intr: Intrinsics, eye_height: float, tried: dict | None = None, samples: Samples | None = None,
                    seen: set = frozenset(), per_pair: int = 4, min_share: float = 0.035, max_hops: int = 4,
-                   chains: int = 2) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Positions (N, 2), headings (N,) and pitches (N,) of bridge views (see the module docstring).
+                   chains: int = 2) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[tuple[str, str]]]:
+    """Positions (N, 2), headings (N,) and pitches (N,) of bridge views (see the module docstring),
+    and the pair of objects each frames. ``min_share`` is the share each of the pair must be
+    estimated to fill: a little under the share a bridge view's pair is marked from.
 
     ``free`` is the camera-clearance mask of ``grid``; ``walls`` the structure-only grid for sight
     lines; ``samples`` the objects' surface samples (kept between rounds); ``tried`` counts, per
@@ -292,7 +340,7 @@ def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: Floor
     comps += [{o} for o in sorted(set(seen) & markable - set().union(*comps))]
     tried = {} if tried is None else tried
     if len(comps) < 2:
-        return np.zeros((0, 2)), np.zeros(0), np.zeros(0)
+        return np.zeros((0, 2)), np.zeros(0), np.zeros(0), []
     samples = Samples(scene) if samples is None else samples
     names = sorted(markable | set().union(*comps))
     g = _object_graph(scene, names, walls, hfov, yfov, min_share)
@@ -339,13 +387,19 @@ def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: Floor
             used += [p for p in hops if p not in used]
             for k in passed:
                 parent[root(k)] = root(j)
+    return _take(used, framed, tried, per_pair)
+
+
+def _take(used: list, framed: dict, tried: dict, per_pair: int) -> tuple:
+    """The next ``per_pair`` cameras of each pair in ``used`` (counted in ``tried``; -1 once a pair
+    has none left) as bridge_cameras returns them."""
     cams = []
     for p in used:
         k = tried.get(p, 0)
-        cams += framed[p][k:k + per_pair]
+        cams += [(*c, p) for c in framed[p][k:k + per_pair]]
         tried[p] = k + per_pair
     for p, c in framed.items():
         if len(c) <= tried.get(p, 0):
             tried[p] = -1  # nothing left to try
-    return (np.array([p for p, _ in cams]).reshape(-1, 2), np.array([f[0] for _, f in cams]),
-            np.array([f[1] for _, f in cams]))
+    return (np.array([c[0] for c in cams]).reshape(-1, 2), np.array([c[1][0] for c in cams]),
+            np.array([c[1][1] for c in cams]), [c[2] for c in cams])

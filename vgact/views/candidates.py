@@ -37,6 +37,7 @@ class Job:
     filters: MarkFilters
     scratch: Path
     som_outline: bool = True
+    pair_share: float | None = None  # the share a bridge view's two framed objects need (None: the filters')
 
 
 def workers_for(jobs: int, candidates: int) -> int:
@@ -61,11 +62,15 @@ class Worker:
         self.spill_path = job.scratch / f"spill-{os.getpid()}.bin"
         self._spill = open(self.spill_path, "ab")
 
-    def candidate(self, pose: np.ndarray) -> tuple[list[dict], list[dict], tuple[str, int]]:
-        """Marks, dropped objects and where the candidate's ids and depth were kept."""
+    def candidate(self, pose: np.ndarray, pair: tuple[str, ...] = ()) -> tuple[list[dict], list[dict], tuple[str, int]]:
+        """Marks, dropped objects and where the candidate's ids and depth were kept.
+
+        A bridge view names the ``pair`` it frames: those two objects are marked from the job's
+        ``pair_share`` of the image up (when set), every other object from the filters' share.
+        """
         ids, depth = self.renderer.render_ids(pose)
         marks, dropped = view_marks(ids, depth, self.ray_scale, pose, self.job.intr, self.samples, self.names,
-                                    self.job.filters)
+                                    self.job.filters, frozenset(pair), self.job.pair_share if pair else None)
         offset = self._spill.tell()
         self._spill.write(ids.tobytes())
         self._spill.write(depth_mm(depth).tobytes())
@@ -112,8 +117,8 @@ def depth_mm(depth: np.ndarray) -> np.ndarray:
     return np.clip(np.round(depth * 1000), 0, 65535).astype(np.uint16)
 
 
-def _candidate(pose):
-    return worker_objects.this().candidate(pose)
+def _candidate(task):
+    return worker_objects.this().candidate(*task)
 
 
 def _images(args):
@@ -131,11 +136,12 @@ class Pool:
             self.local = None
             self.pool = _context().Pool(jobs, initializer=worker_objects.init, initargs=(Worker, job))
 
-    def candidates(self, poses: list[np.ndarray]) -> Iterable:
-        """(marks, dropped, spill) per pose, in order."""
+    def candidates(self, poses: list[np.ndarray], pairs: list[tuple[str, ...]] | None = None) -> Iterable:
+        """(marks, dropped, spill) per pose, in order; ``pairs``: the pair each bridge view frames."""
+        tasks = list(zip(poses, pairs if pairs is not None else [()] * len(poses)))
         if self.local is not None:
-            return map(self.local.candidate, poses)
-        return self.pool.imap(_candidate, poses, chunksize=4)
+            return (self.local.candidate(*t) for t in tasks)
+        return self.pool.imap(_candidate, tasks, chunksize=4)
 
     def images(self, tasks: list[tuple]) -> Iterable[dict]:
         """Images per (index, pose, marks, spill, som, dest) task, in order."""

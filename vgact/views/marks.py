@@ -103,12 +103,14 @@ def _occlusion_all(samples: dict[int, np.ndarray], oids: list[int], codes: list[
 
 
 def view_marks(ids: np.ndarray, depth: np.ndarray, ray_scale: np.ndarray, pose: np.ndarray, intr: Intrinsics,
-               samples: dict[int, np.ndarray], names: dict[int, str], f: MarkFilters) -> tuple[list[dict], list[dict]]:
+               samples: dict[int, np.ndarray], names: dict[int, str], f: MarkFilters,
+               pair: frozenset = frozenset(), pair_share: float | None = None) -> tuple[list[dict], list[dict]]:
     """Marks that pass the filters, and the objects seen but dropped with their reasons.
 
     ``ids`` hold object id + 1 (0 none); ``samples`` and ``names`` are keyed by object id. Each
     object's pixels are visited inside its bounding box only, and the surface samples of all
-    objects in view are projected at once: a candidate costs about as much as its render.
+    objects in view are projected at once: a candidate costs about as much as its render. The
+    objects named in ``pair`` (a bridge view's) need ``pair_share`` of the image, not ``f.min_share``.
     """
     from scipy import ndimage
 
@@ -128,7 +130,7 @@ def view_marks(ids: np.ndarray, depth: np.ndarray, ray_scale: np.ndarray, pose: 
         distance = float(ranges[box][crop].min())
         out_of_view, occluded = float(oov_all[k]), float(occ_all[k])
         reasons = []
-        if share < f.min_share:
+        if share < (pair_share if pair_share is not None and names[oid] in pair else f.min_share):
             reasons.append("small")
         if distance > f.max_distance:
             reasons.append("far")
