@@ -15,10 +15,7 @@ from vgact.stages import render_views
 
 from testutil import FIXTURES
 
-ALL = ["tiny", "apartment", "restaurant", "office", "barbershop", "bar"]
-# fixtures whose selected views form no more components than they have rooms (office and bar
-# keep objects no view can join: a plant in a corner, fixtures of a narrow restroom)
-CONNECTED = {"tiny", "apartment", "restaurant", "barbershop"}
+ALL = ["tiny", "apartment", "restaurant", "office", "barbershop", "bar", "clinic", "classroom", "library", "gym"]
 
 
 def _run_areas(name, tmp):
@@ -78,9 +75,8 @@ def test_render_views_on_fixture(name, tmp_path):
     g.add_edges_from((e["a"], e["b"]) for e in views["view_graph"]["edges"])
     assert sorted(sorted(c) for c in nx.connected_components(g)) == views["view_graph"]["components"]
     assert len(coverable) >= 0.6 * len(load_scene(work).objects)
-    if name in CONNECTED:
-        s = views["summary"]
-        assert s["components"] <= s["rooms"] == len(load_scene(work).rooms), s
+    s = views["summary"]  # no more components than rooms, on every fixture
+    assert s["components"] <= s["rooms"] == len(load_scene(work).rooms), s
     if name == "tiny":  # deterministic: the same views.json twice
         again = tmp_path / "again"
         shutil.copytree(work, again)

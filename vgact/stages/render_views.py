@@ -303,8 +303,9 @@ def _bridges(scene: Scene, cfg: RenderConfig, grid, rendered: list, pool, prog, 
     samples, intr = Samples(scene), Intrinsics(cfg.width, cfg.height, cfg.yfov)
     for _ in range(cfg.bridge_rounds):
         cover = [{m["object"] for m in r[0]} for r in rendered]
-        # objects seen whole but always too small: each joins as a component of its own
-        small = {d["object"] for r in rendered for d in r[1] if d["reasons"] == ["small"]}
+        # objects seen unhidden but always too small or cut by the frame (a bed filling a small
+        # room): each joins as a component of its own, for a camera that frames it whole
+        small = {d["object"] for r in rendered for d in r[1] if set(d["reasons"]) <= {"small", "out_of_view"}}
         # cameras whose estimate is a little under the share the pair is marked from (as the
         # estimate of a box's drawn shape runs a little over the rendered pixels)
         xy, head, pitch, pair = bridge_cameras(scene, cover, free, grid, walls, intr, cfg.eye_height, tried, samples,

@@ -4,9 +4,10 @@ In a large scene random cameras make islands: each view marks one or two objects
 neighbouring furniture share nothing, so no selection can join them. After a first round of
 candidates is rendered, the components of the candidate graph (views adjacent when they share
 an object) are joined Kruskal-fashion, nearest components first, each by a chain of objects:
-the lightest path over a graph of objects that one view may mark together (the same room, or
-in sight of each other through a doorway, and near enough that the smaller still fills the 4%
-share when both fit the frame). Each component is a hub joined to its objects at no cost, so
+the lightest path over a graph of objects that one view may mark together (the same room, in
+sight of each other through a doorway, or in two rooms whose floors meet in an opening, seen
+together from the doorway; and near enough that the smaller still fills the bridge share when
+both fit the frame). Each component is a hub joined to its objects at no cost, so
 a chain may cross other components, and it may pass through objects no candidate marked yet
 (a painting between a bed and a dresser at opposite ends of a large bedroom): two objects too
 far apart for one view are joined by two or three. For each pair along the chain a few cameras
@@ -14,8 +15,10 @@ are placed to frame both: on free floor around the pair, where the surface sampl
 drawn shapes fit the frame with a margin (the out-of-view filter) and the smaller's projected
 hull is the largest, with a clear sight line (walls only) to a face of each. A pair no camera frames is routed round;
 a pair whose views failed the real filters gets the next best cameras in a later round, and
-weighs more there. Objects seen whole but always too small join as components of their own,
-so a view framing one beside a neighbour marks it too.
+weighs more there. Objects seen unhidden but always too small or cut by the frame join as
+components of their own, so a view framing one whole beside a neighbour marks it too. A bridge
+view marks the two objects it frames from a lower share than the rest (render-views'
+``bridge_min_share``): two objects far enough apart to need a wide frame are each smaller in it.
 """
 
 from __future__ import annotations
@@ -328,9 +331,9 @@ def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: Floor
     lines; ``samples`` the objects' surface samples (kept between rounds); ``tried`` counts, per
     object pair, the cameras rendered for it so far: a later round gives a pair the next best
     cameras (its earlier views failed the real mark filters), and routes round it once it has
-    none left. ``seen``: objects no candidate marks that some candidate saw whole but too small;
-    each joins the rest as a component of its own, so a view framing it beside a neighbour
-    marks it too.
+    none left. ``seen``: objects no candidate marks that some candidate saw unhidden but too small or
+    cut by the frame; each joins the rest as a component of its own, so a view framing it
+    whole beside a neighbour marks it too.
     """
     yfov = intr.yfov
     hfov = 2 * math.atan(math.tan(yfov / 2) * intr.width / intr.height)
