@@ -42,6 +42,23 @@ def _scene_dir(root: Path, name: str) -> Path:
         else root / "fixtures" / name
 
 
+def _more_view_scenes(root: Path, fixtures: list[str], tmp: Path) -> list[str]:
+    """With the default fixtures, the views section also covers every other fixture and the shared
+    ProcTHOR house (imported here, when ../shared/data holds it): the scenes the view graph's
+    components are held to."""
+    if fixtures != FIXTURES:
+        return []
+    more = sorted(p.name for p in (root / "fixtures").iterdir() if (p / "scene.json").exists() and p.name not in fixtures)
+    src = root.parent / "shared" / "data" / "procthor"
+    if (src / "procthor_train_1.json").exists():
+        from .importers import procthor
+
+        house = tmp / "scenes" / "procthor_house"
+        procthor.run(src / "procthor_train_1.json", house, assets=src / "asset_boxes.json")
+        more.append(str(house))
+    return more
+
+
 def bench_views(root: Path, fixtures: list[str], tmp: Path) -> dict:
     """areas + render-views per scene: wall times, per-view time, cover size vs the exact optimum,
     view-graph components against rooms, the share of the scene's objects covered."""
@@ -49,7 +66,7 @@ def bench_views(root: Path, fixtures: list[str], tmp: Path) -> dict:
     from .stages import areas, render_views
 
     out = {}
-    for name in fixtures:
+    for name in fixtures + _more_view_scenes(root, fixtures, tmp):
         scene = _scene_dir(root, name)
         if not (scene / "scene.json").exists():
             continue

@@ -126,3 +126,13 @@ def test_procthor_house_views_join_into_no_more_components_than_rooms(cli, tmp_p
     assert views["summary"]["rooms"] == len(load_scene(work).rooms) == 10
     _connected(views)
     assert views["summary"]["scene_coverage"] >= 0.5, views["summary"]
+
+
+@pytest.mark.parametrize("share", [0.0, 0.05])
+def test_a_bridge_share_above_the_mark_share_is_refused(share):
+    from vgact.errors import BadInput
+    from vgact.stages.render_views import RenderConfig
+
+    with pytest.raises(BadInput, match="bridge_min_share"):
+        RenderConfig(bridge_min_share=share).check()
+    RenderConfig(bridge_min_share=0.04).check()
