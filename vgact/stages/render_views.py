@@ -62,6 +62,7 @@ class RenderConfig:
     door_views: int = 3  # candidates on each side of every door, looking through it
     bridge_rounds: int = 5  # rounds of bridge views joining the candidate graph's components (0: none)
     min_mark_share: float = 0.04
+    bridge_min_share: float = 0.02  # the share a bridge view's two framed objects need (the rest: min_mark_share)
     max_mark_distance: float = 10.0
     max_out_of_view: float = 0.2
     max_occluded: float = 0.5
@@ -79,6 +80,8 @@ class RenderConfig:
             raise BadInput("--jobs must be >= 0 (0 = one per core)")
         if self.candidates < 0:
             raise BadInput("--candidates must be >= 0 (0 = automatic)")
+        if not 0.0 < self.bridge_min_share <= self.min_mark_share:
+            raise BadInput("[render_views] bridge_min_share must be above 0 and at most min_mark_share")
 
     @property
     def filters(self) -> MarkFilters:
@@ -235,7 +238,7 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
     poses, headings, pitches = first_cameras(scene, cfg, rng, grid, area_of, cfg.candidates - (budget or 0))
     tmp = io.make_temp_dir(work.root, ".views.")
     scratch = io.make_temp_dir(work.root, ".render-scratch.")  # the candidates' ids and depth
-    job = Job(work.scene_json, intr, cfg.filters, scratch, cfg.som_outline)
+    job = Job(work.scene_json, intr, cfg.filters, scratch, cfg.som_outline, cfg.bridge_min_share)
     for o in scene.objects:  # built here while the fork server still imports, handed to the workers
         scene.object_mesh(o)
     pool = None
@@ -256,13 +259,14 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
                 extra = first_cameras(scene, cfg, rng, grid, area_of, budget - len(more), doors=False)
                 more += list(zip(*extra))
                 rendered += list(pool.candidates(extra[0]))
-            for pose, yaw, pitch in more:
+            pairs = {len(poses) + k: c[3] for k, c in enumerate(more) if len(c) > 3}  # bridge views' pairs
+            for pose, yaw, pitch, *_ in more:
                 poses.append(pose)
                 headings = np.append(headings, yaw)
                 pitches = np.append(pitches, pitch)
             clock.lap("bridges")
         _Guess(ahead, poses, rendered, tmp).start()  # while the selection runs
-        views, chosen = _select(work, scene, cfg, intr, list(zip(poses, headings, pitches)), rendered)
+        views, chosen = _select(work, scene, cfg, intr, list(zip(poses, headings, pitches)), rendered, pairs)
         ahead.stop()
         clock.lap("select")
         # views.json is checked while the workers write the images it names
@@ -373,21 +377,24 @@ def _bridges(scene: Scene, cfg: RenderConfig, grid, rendered: list, pool, prog, 
     samples, intr = Samples(scene), Intrinsics(cfg.width, cfg.height, cfg.yfov)
     for _ in range(cfg.bridge_rounds):
         cover = [{m["object"] for m in r[0]} for r in rendered]
-        # objects seen whole but always too small: each joins as a component of its own
-        small = {d["object"] for r in rendered for d in r[1] if d["reasons"] == ["small"]}
+        # objects seen unhidden but always too small or cut by the frame (a bed filling a small
+        # room): each joins as a component of its own, for a camera that frames it whole
+        small = {d["object"] for r in rendered for d in r[1] if set(d["reasons"]) <= {"small", "out_of_view"}}
         guess.bridged = out
         guess.start()
-        xy, head, pitch = bridge_cameras(scene, cover, free, grid, walls, intr, cfg.eye_height, tried, samples,
-                                         seen=small - set().union(*cover))
+        # cameras whose estimate is a little under the share the pair is marked from (as the
+        # estimate of a box's drawn shape runs a little over the rendered pixels)
+        xy, head, pitch, pair = bridge_cameras(scene, cover, free, grid, walls, intr, cfg.eye_height, tried, samples,
+                                               seen=small - set().union(*cover),
+                                               min_share=0.875 * cfg.bridge_min_share)
         guess.ahead.stop()
-        if budget is not None:
-            xy, head, pitch = xy[: budget - len(out)], head[: budget - len(out)], pitch[: budget - len(out)]
-        if not len(xy):
+        cut = len(xy) if budget is None else budget - len(out)
+        cams = [(look_pose(np.array([p[0], p[1], cfg.eye_height]), float(y), float(t)), float(y), float(t), q)
+                for p, y, t, q in list(zip(xy, head, pitch, pair))[:cut]]
+        if not cams:
             break
-        cams = [(look_pose(np.array([p[0], p[1], cfg.eye_height]), float(y), float(t)), float(y), float(t))
-                for p, y, t in zip(xy, head, pitch)]
         task = prog.add_task("render-views: bridges", total=len(cams))
-        for r in pool.candidates([c[0] for c in cams]):
+        for r in pool.candidates([c[0] for c in cams], [c[3] for c in cams]):
             rendered.append(r)
             prog.advance(task)
         out += cams
@@ -404,10 +411,12 @@ def _summary(scene: Scene, cover: list[set], chosen: list[int], g: nx.Graph) -> 
             "scene_coverage": round(len(covered) / n, 4) if n else 0.0}
 
 
-def _select(work: Workdir, scene: Scene, cfg: RenderConfig, intr: Intrinsics, cams: list, rendered: list):
+def _select(work: Workdir, scene: Scene, cfg: RenderConfig, intr: Intrinsics, cams: list, rendered: list,
+            pairs: dict):
     """views.json's content (images still to add) from the candidates' marks, and the selected indices.
 
-    ``cams`` holds (pose, yaw, pitch) per candidate, ``rendered`` (marks, dropped, _) per candidate.
+    ``cams`` holds (pose, yaw, pitch) per candidate, ``rendered`` (marks, dropped, _) per candidate,
+    ``pairs`` the pair of objects each bridge view frames, by candidate index.
     """
     candidates, cover, seen, filtered = [], [], set(), {}
     for i, ((pose, yaw, pitch), (marks, dropped, _)) in enumerate(zip(cams, rendered)):
@@ -422,6 +431,8 @@ def _select(work: Workdir, scene: Scene, cfg: RenderConfig, intr: Intrinsics, ca
                        "pitch": round(float(pitch), 5), "yfov": cfg.yfov, "intrinsics": intr.to_json(),
                        "pose": [[round(float(v), 6) for v in row] for row in pose]},
             "marks": marks, "dropped": dropped})
+        if i in pairs:  # its pair's objects are marked from the bridge share
+            candidates[-1]["bridge"] = {"pair": list(pairs[i]), "min_share": cfg.bridge_min_share}
     if not any(cover):
         raise BadInput(f"{work.root}: no candidate view shows any object past the mark filters — "
                        "check [render_views] eye_height, pitch and yfov, or lower min_mark_share")
@@ -452,6 +463,6 @@ def _select(work: Workdir, scene: Scene, cfg: RenderConfig, intr: Intrinsics, ca
             "components": sorted([sorted(c) for c in nx.connected_components(g)]),
         },
         "uncovered": uncovered,
-        "summary": _summary(scene, cover, chosen, g),
+        "summary": {**_summary(scene, cover, chosen, g), "bridge_min_share": cfg.bridge_min_share},
     }
     return views, chosen
