@@ -65,15 +65,20 @@ class Track:
             return xy, walking, waiting, walked
         xy[:] = self.moves[0].begin.anchor[:2]
         clock, done = -self.total, 0.0
+        ordered = bool(np.all(t[1:] >= t[:-1]))  # the scheduler's grid: index ranges instead of masks
         for m, d in zip(self.moves, self.durs):
             d = d / 1000
-            sel = (t >= clock - 1e-9) & (t <= clock + d + 1e-9)
+            if ordered:
+                lo, hi = np.searchsorted(t, clock - 1e-9, "left"), np.searchsorted(t, clock + d + 1e-9, "right")
+                sel, later = slice(lo, max(lo, hi)), slice(hi, None)
+            else:
+                sel, later = (t >= clock - 1e-9) & (t <= clock + d + 1e-9), t > clock + d + 1e-9
             u = np.clip((t[sel] - clock) / max(d, 1e-9), 0.0, 1.0)
             if m.move == "walk":
                 pts = np.asarray(m.route.waypoints, float)
                 cum = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))]
                 s = u * cum[-1]
-                xy[sel] = np.c_[np.interp(s, cum, pts[:, 0]), np.interp(s, cum, pts[:, 1])]
+                xy[sel, 0], xy[sel, 1] = np.interp(s, cum, pts[:, 0]), np.interp(s, cum, pts[:, 1])
                 walking[sel] = True
                 walked[sel] = done + s
                 done += cum[-1]
@@ -82,7 +87,6 @@ class Track:
                 xy[sel] = a + (b - a) * u[:, None]
                 waiting[sel] = m.move == "wait"
                 walked[sel] = done
-            later = t > clock + d + 1e-9
             xy[later] = m.finish.anchor[:2]
             walked[later] = done
             clock += d
@@ -143,6 +147,15 @@ class Scheduler:
             self._cache[key] = (track, track.sample(self._t))
         return self._cache[key][1]
 
+    def _stack(self):
+        """The reserved walkers' samples stacked (positions, walking, waiting), kept while the grid stays."""
+        key = ("stack", len(self._reserved))
+        if key not in self._cache:
+            got = [self._samples(o) for _, o in self._reserved]
+            self._cache[key] = (np.stack([g[0] for g in got]), np.stack([g[1] for g in got]),
+                                np.stack([g[2] for g in got]))
+        return self._cache[key]
+
     def _conflict(self, track: Track, strict: bool):
         """The first sample where ``track`` walks closer than the separation to a reserved walker
         (``strict``: or to a waiting one), as (index, metres walked), or None."""
@@ -151,12 +164,14 @@ class Scheduler:
         active = walking | (waiting if strict else False)
         if not active.any():
             return None
+        if not self._reserved:
+            return None
+        oxy, ow, owait = self._stack()  # every reserved walker at once: (R, T, 2), (R, T), (R, T)
+        both = (walking & (ow | (owait if strict else False))) | (strict & waiting & ow)
+        r, k = np.nonzero(both)
+        near = np.linalg.norm(xy[k] - oxy[r, k], axis=1) < self.sep  # only where both move: the same distances
         bad = np.zeros(len(self._t), bool)
-        for _, other in self._reserved:
-            oxy, ow, owait, _ = self._samples(other)
-            both = (walking & (ow | (owait if strict else False))) | (strict & waiting & ow)
-            if both.any():
-                bad |= both & (np.linalg.norm(xy - oxy, axis=1) < self.sep)
+        bad[k[near]] = True
         if not bad.any():
             return None
         i = int(np.argmax(bad))

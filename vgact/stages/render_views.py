@@ -18,6 +18,7 @@ import dataclasses
 import math
 import shutil
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,9 +27,10 @@ import numpy as np
 
 from .. import floorplan, io, limits
 from ..errors import BadInput
+from ..views.ahead import Ahead
 from ..views.bridges import Samples, bridge_cameras
 from ..views.floor import MIN_CLEARANCE, camera_floor
-from ..views.candidates import Job, Pool, workers_for
+from ..views.candidates import Job, Pool, image_names, start_early, workers_for
 from ..views.marks import MarkFilters
 from ..views.render import Intrinsics, look_pose
 from ..scene import Scene, load_scene
@@ -60,6 +62,7 @@ class RenderConfig:
     door_views: int = 3  # candidates on each side of every door, looking through it
     bridge_rounds: int = 5  # rounds of bridge views joining the candidate graph's components (0: none)
     min_mark_share: float = 0.04
+    bridge_min_share: float = 0.02  # the share a bridge view's two framed objects need (the rest: min_mark_share)
     max_mark_distance: float = 10.0
     max_out_of_view: float = 0.2
     max_occluded: float = 0.5
@@ -77,6 +80,8 @@ class RenderConfig:
             raise BadInput("--jobs must be >= 0 (0 = one per core)")
         if self.candidates < 0:
             raise BadInput("--candidates must be >= 0 (0 = automatic)")
+        if not 0.0 < self.bridge_min_share <= self.min_mark_share:
+            raise BadInput("[render_views] bridge_min_share must be above 0 and at most min_mark_share")
 
     @property
     def filters(self) -> MarkFilters:
@@ -212,6 +217,8 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
     work.require(work.scene_json)
     areas = work.read(work.areas_json, "areas")
     work.guard_edits("render-views", ctx.force)
+    clock = _Phases()
+    start_early(cfg.jobs)
     scene = load_scene(work.scene_json)
     if not scene.objects:
         raise BadInput(f"{work.scene_json}: $.objects: the scene has no objects — nothing to render")
@@ -231,44 +238,114 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
     poses, headings, pitches = first_cameras(scene, cfg, rng, grid, area_of, cfg.candidates - (budget or 0))
     tmp = io.make_temp_dir(work.root, ".views.")
     scratch = io.make_temp_dir(work.root, ".render-scratch.")  # the candidates' ids and depth
-    job = Job(work.scene_json, intr, cfg.filters, scratch, cfg.som_outline)
+    job = Job(work.scene_json, intr, cfg.filters, scratch, cfg.som_outline, cfg.bridge_min_share)
+    for o in scene.objects:  # built here while the fork server still imports, handed to the workers
+        scene.object_mesh(o)
     pool = None
     try:
-        pool = Pool(job, workers_for(cfg.jobs, len(poses)))  # before the progress bar's thread starts
+        pool = Pool(job, workers_for(cfg.jobs, len(poses)), scene)  # before the progress bar's thread starts
+        # images written ahead on the cores the main process leaves idle (none with one worker)
+        ahead = Ahead(pool, 0 if pool.pool is None or cfg.save_candidates else pool.jobs - 1)
+        clock.lap("setup")
         rendered = []
         with _progress() as prog:
             task = prog.add_task("render-views", total=len(poses))
             for r in pool.candidates(poses):
                 rendered.append(r)
                 prog.advance(task)
-            more = _bridges(scene, cfg, grid, rendered, pool, prog, budget)
+            clock.lap("candidates")
+            more = _bridges(scene, cfg, grid, rendered, pool, prog, budget, _Guess(ahead, poses, rendered, tmp))
             if budget is not None and len(more) < budget:
                 extra = first_cameras(scene, cfg, rng, grid, area_of, budget - len(more), doors=False)
                 more += list(zip(*extra))
                 rendered += list(pool.candidates(extra[0]))
-            for pose, yaw, pitch in more:
+            pairs = {len(poses) + k: c[3] for k, c in enumerate(more) if len(c) > 3}  # bridge views' pairs
+            for pose, yaw, pitch, *_ in more:
                 poses.append(pose)
                 headings = np.append(headings, yaw)
                 pitches = np.append(pitches, pitch)
-        views, chosen = _select(work, scene, cfg, intr, list(zip(poses, headings, pitches)), rendered)
-        keep = range(len(poses)) if cfg.save_candidates else chosen
-        tasks = [(i, poses[i], views["candidates"][i]["marks"], rendered[i][2], i in chosen, tmp) for i in keep]
-        for i, images in zip(keep, pool.images(tasks)):
-            views["candidates"][i]["images"] = images
+            clock.lap("bridges")
+        _Guess(ahead, poses, rendered, tmp).start()  # while the selection runs
+        views, chosen = _select(work, scene, cfg, intr, list(zip(poses, headings, pitches)), rendered, pairs)
+        ahead.stop()
+        clock.lap("select")
+        # views.json is checked while the workers write the images it names
+        written = _write_images(views, chosen, poses, rendered, pool, ahead, cfg, tmp,
+                                lambda: io.check(io.json_roundtrip(views), "views", work.views_json))
         pool.close()
         pool = None
-        io.check(io.json_roundtrip(views), "views", work.views_json)
+        clock.lap("images")
         io.replace_dir(tmp, work.views_dir)
     finally:
         if pool is not None:
+            ahead.stop()  # no task started from a callback into the stopping pool
             pool.terminate()
         for d in (tmp, scratch):
             if d.exists():
                 shutil.rmtree(d, ignore_errors=True)
     io.write_json(work.views_json, views, "views", checked=True)  # checked before the images went in place
     outputs = [work.views_json] + io.glob(work.views_dir, "*.png")
-    work.ledger.record("render-views", cfg, ctx, [work.scene_json, work.areas_json], outputs)
+    clock.lap("write")
+    work.ledger.record("render-views", cfg, ctx, [work.scene_json, work.areas_json], outputs,
+                       details={"phases": clock.phases, "candidates": len(poses), "selected": len(chosen),
+                                "written_ahead": written})
     return [work.views_json] + io.glob(work.views_dir, "som_*.png")
+
+
+class _Phases:
+    """Seconds per phase of the stage, for the ledger entry's details (where the time goes)."""
+
+    def __init__(self):
+        self.phases: dict[str, float] = {}
+        self._t = time.perf_counter()
+
+    def lap(self, name: str) -> None:
+        """Close phase ``name`` now."""
+        now = time.perf_counter()
+        self.phases[name] = round(now - self._t, 3)
+        self._t = now
+
+
+@dataclass
+class _Guess:
+    """The views the selection most likely keeps, offered to ``ahead``: the greedy cover of the
+    candidates rendered so far (``poses`` first, then ``bridged`` ones' poses), in its order."""
+
+    ahead: Ahead
+    poses: list
+    rendered: list
+    dest: Path
+    bridged: list = dataclasses.field(default_factory=list)
+
+    def start(self) -> None:
+        """Offer the guess and let it run (the main process is about to be busy)."""
+        if not self.ahead.slots:
+            return
+        pose = lambda i: self.poses[i] if i < len(self.poses) else self.bridged[i - len(self.poses)][0]  # noqa: E731
+        cover = [{m["object"] for m in r[0]} for r in self.rendered]
+        self.ahead.offer([(i, pose(i), self.rendered[i][0], self.rendered[i][2], True, self.dest)
+                          for i in greedy_cover(cover)])
+        self.ahead.start()
+
+
+def _write_images(views: dict, chosen: list[int], poses: list, rendered: list, pool, ahead: Ahead,
+                  cfg: RenderConfig, dest: Path, meanwhile) -> dict:
+    """Name the kept views' images in ``views`` and write them into ``dest`` (those written ahead
+    are taken as they are, the rest rendered now), calling ``meanwhile()`` while the workers render;
+    how many were written ahead and how many of them used."""
+    keep = range(len(poses)) if cfg.save_candidates else chosen
+    for i in keep:
+        views["candidates"][i]["images"] = image_names(i, i in chosen)
+    todo = [i for i in keep if i not in ahead]
+    fresh = pool.images([(i, poses[i], views["candidates"][i]["marks"], rendered[i][2], i in chosen, dest)
+                         for i in todo])
+    meanwhile()
+    got = [(i, ahead.take(i)) for i in keep if i in ahead] + list(zip(todo, fresh))
+    wrong = [i for i, images in got if images != views["candidates"][i]["images"]]
+    if wrong:
+        raise RuntimeError(f"render-views: the images of view {wrong[0]} are not those views.json names")
+    unused = ahead.discard(dest)
+    return {"started": ahead.started, "used": ahead.started - unused}
 
 
 def first_cameras(scene: Scene, cfg: RenderConfig, rng: np.random.Generator, grid: floorplan.FloorGrid,
@@ -290,27 +367,34 @@ def first_cameras(scene: Scene, cfg: RenderConfig, rng: np.random.Generator, gri
     return poses, headings, pitches
 
 
-def _bridges(scene: Scene, cfg: RenderConfig, grid, rendered: list, pool, prog, budget: int | None) -> list[tuple]:
+def _bridges(scene: Scene, cfg: RenderConfig, grid, rendered: list, pool, prog, budget: int | None,
+             guess: _Guess) -> list[tuple]:
     """Render rounds of bridge views (vgact.views.bridges) into ``rendered``, at most ``budget`` of
-    them (None: no limit); their (pose, yaw, pitch)."""
+    them (None: no limit); their (pose, yaw, pitch). ``guess`` runs while the cameras are searched."""
     walls = floorplan.build(scene, include_objects=False)
     # a bridge camera may stand closer to furniture (a person in a small bathroom does)
     free, tried, out = grid.free(min(cfg.clearance, 0.22)), {}, []
     samples, intr = Samples(scene), Intrinsics(cfg.width, cfg.height, cfg.yfov)
     for _ in range(cfg.bridge_rounds):
         cover = [{m["object"] for m in r[0]} for r in rendered]
-        # objects seen whole but always too small: each joins as a component of its own
-        small = {d["object"] for r in rendered for d in r[1] if d["reasons"] == ["small"]}
-        xy, head, pitch = bridge_cameras(scene, cover, free, grid, walls, intr, cfg.eye_height, tried, samples,
-                                         seen=small - set().union(*cover))
-        if budget is not None:
-            xy, head, pitch = xy[: budget - len(out)], head[: budget - len(out)], pitch[: budget - len(out)]
-        if not len(xy):
+        # objects seen unhidden but always too small or cut by the frame (a bed filling a small
+        # room): each joins as a component of its own, for a camera that frames it whole
+        small = {d["object"] for r in rendered for d in r[1] if set(d["reasons"]) <= {"small", "out_of_view"}}
+        guess.bridged = out
+        guess.start()
+        # cameras whose estimate is a little under the share the pair is marked from (as the
+        # estimate of a box's drawn shape runs a little over the rendered pixels)
+        xy, head, pitch, pair = bridge_cameras(scene, cover, free, grid, walls, intr, cfg.eye_height, tried, samples,
+                                               seen=small - set().union(*cover),
+                                               min_share=0.875 * cfg.bridge_min_share)
+        guess.ahead.stop()
+        cut = len(xy) if budget is None else budget - len(out)
+        cams = [(look_pose(np.array([p[0], p[1], cfg.eye_height]), float(y), float(t)), float(y), float(t), q)
+                for p, y, t, q in list(zip(xy, head, pitch, pair))[:cut]]
+        if not cams:
             break
-        cams = [(look_pose(np.array([p[0], p[1], cfg.eye_height]), float(y), float(t)), float(y), float(t))
-                for p, y, t in zip(xy, head, pitch)]
         task = prog.add_task("render-views: bridges", total=len(cams))
-        for r in pool.candidates([c[0] for c in cams]):
+        for r in pool.candidates([c[0] for c in cams], [c[3] for c in cams]):
             rendered.append(r)
             prog.advance(task)
         out += cams
@@ -327,10 +411,12 @@ def _summary(scene: Scene, cover: list[set], chosen: list[int], g: nx.Graph) -> 
             "scene_coverage": round(len(covered) / n, 4) if n else 0.0}
 
 
-def _select(work: Workdir, scene: Scene, cfg: RenderConfig, intr: Intrinsics, cams: list, rendered: list):
+def _select(work: Workdir, scene: Scene, cfg: RenderConfig, intr: Intrinsics, cams: list, rendered: list,
+            pairs: dict):
     """views.json's content (images still to add) from the candidates' marks, and the selected indices.
 
-    ``cams`` holds (pose, yaw, pitch) per candidate, ``rendered`` (marks, dropped, _) per candidate.
+    ``cams`` holds (pose, yaw, pitch) per candidate, ``rendered`` (marks, dropped, _) per candidate,
+    ``pairs`` the pair of objects each bridge view frames, by candidate index.
     """
     candidates, cover, seen, filtered = [], [], set(), {}
     for i, ((pose, yaw, pitch), (marks, dropped, _)) in enumerate(zip(cams, rendered)):
@@ -345,6 +431,8 @@ def _select(work: Workdir, scene: Scene, cfg: RenderConfig, intr: Intrinsics, ca
                        "pitch": round(float(pitch), 5), "yfov": cfg.yfov, "intrinsics": intr.to_json(),
                        "pose": [[round(float(v), 6) for v in row] for row in pose]},
             "marks": marks, "dropped": dropped})
+        if i in pairs:  # its pair's objects are marked from the bridge share
+            candidates[-1]["bridge"] = {"pair": list(pairs[i]), "min_share": cfg.bridge_min_share}
     if not any(cover):
         raise BadInput(f"{work.root}: no candidate view shows any object past the mark filters — "
                        "check [render_views] eye_height, pitch and yfov, or lower min_mark_share")
@@ -375,6 +463,6 @@ def _select(work: Workdir, scene: Scene, cfg: RenderConfig, intr: Intrinsics, ca
             "components": sorted([sorted(c) for c in nx.connected_components(g)]),
         },
         "uncovered": uncovered,
-        "summary": _summary(scene, cover, chosen, g),
+        "summary": {**_summary(scene, cover, chosen, g), "bridge_min_share": cfg.bridge_min_share},
     }
     return views, chosen
