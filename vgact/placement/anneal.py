@@ -114,6 +114,11 @@ def metropolis(delta: np.ndarray, t, u: np.ndarray) -> np.ndarray:
     return (delta <= 0) | (u < np.exp(-np.maximum(delta, 0.0) / t))
 
 
+def _rows(a, m: np.ndarray):
+    """``a[m]`` for a per-row array, ``a`` itself for one value shared by every row."""
+    return a[m] if isinstance(a, np.ndarray) and a.ndim else a
+
+
 def propose(P: Problem, s: State, ci: np.ndarray, typ: np.ndarray, u: np.ndarray, normal: np.ndarray,
             sxy: float, syaw: float, holder: np.ndarray, anchors) -> State:
     """A copy of ``s`` with move ``typ[r]`` applied to character ``ci[r]`` (one per group).
@@ -124,17 +129,16 @@ def propose(P: Problem, s: State, ci: np.ndarray, typ: np.ndarray, u: np.ndarray
     """
     flat, offs, lens = anchors
     new = s.copy()
-    sxy = np.broadcast_to(np.asarray(sxy, float), typ.shape)
-    syaw = np.broadcast_to(np.asarray(syaw, float), typ.shape)
     m = typ == TRANSLATE
     if m.any():
-        new.xy[ci[m]] += sxy[m, None] * normal[m, :2]
+        sx = _rows(sxy, m)
+        new.xy[ci[m]] += (sx[:, None] if np.ndim(sx) else sx) * normal[m, :2]
     m = typ == BODY
     if m.any():
-        new.body[ci[m]] = wrap(s.body[ci[m]] + syaw[m] * normal[m, 2])
+        new.body[ci[m]] = wrap(s.body[ci[m]] + _rows(syaw, m) * normal[m, 2])
     m = typ == HEAD
     if m.any():
-        h = s.head[ci[m]] + syaw[m] * normal[m, 2]
+        h = s.head[ci[m]] + _rows(syaw, m) * normal[m, 2]
         hm = P.head_max
         h = np.where(h > hm, 2 * hm - h, h)  # reflect at the bounds (keeps the proposal symmetric)
         h = np.where(h < -hm, -2 * hm - h, h)
@@ -195,6 +199,7 @@ class Schedule:
     CLOSE, LONGER = 0.1, 2  # under CLOSE x satisfied a group settles after the window, else LONGER windows
     AGREE = 1e-3  # replicas whose bests differ by at most this have found the same minimum
     COOL = 0.02  # the temperature of a group under the threshold, as a share of it
+    NOTHING = 1e-9  # a best cost this low has nothing left to polish
 
     def __init__(self, cfg, rows: int, K: int, sibling: np.ndarray | None = None):
         self.cfg, self.K = cfg, K
@@ -214,6 +219,7 @@ class Schedule:
         self.alone = np.bincount(self.sibling)[self.sibling] == 1 if rows else np.zeros(0, bool)
         self.xy0, self.yaw0 = max(cfg.step_xy * 0.1, cfg.step_xy_min), max(cfg.step_yaw * 0.1, cfg.step_yaw_min)
         self.cool = np.zeros(rows, bool)  # went under the threshold: explores at t_cool from then on
+        self.any_cool = False
         self.t_cool = cfg.satisfied * self.COOL
         cool_scale = math.sqrt(self.t_cool / cfg.t_start)
         self.xy_cool = max(cfg.step_xy * cool_scale, cfg.step_xy_min)
@@ -223,6 +229,12 @@ class Schedule:
 
     def at(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per row: temperature, translation and rotation step sizes at global step ``k``."""
+        n = len(self.phase)
+        return tuple(np.broadcast_to(np.asarray(v, float), (n,)).copy() for v in self.values(k))
+
+    def values(self, k: int) -> tuple:
+        """As :meth:`at`, with one number in place of an array where every row has the same
+        (the annealer's step: no per-row arrays to build)."""
         c = self.cfg
         if k < self.K_anneal:
             frac = k / max(self.K_anneal - 1, 1)
@@ -233,15 +245,18 @@ class Schedule:
             t = 1e-12
             shrink = 0.1 ** ((k - self.K_anneal) / max(self.K - self.K_anneal - 1, 1))
             sxy, syaw = c.step_xy_min * shrink, c.step_yaw_min * shrink
+        if not self.early:
+            return t, sxy, syaw
+        if not self.polishing:
+            if not (t > self.t_cool and self.any_cool):
+                return t, sxy, syaw
+            n = len(self.phase)
+            T, SX, SY = np.full(n, t), np.full(n, sxy), np.full(n, syaw)
+            cool = self.cool  # under the threshold: explore near the best at a low temperature
+            T[cool], SX[cool], SY[cool] = self.t_cool, self.xy_cool, self.yaw_cool
+            return T, SX, SY
         n = len(self.phase)
         T, SX, SY = np.full(n, t), np.full(n, sxy), np.full(n, syaw)
-        if not self.early:
-            return T, SX, SY
-        if not self.polishing:
-            cool = self.cool & (T > self.t_cool)
-            if cool.any():  # under the threshold: explore near the best at a low temperature
-                T[cool], SX[cool], SY[cool] = self.t_cool, self.xy_cool, self.yaw_cool
-            return T, SX, SY
         d = self.phase == self.DESCEND
         if d.any():
             T[d] = 1e-12
@@ -255,8 +270,9 @@ class Schedule:
         if not self.early:
             return np.zeros(len(self.phase), bool)
         c = self.cfg
-        if self.polishing:
+        if self.polishing:  # nobody explores any more
             self._polish(best)
+            return np.zeros(len(self.phase), bool)
         ex = self.phase == self.EXPLORE
         under = ex & (best < c.satisfied)
         # the window starts when the best goes under the threshold and again whenever it still
@@ -272,13 +288,16 @@ class Schedule:
         if under.any():
             cooled = under & ~self.cool  # these restart from their best, at the low temperature
             self.cool |= under
+            self.any_cool = True
             settle = under & (k - self.since >= c.settle_window)
             wait = settle & ~self.alone & (best >= c.satisfied * self.CLOSE)
             if wait.any():  # the replicas must agree, or the window be LONGER times as long
                 settle &= ~wait | self._agree(best, under) | (k - self.since >= c.settle_window * self.LONGER)
         self.ready |= settle | (ex & ~under & (k - self.improved >= c.stall_steps))
         if settle.any():  # replicas of a settled group: the group has its answer
-            self.ready |= ex & np.isin(self.sibling, self.sibling[settle])
+            answered = np.zeros(len(self.alone), bool)
+            answered[self.sibling[settle]] = True
+            self.ready |= ex & answered[self.sibling]
         # a step costs one batch whatever the number of rows still exploring, so a group that is
         # ready goes on exploring (for free) until every group is; then all polish together
         if not (ex.any() and self.ready[ex].all()):
@@ -287,7 +306,7 @@ class Schedule:
         self.polishing = True
         self.phase[start] = self.DESCEND
         self.scale[start], self.q[start], self.prev[start] = 1.0, 0, best[start]
-        self.phase[start & (best <= 0.0)] = self.DONE  # nothing left to polish
+        self.phase[start & (best <= self.NOTHING)] = self.DONE  # nothing left to polish
         return start & (self.phase == self.DESCEND)
 
     def _agree(self, best: np.ndarray, under: np.ndarray) -> np.ndarray:
@@ -314,7 +333,7 @@ class Schedule:
                                             self.scale[d] * self.POLISH_SHRINK), 1.0)
         self.prev[d] = best[d]
         self.q[d] += 1
-        done = d & ((self.scale < self.scale_end) | (self.q >= self.cfg.settle_steps) | (best <= 0.0))
+        done = d & ((self.scale < self.scale_end) | (self.q >= self.cfg.settle_steps) | (best <= self.NOTHING))
         self.phase[done] = self.DONE
 
     @property
@@ -435,7 +454,7 @@ def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndar
     rows = np.arange(len(ga))
     k = 0
     while k < K and not sched.finished:
-        t, sxy, syaw = sched.at(k)
+        t, sxy, syaw = sched.values(k)
         u = rng.random((len(ga), 4))
         ci = mem[rows, (u[:, 0:1] > share).sum(1)]
         typ = (u[:, 1:2] > cum[ci]).sum(1)
@@ -443,8 +462,9 @@ def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndar
         new = propose(P, s, ci, typ, u[:, 2:], normal, sxy, syaw, holder, anchors)
         new_cost = group_costs(P, new)
         delta = new_cost[ga] - cost[ga]
-        accept = metropolis(delta, t, rng.random(len(ga))) & (sched.phase != Schedule.DONE)
-        stats.proposals += int((sched.phase != Schedule.DONE).sum())
+        live = sched.phase != Schedule.DONE
+        accept = metropolis(delta, t, rng.random(len(ga))) & live
+        stats.proposals += int(np.count_nonzero(live))
         if accept.any():
             acc_g = np.zeros(G, bool)
             acc_g[ga[accept]] = True

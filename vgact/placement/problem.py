@@ -223,7 +223,9 @@ class Problem:
 
     def discs(self, xy: np.ndarray, body: np.ndarray) -> np.ndarray:
         """Disc centres (n, 3, 2); discs of radius 0 are unused."""
-        d = np.stack((np.cos(body), np.sin(body)), axis=1)
+        d = np.empty((len(body), 2))
+        np.cos(body, out=d[:, 0])
+        np.sin(body, out=d[:, 1])
         return xy[:, None, :] + self.disc_off[:, :, None] * d[:, None, :]
 
 

@@ -114,10 +114,9 @@ class Site:
         """Rows, columns (clipped) and the distance outside the grid, for world points (N, 2)."""
         c = np.floor((xy - self.origin) / self.res).astype(np.int64)
         h, w = self.penalty.shape
-        col = np.minimum(np.maximum(c[:, 0], 0), w - 1)
-        row = np.minimum(np.maximum(c[:, 1], 0), h - 1)
-        outside = (np.abs(c[:, 0] - col) + np.abs(c[:, 1] - row)) * self.res
-        return row, col, outside
+        cc = np.minimum(np.maximum(c, 0), (w - 1, h - 1))  # one clip for both axes (this runs every step)
+        outside = np.abs(c - cc).sum(1) * self.res
+        return cc[:, 1], cc[:, 0], outside
 
     def floor_penalty(self, xy: np.ndarray) -> np.ndarray:
         """Metres from each point to reachable free floor (0 on it)."""
