@@ -396,6 +396,15 @@ def facing(P: Problem, s: State) -> State:
     return out
 
 
+def _polish_moves(P: Problem, cum: np.ndarray) -> np.ndarray:
+    """The cumulative move-type chances while polishing: a standing character only translates (its
+    body and head turn in closed form at the end, see :func:`facing`, and a jump far across the
+    floor is never an improvement this late); the others move as before."""
+    out = cum.copy()
+    out[P.move_xy] = 1.0
+    return out
+
+
 def _take(dst: State, src: State, chars: np.ndarray) -> None:
     dst.xy[chars] = src.xy[chars]
     dst.body[chars] = src.body[chars]
@@ -445,6 +454,7 @@ def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndar
     mem, share = _chooser(P, ga, movable)
     cum = np.cumsum(weights, axis=1)
     cum[:, -1] = 1.0
+    polish_cum = _polish_moves(P, cum)
     anchors = flat_anchors(P)
     seated = np.flatnonzero(P.pose != STAND)
     holder = np.full(len(P.opt_xy), -1, np.int64)
@@ -457,9 +467,11 @@ def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndar
         t, sxy, syaw = sched.values(k)
         u = rng.random((len(ga), 4))
         ci = mem[rows, (u[:, 0:1] > share).sum(1)]
-        typ = (u[:, 1:2] > cum[ci]).sum(1)
+        typ = (u[:, 1:2] > (polish_cum if sched.polishing else cum)[ci]).sum(1)
         normal = rng.standard_normal((len(ga), 3))
         new = propose(P, s, ci, typ, u[:, 2:], normal, sxy, syaw, holder, anchors)
+        if sched.polishing:  # a polished place is judged with its best facing
+            new = facing(P, new)
         new_cost = group_costs(P, new)
         delta = new_cost[ga] - cost[ga]
         live = sched.phase != Schedule.DONE
