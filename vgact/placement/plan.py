@@ -123,8 +123,10 @@ class Canvas:
         return c
 
     def image(self) -> np.ndarray:
-        small = self.img.resize((self.w // SS, self.h // SS), Image.LANCZOS)
-        return np.asarray(small)
+        # the mean of each SS x SS block (supersampling's own filter): a tenth of a Lanczos resize's time
+        w, h = self.w // SS * SS, self.h // SS * SS
+        img = self.img if (w, h) == self.img.size else self.img.crop((0, 0, w, h))
+        return np.asarray(img.reduce(SS))
 
 
 def draw_scene(c: Canvas, scene: Scene, seat_categories: set[str]) -> None:

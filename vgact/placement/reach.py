@@ -104,9 +104,12 @@ def keep_reachable(activity: dict, site: Site, stand_reach: float) -> tuple[dict
         for st in kf["states"]:
             key = (st["pose"], st["reference"])
             taken[kf["index"]][key] = taken[kf["index"]].get(key, 0) + 1
+    offers: dict = {}  # (object, pose) -> whether it offers the pose (the seat predictor is slow)
     for kf, st in _states(out):
         ref, pose = st["reference"], st["pose"]
-        if ref not in site.index or not _offers(site, ref, pose) or site.reachable(ref, pose, stand_reach):
+        if ref in site.index and (ref, pose) not in offers:
+            offers[ref, pose] = _offers(site, ref, pose)
+        if ref not in site.index or not offers[ref, pose] or site.reachable(ref, pose, stand_reach):
             continue  # (a pose the reference cannot take at all is the activity check's to refuse)
         why = ("the walkable floor is split and it lies apart from the characters'" if split
                else "no walkable floor reaches it")
