@@ -222,3 +222,28 @@ def test_keyframe_placement_early_stop_keeps_every_constraint(site):
     assert sum(s.steps for s in early.stats) < sum(s.steps for s in full.stats) / 3
     assert all(v < CFG.satisfied for v in early.scores["rows"].values())
     assert float(early.scores["cost"].sum()) <= float(full.scores["cost"].sum()) + 1e-3
+
+
+def test_the_polish_only_translates_standing_characters(site):
+    spec, spots = talk_on_sofa(site)
+    P = compile_keyframe(site, spec, spots, CFG)
+    w = A.move_weights(P, CFG.jump_share)
+    cum = np.cumsum(w, axis=1)
+    cum[:, -1] = 1.0
+    pc = A._polish_moves(P, cum)
+    # any uniform number picks TRANSLATE for the standing one; the sitters keep their head turns and hops
+    assert (pc[0] == 1.0).all() and ((np.array([0.01, 0.5, 0.99])[:, None] > pc[0]).sum(1) == A.TRANSLATE).all()
+    assert np.array_equal(pc[1:], cum[1:])
+
+
+def test_a_polished_group_ends_faced_and_a_zero_cost_one_stops_at_once(site):
+    spec, spots = talk_on_sofa(site)
+    P = compile_keyframe(site, spec, spots, CFG)
+    rng = np.random.default_rng(3)
+    best, cost, st = A.anneal(P, A.initial_state(P, rng), rng, CFG, replicas=1)
+    assert st.steps < CFG.iterations and cost[0] < 1e-6  # facing closed every rotation row
+    faced = A.facing(P, best)
+    assert np.allclose(faced.body, best.body) and np.allclose(faced.head, best.head, atol=1e-9)
+    # already solved: the chain starts under the threshold, settles after one window and has nothing to polish
+    again, cost2, st2 = A.anneal(P, best, np.random.default_rng(4), CFG, replicas=1)
+    assert cost2[0] <= cost[0] + 1e-12 and st2.steps <= CFG.settle_window * A.Schedule.LONGER + 2
