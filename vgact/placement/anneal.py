@@ -462,11 +462,12 @@ def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndar
     K = int(iterations or cfg.iterations)
     sched = Schedule(cfg, len(ga), K, None if sibling is None else np.asarray(sibling)[ga])
     rows = np.arange(len(ga))
+    single = mem.shape[1] == 1  # one movable character per group: no choice to draw
     k = 0
     while k < K and not sched.finished:
         t, sxy, syaw = sched.values(k)
         u = rng.random((len(ga), 4))
-        ci = mem[rows, (u[:, 0:1] > share).sum(1)]
+        ci = mem[:, 0] if single else mem[rows, (u[:, 0:1] > share).sum(1)]
         typ = (u[:, 1:2] > (polish_cum if sched.polishing else cum)[ci]).sum(1)
         normal = rng.standard_normal((len(ga), 3))
         new = propose(P, s, ci, typ, u[:, 2:], normal, sxy, syaw, holder, anchors)
@@ -477,7 +478,8 @@ def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndar
         live = sched.phase != Schedule.DONE
         accept = metropolis(delta, t, rng.random(len(ga))) & live
         stats.proposals += int(np.count_nonzero(live))
-        if accept.any():
+        accepted = accept.any()
+        if accepted:
             acc_g = np.zeros(G, bool)
             acc_g[ga[accept]] = True
             stats.accepted += int(accept.sum())
@@ -488,12 +490,13 @@ def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndar
                 _take(best, s, better[P.group])
                 best_cost[better] = cost[better]
         start = sched.update(k, best_cost[ga])
-        if start.any():  # descend from the best state found
+        restart = start.any()
+        if restart:  # descend from the best state found
             sg = np.zeros(G, bool)
             sg[ga[start]] = True
             _take(s, best, sg[P.group])
             cost[sg] = best_cost[sg]
-        if (accept.any() or start.any()) and len(seated):
+        if (accepted or restart) and len(seated):
             holder[:] = -1
             holder[s.opt[seated]] = seated
         k += 1

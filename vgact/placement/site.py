@@ -120,7 +120,7 @@ class Site:
 
     def floor_penalty(self, xy: np.ndarray) -> np.ndarray:
         """Metres from each point to reachable free floor (0 on it)."""
-        row, col, outside = self.cells_of(np.atleast_2d(xy))
+        row, col, outside = self.cells_of(xy if isinstance(xy, np.ndarray) and xy.ndim == 2 else np.atleast_2d(xy))
         return self.penalty[row, col] + outside
 
     @cached_property
