@@ -94,3 +94,18 @@ def test_polish_grows_on_gains_shrinks_otherwise_and_stops_when_converged():
         sched.update(k, np.array([0.009 - 1e-6 * k, 0.01, 0.0]))
         k += 1
     assert sched.q[0] == CFG.settle_steps  # the polish budget
+
+
+def test_a_replica_no_better_than_a_stalled_one_stops_with_it():
+    # both replicas of one infeasible group: row 0 stops improving at once, row 1 improves until
+    # step 100 but stays worse than row 0: it cannot better the group's answer, so it stops with row 0
+    worse = lambda k: [0.8, max(1.2 - 0.002 * k, 1.0)]  # noqa: E731
+    started = run(Schedule(CFG, 2, K, sibling=np.array([0, 0])), worse, K)
+    assert (started == CFG.stall_steps).all()
+    # a replica that does better than the stalled one keeps its own budget
+    better = lambda k: [0.8, max(0.79 - 0.002 * k, 0.5)]  # noqa: E731
+    started = run(Schedule(CFG, 2, K, sibling=np.array([0, 0])), better, K)
+    assert started[0] == started[1] > CFG.stall_steps
+    # without replicas each group keeps its own budget
+    started = run(Schedule(CFG, 2, K), worse, K)
+    assert started[0] == started[1] > CFG.stall_steps

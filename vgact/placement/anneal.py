@@ -182,7 +182,9 @@ class Schedule:
       (same ``sibling``) has found the same cost within AGREE: two chains from different starts
       that agree have found the minimum; one that stands alone may sit in a local one;
     * stalled: its best has not fallen by more than 1e-3 for ``cfg.stall_steps`` steps: the
-      budget of a constraint that cannot be met, rather than the whole schedule;
+      budget of a constraint that cannot be met, rather than the whole schedule; a replica whose
+      best is no better (within AGREE) than a stalled replica's stops with it, as it cannot
+      better the group's answer;
     * or a replica of a settled group: the group has its answer.
 
     A step costs one batch however many groups still explore, so a ready group explores on
@@ -293,7 +295,10 @@ class Schedule:
             wait = settle & ~self.alone & (best >= c.satisfied * self.CLOSE)
             if wait.any():  # the replicas must agree, or the window be LONGER times as long
                 settle &= ~wait | self._agree(best, under) | (k - self.since >= c.settle_window * self.LONGER)
-        self.ready |= settle | (ex & ~under & (k - self.improved >= c.stall_steps))
+        stalled = ex & ~under & (k - self.improved >= c.stall_steps)
+        self.ready |= settle | stalled
+        if stalled.any() and not self.alone.all():
+            self.ready |= ex & self._behind(best, stalled)
         if settle.any():  # replicas of a settled group: the group has its answer
             answered = np.zeros(len(self.alone), bool)
             answered[self.sibling[settle]] = True
@@ -308,6 +313,13 @@ class Schedule:
         self.scale[start], self.q[start], self.prev[start] = 1.0, 0, best[start]
         self.phase[start & (best <= self.NOTHING)] = self.DONE  # nothing left to polish
         return start & (self.phase == self.DESCEND)
+
+    def _behind(self, best: np.ndarray, stalled: np.ndarray) -> np.ndarray:
+        """Per row: a replica of it has stalled (the budget of a constraint that cannot be met) with a
+        best no worse than this row's: this chain cannot better the group's answer in budget."""
+        floor = np.full(len(self.alone), np.inf)
+        np.minimum.at(floor, self.sibling[stalled], best[stalled])
+        return best >= floor[self.sibling] - self.AGREE
 
     def _agree(self, best: np.ndarray, under: np.ndarray) -> np.ndarray:
         """Per row: its group has no replicas, or another replica's best is under the threshold and
