@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .problem import STAND, Problem, State, _nearest, group_costs, wrap
+from .problem import STAND, Problem, State, _targets, group_costs, wrap
 
 TRANSLATE, BODY, HEAD, HOP = 0, 1, 2, 3
 POLISH = 0.15  # the last share of the steps only accepts improvements, with ever smaller steps
@@ -385,14 +385,7 @@ def facing(P: Problem, s: State) -> State:
     if len(R.c) == 0:
         return out
     src = s.xy[R.c]
-    tp = np.empty_like(src)
-    if len(R.i_char):
-        tp[R.i_char] = s.xy[R.t[R.i_char]]
-    if len(R.i_centre):
-        tp[R.i_centre] = R.geo[R.i_centre, :2]
-    if len(R.i_near):
-        tp[R.i_near] = _nearest(src[R.i_near], R.geo[R.i_near])
-    v = tp - src
+    v = _targets(R, s.xy, src) - src
     ok = np.hypot(v[:, 0], v[:, 1]) > 1e-6
     a = np.arctan2(v[:, 1], v[:, 0])
     for head, movable in ((False, P.move_body), (True, P.move_head)):

@@ -70,6 +70,8 @@ class Rows:
     i_near: np.ndarray | None = None
     rad: np.ndarray | None = None
     headf: np.ndarray | None = None
+    fixed: dict | None = None
+    """Filled by :func:`prepare_rows`: the gathers every evaluation needs, made once."""
 
     @classmethod
     def empty(cls) -> "Rows":
@@ -394,6 +396,8 @@ def prepare_rows(R: Rows, site: Site, radius: np.ndarray) -> Rows:
     R.i_near = np.flatnonzero(R.tkind == 0)
     R.rad = radius[R.c] if m else np.zeros(0)
     R.headf = R.head.astype(float)
+    R.fixed = {"c_char": R.c[R.i_char], "t_char": R.t[R.i_char], "c_obj": R.c[R.i_obj], "geo_obj": geo[R.i_obj],
+               "rad_obj": R.rad[R.i_obj], "centre": geo[R.i_centre, :2], "geo_near": geo[R.i_near]}
     return R
 
 
@@ -408,39 +412,50 @@ def _nearest(p: np.ndarray, g: np.ndarray) -> np.ndarray:
     lx, ly = _local(p, g)
     lx = np.minimum(np.maximum(lx, -g[:, 6]), g[:, 6])
     ly = np.minimum(np.maximum(ly, -g[:, 7]), g[:, 7])
-    return np.stack((g[:, 0] + lx * g[:, 2] + ly * g[:, 4], g[:, 1] + lx * g[:, 3] + ly * g[:, 5]), axis=1)
+    out = np.empty((len(g), 2))  # (np.stack costs more than the arithmetic on a few rows)
+    out[:, 0] = g[:, 0] + lx * g[:, 2] + ly * g[:, 4]
+    out[:, 1] = g[:, 1] + lx * g[:, 3] + ly * g[:, 5]
+    return out
 
 
 def _positional(P: Problem, xy: np.ndarray, R: Rows) -> np.ndarray:
     if len(R.c) == 0:
         return np.zeros(0)
     d = np.empty(len(R.c))
+    f = R.fixed
     i = R.i_char
     if len(i):
-        v = xy[R.c[i]] - xy[R.t[i]]
+        v = xy[f["c_char"]] - xy[f["t_char"]]
         d[i] = np.hypot(v[:, 0], v[:, 1])
     i = R.i_obj
     if len(i):
-        g = R.geo[i]
-        lx, ly = _local(xy[R.c[i]], g)
+        g = f["geo_obj"]
+        lx, ly = _local(xy[f["c_obj"]], g)
         gap = np.hypot(np.maximum(np.abs(lx) - g[:, 6], 0.0), np.maximum(np.abs(ly) - g[:, 7], 0.0))
-        d[i] = np.maximum(gap - R.rad[i], 0.0)
+        d[i] = np.maximum(gap - f["rad_obj"], 0.0)
     # within: 1 - e^(D - d) clipped at 0; apart: 1 - e^(d - D) clipped at 0
     return np.maximum(1.0 - np.exp(np.minimum(R.sign * (R.D - d), 50.0)), 0.0)
+
+
+def _targets(R: Rows, xy: np.ndarray, src: np.ndarray) -> np.ndarray:
+    """The point each rotational row faces: the target character, the object's centre, or the
+    nearest point of its footprint to ``src`` (the owners' positions)."""
+    f = R.fixed
+    tp = np.empty_like(src)
+    if len(R.i_char):
+        tp[R.i_char] = xy[f["t_char"]]
+    if len(R.i_centre):
+        tp[R.i_centre] = f["centre"]
+    if len(R.i_near):
+        tp[R.i_near] = _nearest(src[R.i_near], f["geo_near"])
+    return tp
 
 
 def _rotational(P: Problem, xy: np.ndarray, body: np.ndarray, head: np.ndarray, R: Rows) -> np.ndarray:
     if len(R.c) == 0:
         return np.zeros(0)
     src = xy[R.c]
-    tp = np.empty_like(src)
-    if len(R.i_char):
-        tp[R.i_char] = xy[R.t[R.i_char]]
-    if len(R.i_centre):
-        tp[R.i_centre] = R.geo[R.i_centre, :2]
-    if len(R.i_near):
-        tp[R.i_near] = _nearest(src[R.i_near], R.geo[R.i_near])
-    v = tp - src
+    v = _targets(R, xy, src) - src
     norm = np.hypot(v[:, 0], v[:, 1])
     a = body[R.c] + R.headf * head[R.c]
     cos = (v[:, 0] * np.cos(a) + v[:, 1] * np.sin(a)) / np.maximum(norm, 1e-9)
