@@ -410,6 +410,24 @@ def _polish_moves(P: Problem, cum: np.ndarray) -> np.ndarray:
     return out
 
 
+def _keep(P: Problem, s: State, new: State, cost: np.ndarray, new_cost: np.ndarray, best: State,
+          best_cost: np.ndarray, groups: np.ndarray, stats: AnnealStats) -> bool:
+    """Take the accepted proposals of ``groups`` into ``s`` (and ``best`` where they improve it), in place;
+    whether any was accepted."""
+    if len(groups) == 0:
+        return False
+    acc_g = np.zeros(P.G, bool)
+    acc_g[groups] = True
+    stats.accepted += len(groups)
+    _take(s, new, acc_g[P.group])
+    cost[acc_g] = new_cost[acc_g]
+    better = acc_g & (cost < best_cost - 1e-12)
+    if better.any():
+        _take(best, s, better[P.group])
+        best_cost[better] = cost[better]
+    return True
+
+
 def _take(dst: State, src: State, chars: np.ndarray) -> None:
     dst.xy[chars] = src.xy[chars]
     dst.body[chars] = src.body[chars]
@@ -483,17 +501,7 @@ def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndar
         live = sched.phase != Schedule.DONE
         accept = metropolis(delta, t, rng.random(len(ga))) & live
         stats.proposals += int(np.count_nonzero(live))
-        accepted = accept.any()
-        if accepted:
-            acc_g = np.zeros(G, bool)
-            acc_g[ga[accept]] = True
-            stats.accepted += int(accept.sum())
-            _take(s, new, acc_g[P.group])
-            cost[acc_g] = new_cost[acc_g]
-            better = acc_g & (cost < best_cost - 1e-12)
-            if better.any():
-                _take(best, s, better[P.group])
-                best_cost[better] = cost[better]
+        accepted = _keep(P, s, new, cost, new_cost, best, best_cost, ga[accept], stats)
         start = sched.update(k, best_cost[ga])
         restart = start.any()
         if restart:  # descend from the best state found
