@@ -247,3 +247,24 @@ def test_a_polished_group_ends_faced_and_a_zero_cost_one_stops_at_once(site):
     # already solved: the chain starts under the threshold, settles after one window and has nothing to polish
     again, cost2, st2 = A.anneal(P, best, np.random.default_rng(4), CFG, replicas=1)
     assert cost2[0] <= cost[0] + 1e-12 and st2.steps <= CFG.settle_window * A.Schedule.LONGER + 2
+
+
+def test_faced_exploration_moves_places_not_turns(site):
+    spec, spots = talk_on_sofa(site)
+    P = compile_keyframe(site, spec, spots, CFG)
+    w = A.move_weights(P, CFG.jump_share)
+    cum = np.cumsum(w, axis=1)
+    cum[:, -1] = 1.0
+    fc = A._faced_moves(P, CFG.jump_share, cum)
+    u = np.linspace(0.001, 0.999, 200)[:, None]
+    stand = (u > fc[0]).sum(1)  # the standing one: translations and jumps in the usual share, no turns
+    assert set(stand.tolist()) == {A.TRANSLATE, A.HOP}
+    assert abs(np.mean(stand == A.HOP) - CFG.jump_share) < 0.02
+    sit = (u > fc[1]).sum(1)  # a sitter who may hop: only hops (its head is faced)
+    assert set(sit.tolist()) == {A.HOP}
+    # a faced anneal ends faced and meets the constraints; faced = false anneals the turns as before
+    for faced in (True, False):
+        cfg = dataclasses.replace(CFG, faced=faced)
+        rng = np.random.default_rng(1)
+        best, cost, _ = A.anneal(P, A.initial_state(P, rng), rng, cfg)
+        assert cost[0] < CFG.satisfied

@@ -428,6 +428,20 @@ def _keep(P: Problem, s: State, new: State, cost: np.ndarray, new_cost: np.ndarr
     return True
 
 
+def _faced_moves(P: Problem, jump_share: float, cum: np.ndarray) -> np.ndarray:
+    """Move-type chances when every proposal is faced: no body or head turns (facing sets them)."""
+    w = np.zeros((P.n, 4))
+    has_jump = np.array([len(a) > 1 for a in P.anchors])
+    w[:, TRANSLATE] = np.where(P.move_xy, np.where(has_jump, 1.0 - jump_share, 1.0), 0.0)
+    w[:, HOP] = np.where(P.move_xy & has_jump, jump_share, np.where(P.move_hop & (P.pose != STAND), 1.0, 0.0))
+    s = w.sum(1, keepdims=True)
+    out = np.cumsum(np.divide(w, s, out=np.zeros_like(w), where=s > 0), axis=1)
+    out[:, -1] = 1.0
+    keep = s[:, 0] == 0  # nothing but turns: as before (a no-op once faced)
+    out[keep] = cum[keep]
+    return out
+
+
 def _take(dst: State, src: State, chars: np.ndarray) -> None:
     dst.xy[chars] = src.xy[chars]
     dst.body[chars] = src.body[chars]
@@ -478,6 +492,7 @@ def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndar
     cum = np.cumsum(weights, axis=1)
     cum[:, -1] = 1.0
     polish_cum = _polish_moves(P, cum)
+    explore_cum = _faced_moves(P, cfg.jump_share, cum)
     anchors = flat_anchors(P)
     seated = np.flatnonzero(P.pose != STAND)
     holder = np.full(len(P.opt_xy), -1, np.int64)
@@ -486,15 +501,16 @@ def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndar
     sched = Schedule(cfg, len(ga), K, None if sibling is None else np.asarray(sibling)[ga])
     rows = np.arange(len(ga))
     single = mem.shape[1] == 1  # one movable character per group: no choice to draw
+    faced = bool(getattr(cfg, "faced", False)) and sched.early
     k = 0
     while k < K and not sched.finished:
         t, sxy, syaw = sched.values(k)
         u = rng.random((len(ga), 4))
         ci = mem[:, 0] if single else mem[rows, (u[:, 0:1] > share).sum(1)]
-        typ = (u[:, 1:2] > (polish_cum if sched.polishing else cum)[ci]).sum(1)
+        typ = (u[:, 1:2] > (polish_cum if sched.polishing else explore_cum if faced else cum)[ci]).sum(1)
         normal = rng.standard_normal((len(ga), 3))
         new = propose(P, s, ci, typ, u[:, 2:], normal, sxy, syaw, holder, anchors)
-        if sched.polishing:  # a polished place is judged with its best facing
+        if faced or sched.polishing:  # a place is judged with its best facing (see PlaceConfig.faced)
             new = facing(P, new)
         new_cost = group_costs(P, new)
         delta = new_cost[ga] - cost[ga]

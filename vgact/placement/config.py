@@ -30,6 +30,10 @@ class PlaceConfig:
     """Share of a standing character's moves that jump to another free cell near its reference (leaves a local minimum)."""
     early_stop: bool = True
     """Stop a group's annealing once it has settled under ``satisfied`` (or stalled), instead of running every iteration; false keeps the full schedule for every group."""
+    faced: bool = True
+    """With ``early_stop``: every proposal takes the body and head yaw that minimise its facing rows
+    (closed form, :func:`vgact.placement.anneal.facing`), so that the chains explore places, not
+    turns; false anneals the turns as well."""
     settle_window: int = 10
     """Steps without improvement under ``satisfied`` after which a group settles (twice as many while its
     cost is over a tenth of ``satisfied`` and no replica agrees with it)."""
