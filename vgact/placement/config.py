@@ -34,7 +34,7 @@ class PlaceConfig:
     """With ``early_stop``: every proposal takes the body and head yaw that minimise its facing rows
     (closed form, :func:`vgact.placement.anneal.facing`), so that the chains explore places, not
     turns; false anneals the turns as well."""
-    settle_window: int = 10
+    settle_window: int = 20
     """Steps without improvement under ``satisfied`` after which a group settles (twice as many while its
     cost is over a tenth of ``satisfied`` and no replica agrees with it)."""
     settle_steps: int = 40
