@@ -298,12 +298,18 @@ def local_quats_of(f: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
 
 def world_transforms_many(poses: list[Pose]) -> dict[str, np.ndarray]:
     """For many poses, each joint frame's world transform as (N, 3, 4) [rotation | translation]."""
-    q = local_quats(poses)
-    keys = list(q)
-    mats = quat_matrices(np.concatenate([q[k] for k in keys])).reshape(len(keys), len(poses), 3, 3)
-    rot = dict(zip(keys, mats))  # one product for every joint: a frame poses all bodies in a few array calls
     anchor = np.array([p.anchor for p in poses], float)
     pelvis = np.array([p.pelvis for p in poses], float)
+    return world_transforms_of(local_quats(poses), anchor, pelvis)
+
+
+def world_transforms_of(q: dict[str, np.ndarray], anchor: np.ndarray, pelvis: np.ndarray) -> dict[str, np.ndarray]:
+    """:func:`world_transforms_many` from the local rotations (:func:`local_quats_of`) and the
+    anchors and pelvis offsets, (N, 3) each: every row is posed on its own, so batching changes no number."""
+    keys = list(q)
+    n = len(anchor)
+    mats = quat_matrices(np.concatenate([q[k] for k in keys])).reshape(len(keys), n, 3, 3)
+    rot = dict(zip(keys, mats))  # one product for every joint: a frame poses all bodies in a few array calls
     out_r = {"root": rot["root"]}
     out_t = {"root": anchor}
     for j in JOINTS:

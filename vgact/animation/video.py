@@ -22,6 +22,7 @@ import numpy as np
 
 from .. import workers as worker_objects
 from . import mannequin as mq
+from . import sampled
 from .canvas import Canvas, joint_texture
 from .frames import Labels, label_marks
 
@@ -64,11 +65,15 @@ class Painter:
 
     def frame(self, t: float) -> np.ndarray:
         """The frame at ``t`` seconds, (H, W, 3) uint8 in BGR order (as OpenCV encodes it)."""
+        return self.frames([t])[0]
+
+    def frames(self, times: list[float]) -> list[np.ndarray]:
+        """The frames at ``times``: every body's pose at every time in one array pass, then one frame each."""
+        tfs, hidden, segs = chunk_poses(self.job.timelines, times)
+        return [self._paint(t, tf, h, s) for t, tf, h, s in zip(times, tfs, hidden, segs)]
+
+    def _paint(self, t: float, tf: dict, hidden: list[bool], segs: list) -> np.ndarray:
         job = self.job
-        segs = [tl.segment_at(t) for tl in job.timelines]
-        poses = [seg.pose_at(t) for seg in segs]
-        hidden = [p.hidden for p in poses]
-        tf = mq.world_transforms_many(poses)
         img = self.canvas.frame(joint_texture(tf, hidden), order="bgr")
         if job.labels:
             k = max(i for i, kt in enumerate(self.kf_times) if kt <= t + 1e-9)
@@ -82,6 +87,24 @@ class Painter:
         self.canvas.close()
 
 
+def chunk_poses(timelines: list, times: list[float]) -> tuple[list[dict], list[list[bool]], list[list]]:
+    """Per time: every timeline's joint world transforms (as :func:`mannequin.world_transforms_many`
+    gives them for ``[tl.pose_at(t) for tl in timelines]``, to the bit), whether each body is
+    hidden, and each timeline's segment at that time. The poses come from
+    :func:`sampled.timeline_fields` and are posed as one (times x timelines) batch."""
+    n, c = len(times), len(timelines)
+    if not n or not c:
+        return [{} for _ in times], [[] for _ in times], [[] for _ in times]
+    ts = np.asarray(times, float)
+    fields = [sampled.timeline_fields(tl, ts) for tl in timelines]
+    rows = {k: np.stack([f[k] for f in fields], axis=1).reshape(n * c, *fields[0][k].shape[1:]) for k in fields[0]}
+    tf = mq.world_transforms_of(mq.local_quats_of(rows), rows["anchor"], rows["pelvis"])
+    tf = {j: m.reshape(n, c, 3, 4) for j, m in tf.items()}
+    segs = [[tl.segment_at(t) for tl in timelines] for t in times]
+    hidden = [[s.kind == "hold" and s.state is not None and s.state.absent for s in row] for row in segs]
+    return [{j: m[i] for j, m in tf.items()} for i in range(n)], hidden, segs
+
+
 def workers_for(jobs: int, frames: int) -> int:
     """Worker processes for ``frames`` frames: ``jobs`` when set (1: none, paint here), else one per
     core, at most one per MIN_FRAMES_PER_WORKER frames (1 below that: paint here)."""
@@ -92,7 +115,7 @@ def workers_for(jobs: int, frames: int) -> int:
 
 
 def _paint(times: list[float]) -> list[np.ndarray]:
-    return [worker_objects.this().frame(t) for t in times]
+    return worker_objects.this().frames(times)
 
 
 class Frames:
@@ -118,7 +141,7 @@ class Frames:
             painter = Painter(self.job)
             try:
                 for c in chunks:
-                    yield from (painter.frame(t) for t in c)
+                    yield from painter.frames(c)
             finally:
                 painter.close()
             return
