@@ -430,7 +430,9 @@ def _box(x0, x1, y0, y1, z0, z1, colour):
 
 def _ellipsoid(centre, radii, colour, subdivisions: int = 1):
     m = trimesh.creation.icosphere(subdivisions=subdivisions, radius=1.0)
-    m.vertices *= np.asarray(radii, float)
+    # a bare icosahedron's faces lie well inside the sphere: grown to about its volume, so that a
+    # coarse head is as big as the full one and its face shows as far past the hair
+    m.vertices *= np.asarray(radii, float) * (1.12 if subdivisions == 0 else 1.0)
     m.apply_translation(centre)
     return m, colour
 
@@ -445,22 +447,42 @@ def _join(parts) -> trimesh.Trimesh:
     return trimesh.Trimesh(np.vstack(vs), np.vstack(fs), vertex_colors=np.vstack(cs).astype(np.uint8), process=False)
 
 
-def part_meshes(shirt, hair) -> dict[str, trimesh.Trimesh]:
-    """The mesh of each joint's part, in that joint's frame, coloured for one character."""
-    arm = lambda: [_cyl(0.05, 0.042, 0.02, -UPPER_ARM, shirt)]  # noqa: E731
-    fore = lambda: [_cyl(0.04, 0.033, 0.0, -FOREARM, SKIN)]  # noqa: E731
-    hand = lambda: [_ellipsoid((0.0, 0.0, -0.05), (0.03, 0.045, 0.055), SKIN)]  # noqa: E731
-    thigh = lambda: [_cyl(0.078, 0.06, 0.04, -THIGH, TROUSERS)]  # noqa: E731
-    shin = lambda: [_cyl(0.057, 0.045, 0.0, -SHIN, TROUSERS)]  # noqa: E731
+LODS = ("full", "coarse")
+COARSE_MAX_HEIGHT = 540  # picture height (pixels) up to which a head is a few pixels wide and the coarse mannequin serves
+
+
+def lod_for(width: int, height: int) -> str:
+    """The mannequin's level of detail for pictures of ``width`` x ``height``: "coarse" for a video
+    of up to COARSE_MAX_HEIGHT rows (a body a few dozen pixels tall), else "full"."""
+    return "coarse" if min(width, height) <= COARSE_MAX_HEIGHT else "full"
+
+
+def part_meshes(shirt, hair, lod: str = "full") -> dict[str, trimesh.Trimesh]:
+    """The mesh of each joint's part, in that joint's frame, coloured for one character.
+
+    ``lod`` "coarse" keeps every part's size, place and colour with fewer triangles (hexagonal
+    limbs, octagonal torso, icosahedral head and hair, box hands), about half the full count."""
+    if lod not in LODS:
+        raise ValueError(f"unknown mannequin level of detail {lod!r} (one of {', '.join(LODS)})")
+    fine = lod == "full"
+    limb, torso, sub = (10, 12, 1) if fine else (6, 8, 0)
+    arm = lambda: [_cyl(0.05, 0.042, 0.02, -UPPER_ARM, shirt, sections=limb)]  # noqa: E731
+    fore = lambda: [_cyl(0.04, 0.033, 0.0, -FOREARM, SKIN, sections=limb)]  # noqa: E731
+    if fine:
+        hand = lambda: [_ellipsoid((0.0, 0.0, -0.05), (0.03, 0.045, 0.055), SKIN)]  # noqa: E731
+    else:  # a box of about the ellipsoid's volume
+        hand = lambda: [_box(-0.023, 0.023, -0.035, 0.035, -0.093, -0.007, SKIN)]  # noqa: E731
+    thigh = lambda: [_cyl(0.078, 0.06, 0.04, -THIGH, TROUSERS, sections=limb)]  # noqa: E731
+    shin = lambda: [_cyl(0.057, 0.045, 0.0, -SHIN, TROUSERS, sections=limb)]  # noqa: E731
     foot = lambda: [_box(-0.06, 0.17, -0.05, 0.05, -SOLE, 0.02, SHOES)]  # noqa: E731
     return {
         "hips": _join([_box(-0.1, 0.1, -0.165, 0.165, -0.08, 0.1, TROUSERS)]),
-        "spine": _join([_cyl(0.105, 0.118, 0.0, CHEST + 0.01, shirt, sx=1.0, sy=1.55, sections=12)]),  # waist to chest
-        "chest": _join([_cyl(0.118, 0.1, 0.0, 0.47 - CHEST, shirt, sx=1.0, sy=1.8, sections=12)]),  # chest to shoulders
-        "neck": _join([_cyl(0.048, 0.045, -0.01, NECK + 0.03 - NECK_BASE, SKIN, sections=8)]),
+        "spine": _join([_cyl(0.105, 0.118, 0.0, CHEST + 0.01, shirt, sx=1.0, sy=1.55, sections=torso)]),  # waist to chest
+        "chest": _join([_cyl(0.118, 0.1, 0.0, 0.47 - CHEST, shirt, sx=1.0, sy=1.8, sections=torso)]),  # chest to shoulders
+        "neck": _join([_cyl(0.048, 0.045, -0.01, NECK + 0.03 - NECK_BASE, SKIN, sections=8 if fine else 6)]),
         "head": _join([
-            _ellipsoid((0.012, 0.0, 0.13), (0.1, 0.085, 0.115), SKIN),
-            _ellipsoid((-0.018, 0.0, 0.155), (0.1, 0.092, 0.108), hair),  # hair: the back and top
+            _ellipsoid((0.012, 0.0, 0.13), (0.1, 0.085, 0.115), SKIN, sub),
+            _ellipsoid((-0.018, 0.0, 0.155), (0.1, 0.092, 0.108), hair, sub),  # hair: the back and top
             _box(0.09, 0.135, -0.016, 0.016, 0.095, 0.135, SKIN),  # nose: which way the face looks
             _box(0.085, 0.11, 0.028, 0.05, 0.14, 0.158, EYES),
             _box(0.085, 0.11, -0.05, -0.028, 0.14, 0.158, EYES),
@@ -477,10 +499,10 @@ def part_meshes(shirt, hair) -> dict[str, trimesh.Trimesh]:
 class Mannequin:
     """One character's part meshes (coloured for it), posed in world coordinates on demand."""
 
-    def __init__(self, index: int):
-        self.index = index
+    def __init__(self, index: int, lod: str = "full"):
+        self.index, self.lod = index, lod
         self.colour = shirt_colour(index)
-        self.parts = part_meshes(self.colour, HAIRS[index % len(HAIRS)])
+        self.parts = part_meshes(self.colour, HAIRS[index % len(HAIRS)], lod)
         # per joint: the part's triangle corners (homogeneous, joint frame) and face colours 0..1
         self.corners = {j: np.c_[np.asarray(m.vertices)[np.asarray(m.faces)].reshape(-1, 3), np.ones(3 * len(m.faces))]
                         for j, m in self.parts.items()}

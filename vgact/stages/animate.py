@@ -259,7 +259,9 @@ def video_job(r, timelines, keyframes, duration: float, cfg: AnimateConfig, log=
                       look_at=chests)
     r.set_shot(shot.pose, sight_targets(at_events, rough=True))
     pos, rgba, _ = r.shot_arrays()
-    mannequins = mannequins or [mq.Mannequin(tl.index) for tl in timelines]
+    lod = mq.lod_for(cfg.video_width, cfg.video_height)  # the stills keep theirs: a video's bodies are small
+    mannequins = [m if m.lod == lod else mq.Mannequin(m.index, lod) for m in mannequins or
+                  [mq.Mannequin(tl.index, lod) for tl in timelines]]
     job = VideoJob(cfg.video_width, cfg.video_height, cfg.yfov, shot.pose, pos, rgba, rest_arrays(mannequins),
                    [m.colour for m in mannequins], timelines, keyframes, cfg.labels, CROWD)
     return times, job
