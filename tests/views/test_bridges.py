@@ -85,3 +85,73 @@ def test_an_object_seen_but_too_small_is_framed_beside_a_neighbour(tmp_path):
               for p, h, t in zip(xy, head, pitch)]
     worker.close()
     assert any(shelf in m and len(m) >= 2 for m in marked), marked
+
+
+def _walled_scene(tmp_path):
+    """Two rooms with a doorway, yawed furniture: walls for the sight-line twins."""
+    folder = write_scene(tmp_path / "suite", room_scenes.suite())
+    scene = load_scene(folder / "scene.json")
+    return scene, floorplan.build(scene, include_objects=False)
+
+
+def test_sight_lines_in_one_array_pass_equal_the_scalar_ones(tmp_path):
+    scene, walls = _walled_scene(tmp_path)
+    rng = np.random.default_rng(3)
+    lo, hi = walls.origin, walls.origin + np.array(walls.shape[::-1]) * walls.resolution
+    a, b = rng.uniform(lo, hi, (400, 2)), rng.uniform(lo, hi, (400, 2))
+    b[:20] = a[:20] + rng.uniform(-0.2, 0.2, (20, 2))  # shorter than ``end``: clear by definition
+    b[20] = a[20]
+    for end in (0.25, 0.05):
+        many = bridges._sight_clear_many(walls, a, b, end)
+        assert many.tolist() == [bridges._sight_clear(walls, p, q, end) for p, q in zip(a, b)]
+        assert 0 < many.sum() < len(many)  # both answers occur
+    for o in scene.objects:
+        many = bridges._in_sight_many(walls, a, o.box)
+        assert many.tolist() == [bridges._in_sight(walls, p, o.box) for p in a]
+    pair = [scene.objects[0].box, scene.objects[-1].box]
+    both = bridges._in_sight_both(walls, a, pair)
+    assert both.tolist() == [all(bridges._in_sight(walls, p, b) for b in pair) for p in a] and 0 < both.sum() < len(a)
+    assert bridges._sight_clear_many(walls, np.zeros((0, 2)), np.zeros((0, 2))).shape == (0,)
+
+
+def test_object_graph_kept_between_rounds_is_the_same_graph(tmp_path):
+    scene, walls = _walled_scene(tmp_path)
+    hfov = 2 * math.atan(math.tan(INTR.yfov / 2) * INTR.width / INTR.height)
+    names = sorted(o.name for o in scene.objects)
+    memo: dict = {}
+    for part in (names[1:], names, names[::2]):  # a later round sees other objects
+        fresh = bridges._object_graph(scene, part, walls, hfov, INTR.yfov, 0.02)
+        kept = bridges._object_graph(scene, part, walls, hfov, INTR.yfov, 0.02, memo)
+        assert list(kept.nodes) == list(fresh.nodes) and list(kept.edges(data=True)) == list(fresh.edges(data=True))
+        assert fresh.number_of_edges() > 0
+
+
+def test_lightest_path_is_networkx_dijkstra_path():
+    rng = np.random.default_rng(5)
+    checked = 0
+    for trial in range(60):
+        g = nx.Graph()
+        names = [f"o{k}" for k in range(int(rng.integers(5, 40)))]
+        g.add_nodes_from(names)
+        for a, b in zip(rng.choice(names, 3 * len(names)), rng.choice(names, 3 * len(names))):
+            if a != b:  # few distinct weights and zero-weight hubs: many ties, the order decides
+                g.add_edge(str(a), str(b), weight=float(rng.choice([0.0, 1.0, 1.25, 2.0])))
+        banned = {tuple(sorted(e)) for e in list(g.edges)[:: int(rng.integers(2, 6))]} if trial % 2 else set()
+        both = banned | {(v, u) for u, v in banned}
+        weight = lambda u, v, d: None if (min(u, v), max(u, v)) in banned else d["weight"]  # noqa: E731
+        for s, t in zip(rng.choice(names, 5), rng.choice(names, 5)):
+            try:
+                want = nx.dijkstra_path(g, str(s), str(t), weight=weight)
+            except nx.NetworkXNoPath:
+                want = None
+            assert bridges._lightest_path(g, str(s), str(t), both) == want
+            checked += want is not None and len(want) > 2
+    assert checked > 50
+    assert bridges._lightest_path(g, "absent", names[0], set()) is None
+
+
+def test_median_is_numpys():
+    rng = np.random.default_rng(8)
+    for n in (1, 2, 3, 64, 65, 256):
+        for x in (rng.normal(size=n), np.round(rng.normal(size=n), 1)):  # (rounded: repeated values)
+            assert bridges._median(x) == float(np.median(x))

@@ -373,7 +373,7 @@ def _bridges(scene: Scene, cfg: RenderConfig, grid, rendered: list, pool, prog, 
     them (None: no limit); their (pose, yaw, pitch). ``guess`` runs while the cameras are searched."""
     walls = floorplan.build(scene, include_objects=False)
     # a bridge camera may stand closer to furniture (a person in a small bathroom does)
-    free, tried, out = grid.free(min(cfg.clearance, 0.22)), {}, []
+    free, tried, out, memo = grid.free(min(cfg.clearance, 0.22)), {}, [], {}  # memo: kept between rounds
     samples, intr = Samples(scene), Intrinsics(cfg.width, cfg.height, cfg.yfov)
     for _ in range(cfg.bridge_rounds):
         cover = [{m["object"] for m in r[0]} for r in rendered]
@@ -386,7 +386,7 @@ def _bridges(scene: Scene, cfg: RenderConfig, grid, rendered: list, pool, prog, 
         # estimate of a box's drawn shape runs a little over the rendered pixels)
         xy, head, pitch, pair = bridge_cameras(scene, cover, free, grid, walls, intr, cfg.eye_height, tried, samples,
                                                seen=small - set().union(*cover),
-                                               min_share=0.875 * cfg.bridge_min_share)
+                                               min_share=0.875 * cfg.bridge_min_share, memo=memo)
         guess.ahead.stop()
         cut = len(xy) if budget is None else budget - len(out)
         cams = [(look_pose(np.array([p[0], p[1], cfg.eye_height]), float(y), float(t)), float(y), float(t), q)

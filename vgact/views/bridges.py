@@ -23,6 +23,7 @@ view marks the two objects it frames from a lower share than the rest (render-vi
 
 from __future__ import annotations
 
+import heapq
 import itertools
 import math
 
@@ -81,6 +82,55 @@ def _in_sight(walls: FloorGrid, p: np.ndarray, box) -> bool:
     return any(_sight_clear(walls, p, f, end=0.05) for f in sorted(faces, key=lambda f: float(np.linalg.norm(f - p))))
 
 
+def _sight_clear_many(walls: FloorGrid, a: np.ndarray, b: np.ndarray, end: float = 0.25) -> np.ndarray:
+    """:func:`_sight_clear` of every segment a[i]-b[i] (M, 2) in one array pass: the same points
+    along each line (linspace's arithmetic, element by element), so the same answers."""
+    a, b = np.asarray(a, float).reshape(-1, 2), np.asarray(b, float).reshape(-1, 2)
+    d = b - a
+    length = np.linalg.norm(d, axis=1)
+    out = np.ones(len(a), bool)
+    live = np.flatnonzero(length > end)
+    if not len(live):
+        return out
+    a, d, length = a[live], d[live], length[live]
+    n = np.maximum(2, (length / (walls.resolution * 0.5)).astype(int) + 1)
+    stop = 1.0 - end / length
+    k = np.arange(int(n.max()), dtype=float)
+    t = k[None, :] * (stop / (n - 1))[:, None]  # linspace(0, stop, n): i * step, the last exactly stop
+    t[np.arange(len(live)), n - 1] = stop
+    pts = a[:, None, :] + d[:, None, :] * t[..., None]
+    rc = walls.to_cell(pts.reshape(-1, 2))
+    hit = walls.blocked[rc[:, 0], rc[:, 1]].reshape(t.shape) & (k[None, :] < n[:, None])
+    out[live] = ~hit.any(1)
+    return out
+
+
+def _in_sight_many(walls: FloorGrid, p: np.ndarray, box) -> np.ndarray:
+    """:func:`_in_sight` from each of the points ``p`` (M, 2) at once: the nearest faces first, and
+    only the points still unseen try the next (most lines reach the nearest face)."""
+    p = np.asarray(p, float).reshape(-1, 2)
+    faces = np.array(_faces(box))
+    rank = np.argsort(np.linalg.norm(p[:, None, :] - faces[None], axis=2), axis=1, kind="stable")
+    seen = np.zeros(len(p), bool)
+    for r in range(len(faces)):
+        todo = np.flatnonzero(~seen)
+        if not len(todo):
+            break
+        seen[todo] = _sight_clear_many(walls, p[todo], faces[rank[todo, r]], end=0.05)
+    return seen
+
+
+def _in_sight_both(walls: FloorGrid, p: np.ndarray, boxes) -> np.ndarray:
+    """Whether each of the points ``p`` (M, 2) is in sight of every box (the later boxes tried
+    only from the points that see the earlier)."""
+    p = np.asarray(p, float).reshape(-1, 2)
+    ok = np.ones(len(p), bool)
+    for box in boxes:
+        todo = np.flatnonzero(ok)
+        ok[todo] = _in_sight_many(walls, p[todo], box)
+    return ok
+
+
 def _faces_see(walls: FloorGrid, a, b, end: float = 0.05) -> bool:
     """Whether a wall-free line joins a face middle of box ``a`` to one of box ``b`` (``end``
     metres left out at both ends): two objects of neighbouring rooms in sight through a doorway
@@ -118,13 +168,23 @@ class Samples:
         return self.cache[name]
 
 
+def _median(x: np.ndarray) -> float:
+    """``np.median`` of a 1-D array, as it computes it (a partition, then the mean of the middle
+    one or two), without its general-case overhead: the bridge search takes thousands."""
+    h = len(x) // 2
+    if len(x) % 2:
+        return float(np.partition(x, h)[h])
+    part = np.partition(x, [h - 1, h])
+    return float((part[h - 1] + part[h]) / 2)
+
+
 def _frame(p: np.ndarray, pts: list[np.ndarray], eye: float, intr: Intrinsics, outside: float = 0.12):
     """Heading, pitch and the smaller pixel share (the convex hull of its projected samples) of
     the objects seen from floor point ``p`` looking between them, or None when more than
     ``outside`` of either's samples falls out of the frame (the marks' filter allows 20%)."""
     az = [np.arctan2(q[:, 1] - p[1], q[:, 0] - p[0]) for q in pts]
     el = [np.arctan2(q[:, 2] - eye, np.hypot(q[:, 0] - p[0], q[:, 1] - p[1])) for q in pts]
-    ref = float(np.median(az[0]))
+    ref = _median(az[0])
     az = [(a - ref + math.pi) % (2 * math.pi) - math.pi for a in az]
     lo, hi = min(a.min() for a in az), max(a.max() for a in az)
     if hi - lo > math.pi:
@@ -178,8 +238,9 @@ def _pair_cameras(scene: Scene, a: str, b: str, free: np.ndarray, grid: FloorGri
     # the most promising first, and no more than needed: the projection is the costly part
     order = sorted(np.flatnonzero(ok), key=lambda k: (-round(float(bound[k]), 9), int(k)))
     if apart:
-        order = [k for k in order[: 40 * per_pair]
-                 if _in_sight(walls, cand[k], boxes[0]) and _in_sight(walls, cand[k], boxes[1])]
+        head = order[: 40 * per_pair]
+        sight = _in_sight_both(walls, cand[np.asarray(head, int)], boxes)
+        order = [k for k, y in zip(head, sight) if y]
     for k in order[: 6 * per_pair]:
         f = _frame(cand[k], pts, eye_height, intr)
         if f is not None and f[2] >= min_share:
@@ -187,10 +248,13 @@ def _pair_cameras(scene: Scene, a: str, b: str, free: np.ndarray, grid: FloorGri
             if len(found) >= 2 * per_pair:
                 break
     kept: list = []
-    for *_, p, f in sorted(found, key=lambda x: x[:3]):
+    found.sort(key=lambda x: x[:3])
+    ends = np.array([x[3] for x in found]).reshape(-1, 2)
+    sight = _in_sight_both(walls, ends, boxes)
+    for (*_, p, f), y in zip(found, sight):
         if any(np.linalg.norm(p - q) < 0.5 for q, _ in kept):
             continue
-        if _in_sight(walls, p, boxes[0]) and _in_sight(walls, p, boxes[1]):
+        if y:
             kept.append((p, f))
         if len(kept) == per_pair:
             break
@@ -237,39 +301,67 @@ def _rooms(scene: Scene, names: list[str]) -> tuple[dict[str, int], set[tuple[in
 
 
 def _object_graph(scene: Scene, names: list[str], walls: FloorGrid, hfov: float, yfov: float,
-                  min_share: float) -> nx.Graph:
+                  min_share: float, memo: dict | None = None) -> nx.Graph:
     """Pairs of objects that one view may plausibly mark together: in the same room, in sight of
     each other, or in two rooms open to each other (a camera in the doorway may see both; such
     pairs weigh more, as fewer cameras frame them), and near enough that each can still fill ``min_share``
     (both in the frame side by side or one behind the other). Edge weight: one view, plus a
-    little for the gap (shorter first)."""
-    by_name = scene.by_name
-    centre = {n: np.array(by_name[n].box.center[:2]) for n in names}
-    room, links = _rooms(scene, names)
-    area = {n: float(np.prod(sorted(np.asarray(by_name[n].box.size, float))[-2:])) for n in names}
+    little for the gap (shorter first). ``memo`` keeps each pair's edge for later rounds (the
+    same scene, walls, field of view and share)."""
+    memo = {} if memo is None else memo
+    if "rooms" not in memo:
+        memo["rooms"] = _rooms(scene, [o.name for o in scene.objects])
+        centres = np.array([o.box.center[:2] for o in scene.objects], float).reshape(-1, 2)
+        index = {o.name: k for k, o in enumerate(scene.objects)}
+        # each object's centre and largest face, worked out once
+        plan = {o.name: (np.array(o.box.center[:2]), float(np.prod(sorted(np.asarray(o.box.size, float))[-2:])))
+                for o in scene.objects}
+        memo["near"] = index, centres, plan
+    room, links = memo["rooms"]
+    index, centres, plan = memo["near"]
+    edges = memo.setdefault("pairs", {})
     g = nx.Graph()
     g.add_nodes_from(names)
-    for a, b in itertools.combinations(names, 2):
-        gap = float(np.linalg.norm(centre[a] - centre[b]))
-        if gap > MAX_PAIR_GAP:
-            continue
-        # side by side in the frame, the camera stands at least gap / (2 tan(hfov / 2)) from both;
-        # one behind the other, it stands 0.8 m from the smaller and gap + 0.8 m from the larger
-        d = max(0.8, gap / (2 * math.tan(hfov / 2)))
-        side = 0.7 * min(area[a], area[b]) / (d * d) / (hfov * yfov)
-        behind = 0.7 * max(area[a], area[b]) / (gap + 0.8) ** 2 / (hfov * yfov)
-        if max(side, behind) < min_share:
-            continue
-        weight = 1.0 + 0.5 * gap / MAX_PAIR_GAP
-        if room[a] >= 0 and room[a] == room[b]:
-            g.add_edge(a, b, weight=weight)
-        elif _sight_clear(walls, centre[a], centre[b]) and _sight_clear(walls, centre[b], centre[a]):
-            g.add_edge(a, b, weight=weight, apart=True)
-        elif (min(room[a], room[b]), max(room[a], room[b])) in links:
-            # rooms open to each other: a camera in the doorway may see both (tried after the rest)
-            g.add_edge(a, b, weight=weight + (0.25 if _faces_see(walls, by_name[a].box, by_name[b].box) else 0.5),
-                       apart=True)
+    for k, a in enumerate(names):
+        # a first cut in one array op, well clear of the limit (the kept pairs get the exact test)
+        rest = names[k + 1:]
+        far = np.linalg.norm(centres[[index[b] for b in rest]] - centres[index[a]], axis=1) > MAX_PAIR_GAP + 1e-6
+        for b, skip in zip(rest, far):
+            if skip:
+                continue
+            if (a, b) not in edges:
+                edges[(a, b)] = _pair_edge(scene, a, b, plan, room, links, walls, hfov, yfov, min_share)
+            if edges[(a, b)] is not None:
+                g.add_edge(a, b, **edges[(a, b)])
     return g
+
+
+def _pair_edge(scene: Scene, a: str, b: str, plan: dict, room: dict, links: set, walls: FloorGrid, hfov: float,
+               yfov: float, min_share: float) -> dict | None:
+    """The attributes of the object graph's edge a-b (:func:`_object_graph`), or None for none;
+    ``plan``: each object's centre in plan and the area of its largest face."""
+    by_name = scene.by_name
+    (ca, area_a), (cb, area_b) = plan[a], plan[b]
+    gap = float(np.linalg.norm(ca - cb))
+    if gap > MAX_PAIR_GAP:
+        return None
+    # side by side in the frame, the camera stands at least gap / (2 tan(hfov / 2)) from both;
+    # one behind the other, it stands 0.8 m from the smaller and gap + 0.8 m from the larger
+    d = max(0.8, gap / (2 * math.tan(hfov / 2)))
+    side = 0.7 * min(area_a, area_b) / (d * d) / (hfov * yfov)
+    behind = 0.7 * max(area_a, area_b) / (gap + 0.8) ** 2 / (hfov * yfov)
+    if max(side, behind) < min_share:
+        return None
+    weight = 1.0 + 0.5 * gap / MAX_PAIR_GAP
+    if room[a] >= 0 and room[a] == room[b]:
+        return {"weight": weight}
+    if _sight_clear(walls, ca, cb) and _sight_clear(walls, cb, ca):
+        return {"weight": weight, "apart": True}
+    if (min(room[a], room[b]), max(room[a], room[b])) in links:
+        # rooms open to each other: a camera in the doorway may see both (tried after the rest)
+        see = _faces_see(walls, by_name[a].box, by_name[b].box)
+        return {"weight": weight + (0.25 if see else 0.5), "apart": True}
+    return None
 
 
 def _hub(k: int) -> str:
@@ -283,16 +375,47 @@ def _chain(g: nx.Graph, i: int, j: int, max_hops: int, banned: frozenset | set =
     most ``max_hops`` pairs, avoiding the ``banned`` pairs, and the components it passes; None
     when there is none. Ties go to Dijkstra's order over the graph's sorted construction
     (deterministic)."""
-    def weight(u, v, d):
-        return None if (min(u, v), max(u, v)) in banned else d["weight"]
-
-    try:
-        path = nx.dijkstra_path(g, _hub(i), _hub(j), weight=weight)
-    except (nx.NetworkXNoPath, nx.NodeNotFound):
+    path = _lightest_path(g, _hub(i), _hub(j), set(banned) | {(v, u) for u, v in banned})
+    if path is None:
         return None
     hops = [tuple(sorted(h)) for h in zip(path, path[1:]) if not (h[0].startswith("<") or h[1].startswith("<"))]
     comps = [int(n[len("<component "):-1]) for n in path if n.startswith("<")]
     return (hops, comps) if 1 <= len(hops) <= max_hops else None
+
+
+def _lightest_path(g: nx.Graph, source, target, banned: set) -> list | None:
+    """networkx's ``dijkstra_path(g, source, target)`` over the edges' non-negative "weight",
+    skipping the edges (u, v) in ``banned`` (both ways round), or None when no path joins them:
+    the same pops, pushes and tie order (the push count), so the same path, without a Python
+    call per edge (the search runs over the whole object graph hundreds of times a scene)."""
+    adj = g._adj  # (as networkx reads it: the graph's own dict of dicts)
+    if source not in adj:
+        return None
+    dist: dict = {}
+    seen, pred = {source: 0}, {}
+    push = itertools.count()
+    fringe = [(0, next(push), source)]
+    while fringe:
+        d, _, v = heapq.heappop(fringe)
+        if v in dist:
+            continue
+        dist[v] = d
+        if v == target:
+            break
+        for u, e in adj[v].items():
+            if (v, u) in banned or u in dist:
+                continue
+            vu = d + e["weight"]
+            if u not in seen or vu < seen[u]:
+                seen[u] = vu
+                heapq.heappush(fringe, (vu, next(push), u))
+                pred[u] = v
+    if target not in dist:
+        return None
+    path = [target]
+    while path[-1] in pred:
+        path.append(pred[path[-1]])
+    return path[::-1]
 
 
 def _framed_chain(scene: Scene, g: nx.Graph, i: int, j: int, banned: set, framed: dict, tried: dict, free, grid,
@@ -322,7 +445,8 @@ RETRIES = 3  # rounds in which a pair whose views all failed the real filters ge
 def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: FloorGrid, walls: FloorGrid,
                    intr: Intrinsics, eye_height: float, tried: dict | None = None, samples: Samples | None = None,
                    seen: set = frozenset(), per_pair: int = 4, min_share: float = 0.035, max_hops: int = 4,
-                   chains: int = 2) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[tuple[str, str]]]:
+                   chains: int = 2, memo: dict | None = None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[tuple[str, str]]]:
     """Positions (N, 2), headings (N,) and pitches (N,) of bridge views (see the module docstring),
     and the pair of objects each frames. ``min_share`` is the share each of the pair must be
     estimated to fill: a little under the share a bridge view's pair is marked from.
@@ -333,7 +457,9 @@ def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: Floor
     cameras (its earlier views failed the real mark filters), and routes round it once it has
     none left. ``seen``: objects no candidate marks that some candidate saw unhidden but too small or
     cut by the frame; each joins the rest as a component of its own, so a view framing it
-    whole beside a neighbour marks it too.
+    whole beside a neighbour marks it too. ``memo``: what a round works out that the next rounds
+    reuse (the object graph's pairs and the objects' rooms), for the same scene, walls, intrinsics
+    and ``min_share``.
     """
     yfov = intr.yfov
     hfov = 2 * math.atan(math.tan(yfov / 2) * intr.width / intr.height)
@@ -346,7 +472,7 @@ def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: Floor
         return np.zeros((0, 2)), np.zeros(0), np.zeros(0), []
     samples = Samples(scene) if samples is None else samples
     names = sorted(markable | set().union(*comps))
-    g = _object_graph(scene, names, walls, hfov, yfov, min_share)
+    g = _object_graph(scene, names, walls, hfov, yfov, min_share, memo)
     g.remove_edges_from([p for p, n in tried.items() if n < 0 and g.has_edge(*p)])
     for p, n in tried.items():  # a pair tried before and still joining two components failed: try others first
         if n > 0 and g.has_edge(*p):
