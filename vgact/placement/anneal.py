@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .problem import STAND, Problem, State, _nearest, group_costs, wrap
+from .problem import STAND, Problem, State, _targets, group_costs, wrap
 
 TRANSLATE, BODY, HEAD, HOP = 0, 1, 2, 3
 POLISH = 0.15  # the last share of the steps only accepts improvements, with ever smaller steps
@@ -114,6 +114,11 @@ def metropolis(delta: np.ndarray, t, u: np.ndarray) -> np.ndarray:
     return (delta <= 0) | (u < np.exp(-np.maximum(delta, 0.0) / t))
 
 
+def _rows(a, m: np.ndarray):
+    """``a[m]`` for a per-row array, ``a`` itself for one value shared by every row."""
+    return a[m] if isinstance(a, np.ndarray) and a.ndim else a
+
+
 def propose(P: Problem, s: State, ci: np.ndarray, typ: np.ndarray, u: np.ndarray, normal: np.ndarray,
             sxy: float, syaw: float, holder: np.ndarray, anchors) -> State:
     """A copy of ``s`` with move ``typ[r]`` applied to character ``ci[r]`` (one per group).
@@ -124,17 +129,16 @@ def propose(P: Problem, s: State, ci: np.ndarray, typ: np.ndarray, u: np.ndarray
     """
     flat, offs, lens = anchors
     new = s.copy()
-    sxy = np.broadcast_to(np.asarray(sxy, float), typ.shape)
-    syaw = np.broadcast_to(np.asarray(syaw, float), typ.shape)
     m = typ == TRANSLATE
     if m.any():
-        new.xy[ci[m]] += sxy[m, None] * normal[m, :2]
+        sx = _rows(sxy, m)
+        new.xy[ci[m]] += (sx[:, None] if np.ndim(sx) else sx) * normal[m, :2]
     m = typ == BODY
     if m.any():
-        new.body[ci[m]] = wrap(s.body[ci[m]] + syaw[m] * normal[m, 2])
+        new.body[ci[m]] = wrap(s.body[ci[m]] + _rows(syaw, m) * normal[m, 2])
     m = typ == HEAD
     if m.any():
-        h = s.head[ci[m]] + syaw[m] * normal[m, 2]
+        h = s.head[ci[m]] + _rows(syaw, m) * normal[m, 2]
         hm = P.head_max
         h = np.where(h > hm, 2 * hm - h, h)  # reflect at the bounds (keeps the proposal symmetric)
         h = np.where(h < -hm, -2 * hm - h, h)
@@ -178,7 +182,9 @@ class Schedule:
       (same ``sibling``) has found the same cost within AGREE: two chains from different starts
       that agree have found the minimum; one that stands alone may sit in a local one;
     * stalled: its best has not fallen by more than 1e-3 for ``cfg.stall_steps`` steps: the
-      budget of a constraint that cannot be met, rather than the whole schedule;
+      budget of a constraint that cannot be met, rather than the whole schedule; a replica whose
+      best is no better (within AGREE) than a stalled replica's stops with it, as it cannot
+      better the group's answer;
     * or a replica of a settled group: the group has its answer.
 
     A step costs one batch however many groups still explore, so a ready group explores on
@@ -195,6 +201,7 @@ class Schedule:
     CLOSE, LONGER = 0.1, 2  # under CLOSE x satisfied a group settles after the window, else LONGER windows
     AGREE = 1e-3  # replicas whose bests differ by at most this have found the same minimum
     COOL = 0.02  # the temperature of a group under the threshold, as a share of it
+    NOTHING = 1e-9  # a best cost this low has nothing left to polish
 
     def __init__(self, cfg, rows: int, K: int, sibling: np.ndarray | None = None):
         self.cfg, self.K = cfg, K
@@ -214,6 +221,7 @@ class Schedule:
         self.alone = np.bincount(self.sibling)[self.sibling] == 1 if rows else np.zeros(0, bool)
         self.xy0, self.yaw0 = max(cfg.step_xy * 0.1, cfg.step_xy_min), max(cfg.step_yaw * 0.1, cfg.step_yaw_min)
         self.cool = np.zeros(rows, bool)  # went under the threshold: explores at t_cool from then on
+        self.any_cool = False
         self.t_cool = cfg.satisfied * self.COOL
         cool_scale = math.sqrt(self.t_cool / cfg.t_start)
         self.xy_cool = max(cfg.step_xy * cool_scale, cfg.step_xy_min)
@@ -223,6 +231,12 @@ class Schedule:
 
     def at(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per row: temperature, translation and rotation step sizes at global step ``k``."""
+        n = len(self.phase)
+        return tuple(np.broadcast_to(np.asarray(v, float), (n,)).copy() for v in self.values(k))
+
+    def values(self, k: int) -> tuple:
+        """As :meth:`at`, with one number in place of an array where every row has the same
+        (the annealer's step: no per-row arrays to build)."""
         c = self.cfg
         if k < self.K_anneal:
             frac = k / max(self.K_anneal - 1, 1)
@@ -233,15 +247,18 @@ class Schedule:
             t = 1e-12
             shrink = 0.1 ** ((k - self.K_anneal) / max(self.K - self.K_anneal - 1, 1))
             sxy, syaw = c.step_xy_min * shrink, c.step_yaw_min * shrink
+        if not self.early:
+            return t, sxy, syaw
+        if not self.polishing:
+            if not (t > self.t_cool and self.any_cool):
+                return t, sxy, syaw
+            n = len(self.phase)
+            T, SX, SY = np.full(n, t), np.full(n, sxy), np.full(n, syaw)
+            cool = self.cool  # under the threshold: explore near the best at a low temperature
+            T[cool], SX[cool], SY[cool] = self.t_cool, self.xy_cool, self.yaw_cool
+            return T, SX, SY
         n = len(self.phase)
         T, SX, SY = np.full(n, t), np.full(n, sxy), np.full(n, syaw)
-        if not self.early:
-            return T, SX, SY
-        if not self.polishing:
-            cool = self.cool & (T > self.t_cool)
-            if cool.any():  # under the threshold: explore near the best at a low temperature
-                T[cool], SX[cool], SY[cool] = self.t_cool, self.xy_cool, self.yaw_cool
-            return T, SX, SY
         d = self.phase == self.DESCEND
         if d.any():
             T[d] = 1e-12
@@ -255,8 +272,9 @@ class Schedule:
         if not self.early:
             return np.zeros(len(self.phase), bool)
         c = self.cfg
-        if self.polishing:
+        if self.polishing:  # nobody explores any more
             self._polish(best)
+            return np.zeros(len(self.phase), bool)
         ex = self.phase == self.EXPLORE
         under = ex & (best < c.satisfied)
         # the window starts when the best goes under the threshold and again whenever it still
@@ -272,13 +290,19 @@ class Schedule:
         if under.any():
             cooled = under & ~self.cool  # these restart from their best, at the low temperature
             self.cool |= under
+            self.any_cool = True
             settle = under & (k - self.since >= c.settle_window)
             wait = settle & ~self.alone & (best >= c.satisfied * self.CLOSE)
             if wait.any():  # the replicas must agree, or the window be LONGER times as long
                 settle &= ~wait | self._agree(best, under) | (k - self.since >= c.settle_window * self.LONGER)
-        self.ready |= settle | (ex & ~under & (k - self.improved >= c.stall_steps))
+        stalled = ex & ~under & (k - self.improved >= c.stall_steps)
+        self.ready |= settle | stalled
+        if stalled.any() and not self.alone.all():
+            self.ready |= ex & self._behind(best, stalled)
         if settle.any():  # replicas of a settled group: the group has its answer
-            self.ready |= ex & np.isin(self.sibling, self.sibling[settle])
+            answered = np.zeros(len(self.alone), bool)
+            answered[self.sibling[settle]] = True
+            self.ready |= ex & answered[self.sibling]
         # a step costs one batch whatever the number of rows still exploring, so a group that is
         # ready goes on exploring (for free) until every group is; then all polish together
         if not (ex.any() and self.ready[ex].all()):
@@ -287,8 +311,15 @@ class Schedule:
         self.polishing = True
         self.phase[start] = self.DESCEND
         self.scale[start], self.q[start], self.prev[start] = 1.0, 0, best[start]
-        self.phase[start & (best <= 0.0)] = self.DONE  # nothing left to polish
+        self.phase[start & (best <= self.NOTHING)] = self.DONE  # nothing left to polish
         return start & (self.phase == self.DESCEND)
+
+    def _behind(self, best: np.ndarray, stalled: np.ndarray) -> np.ndarray:
+        """Per row: a replica of it has stalled (the budget of a constraint that cannot be met) with a
+        best no worse than this row's: this chain cannot better the group's answer in budget."""
+        floor = np.full(len(self.alone), np.inf)
+        np.minimum.at(floor, self.sibling[stalled], best[stalled])
+        return best >= floor[self.sibling] - self.AGREE
 
     def _agree(self, best: np.ndarray, under: np.ndarray) -> np.ndarray:
         """Per row: its group has no replicas, or another replica's best is under the threshold and
@@ -314,7 +345,7 @@ class Schedule:
                                             self.scale[d] * self.POLISH_SHRINK), 1.0)
         self.prev[d] = best[d]
         self.q[d] += 1
-        done = d & ((self.scale < self.scale_end) | (self.q >= self.cfg.settle_steps) | (best <= 0.0))
+        done = d & ((self.scale < self.scale_end) | (self.q >= self.cfg.settle_steps) | (best <= self.NOTHING))
         self.phase[done] = self.DONE
 
     @property
@@ -354,14 +385,7 @@ def facing(P: Problem, s: State) -> State:
     if len(R.c) == 0:
         return out
     src = s.xy[R.c]
-    tp = np.empty_like(src)
-    if len(R.i_char):
-        tp[R.i_char] = s.xy[R.t[R.i_char]]
-    if len(R.i_centre):
-        tp[R.i_centre] = R.geo[R.i_centre, :2]
-    if len(R.i_near):
-        tp[R.i_near] = _nearest(src[R.i_near], R.geo[R.i_near])
-    v = tp - src
+    v = _targets(R, s.xy, src) - src
     ok = np.hypot(v[:, 0], v[:, 1]) > 1e-6
     a = np.arctan2(v[:, 1], v[:, 0])
     for head, movable in ((False, P.move_body), (True, P.move_head)):
@@ -374,6 +398,47 @@ def facing(P: Problem, s: State) -> State:
             out.head[i] = np.clip(wrap(x - out.body[i]), -P.head_max, P.head_max)
         else:
             out.body[i] = x
+    return out
+
+
+def _polish_moves(P: Problem, cum: np.ndarray) -> np.ndarray:
+    """The cumulative move-type chances while polishing: a standing character only translates (its
+    body and head turn in closed form at the end, see :func:`facing`, and a jump far across the
+    floor is never an improvement this late); the others move as before."""
+    out = cum.copy()
+    out[P.move_xy] = 1.0
+    return out
+
+
+def _keep(P: Problem, s: State, new: State, cost: np.ndarray, new_cost: np.ndarray, best: State,
+          best_cost: np.ndarray, groups: np.ndarray, stats: AnnealStats) -> bool:
+    """Take the accepted proposals of ``groups`` into ``s`` (and ``best`` where they improve it), in place;
+    whether any was accepted."""
+    if len(groups) == 0:
+        return False
+    acc_g = np.zeros(P.G, bool)
+    acc_g[groups] = True
+    stats.accepted += len(groups)
+    _take(s, new, acc_g[P.group])
+    cost[acc_g] = new_cost[acc_g]
+    better = acc_g & (cost < best_cost - 1e-12)
+    if better.any():
+        _take(best, s, better[P.group])
+        best_cost[better] = cost[better]
+    return True
+
+
+def _faced_moves(P: Problem, jump_share: float, cum: np.ndarray) -> np.ndarray:
+    """Move-type chances when every proposal is faced: no body or head turns (facing sets them)."""
+    w = np.zeros((P.n, 4))
+    has_jump = np.array([len(a) > 1 for a in P.anchors])
+    w[:, TRANSLATE] = np.where(P.move_xy, np.where(has_jump, 1.0 - jump_share, 1.0), 0.0)
+    w[:, HOP] = np.where(P.move_xy & has_jump, jump_share, np.where(P.move_hop & (P.pose != STAND), 1.0, 0.0))
+    s = w.sum(1, keepdims=True)
+    out = np.cumsum(np.divide(w, s, out=np.zeros_like(w), where=s > 0), axis=1)
+    out[:, -1] = 1.0
+    keep = s[:, 0] == 0  # nothing but turns: as before (a no-op once faced)
+    out[keep] = cum[keep]
     return out
 
 
@@ -426,6 +491,8 @@ def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndar
     mem, share = _chooser(P, ga, movable)
     cum = np.cumsum(weights, axis=1)
     cum[:, -1] = 1.0
+    polish_cum = _polish_moves(P, cum)
+    explore_cum = _faced_moves(P, cfg.jump_share, cum)
     anchors = flat_anchors(P)
     seated = np.flatnonzero(P.pose != STAND)
     holder = np.full(len(P.opt_xy), -1, np.int64)
@@ -433,35 +500,32 @@ def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndar
     K = int(iterations or cfg.iterations)
     sched = Schedule(cfg, len(ga), K, None if sibling is None else np.asarray(sibling)[ga])
     rows = np.arange(len(ga))
+    single = mem.shape[1] == 1  # one movable character per group: no choice to draw
+    faced = bool(getattr(cfg, "faced", False)) and sched.early
     k = 0
     while k < K and not sched.finished:
-        t, sxy, syaw = sched.at(k)
+        t, sxy, syaw = sched.values(k)
         u = rng.random((len(ga), 4))
-        ci = mem[rows, (u[:, 0:1] > share).sum(1)]
-        typ = (u[:, 1:2] > cum[ci]).sum(1)
+        ci = mem[:, 0] if single else mem[rows, (u[:, 0:1] > share).sum(1)]
+        typ = (u[:, 1:2] > (polish_cum if sched.polishing else explore_cum if faced else cum)[ci]).sum(1)
         normal = rng.standard_normal((len(ga), 3))
         new = propose(P, s, ci, typ, u[:, 2:], normal, sxy, syaw, holder, anchors)
+        if faced or sched.polishing:  # a place is judged with its best facing (see PlaceConfig.faced)
+            new = facing(P, new)
         new_cost = group_costs(P, new)
         delta = new_cost[ga] - cost[ga]
-        accept = metropolis(delta, t, rng.random(len(ga))) & (sched.phase != Schedule.DONE)
-        stats.proposals += int((sched.phase != Schedule.DONE).sum())
-        if accept.any():
-            acc_g = np.zeros(G, bool)
-            acc_g[ga[accept]] = True
-            stats.accepted += int(accept.sum())
-            _take(s, new, acc_g[P.group])
-            cost[acc_g] = new_cost[acc_g]
-            better = acc_g & (cost < best_cost - 1e-12)
-            if better.any():
-                _take(best, s, better[P.group])
-                best_cost[better] = cost[better]
+        live = sched.phase != Schedule.DONE
+        accept = metropolis(delta, t, rng.random(len(ga))) & live
+        stats.proposals += int(np.count_nonzero(live))
+        accepted = _keep(P, s, new, cost, new_cost, best, best_cost, ga[accept], stats)
         start = sched.update(k, best_cost[ga])
-        if start.any():  # descend from the best state found
+        restart = start.any()
+        if restart:  # descend from the best state found
             sg = np.zeros(G, bool)
             sg[ga[start]] = True
             _take(s, best, sg[P.group])
             cost[sg] = best_cost[sg]
-        if (accept.any() or start.any()) and len(seated):
+        if (accepted or restart) and len(seated):
             holder[:] = -1
             holder[s.opt[seated]] = seated
         k += 1
