@@ -70,27 +70,3 @@ def test_chunk_poses_hide_absent_bodies_and_handle_empty_chunks():
     times = [0.0, 0.7, 2.0, 2.3, 3.1, 3.5, 5.2, 9.0]
     _check([here, away], times)
     assert [h[1] for h in chunk_poses([here, away], times)[1]] == [True, True] + [False] * 6
-
-
-def test_encode_writes_in_order_and_passes_errors_on():
-    from vgact.animation.video import encode
-
-    got, ticks = [], []
-    encode((np.full((2, 2, 3), i, np.uint8) for i in range(50)), got.append, lambda: ticks.append(1), depth=3)
-    assert [int(g[0, 0, 0]) for g in got] == list(range(50)) and len(ticks) == 50
-
-    def bad_write(img):
-        if img[0, 0, 0] == 7:
-            raise OSError("disk full")
-
-    with pytest.raises(OSError, match="disk full"):
-        encode((np.full((2, 2, 3), i, np.uint8) for i in range(100)), bad_write, depth=2)
-
-    def bad_frames():
-        yield np.zeros((2, 2, 3), np.uint8)
-        raise RuntimeError("painter died")
-
-    written = []
-    with pytest.raises(RuntimeError, match="painter died"):
-        encode(bad_frames(), written.append)
-    assert len(written) == 1  # what was painted is written before the error goes on

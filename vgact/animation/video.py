@@ -16,8 +16,6 @@ driver, so the video's bytes do not depend on the number of workers.
 from __future__ import annotations
 
 import os
-import queue
-import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -105,38 +103,6 @@ def chunk_poses(timelines: list, times: list[float]) -> tuple[list[dict], list[l
     segs = [[tl.segment_at(t) for tl in timelines] for t in times]
     hidden = [[s.kind == "hold" and s.state is not None and s.state.absent for s in row] for row in segs]
     return [{j: m[i] for j, m in tf.items()} for i in range(n)], hidden, segs
-
-
-def encode(frames, write, progress=None, depth: int = 16) -> None:
-    """``write`` every picture of ``frames`` in order, on a thread of its own: OpenCV lets go of
-    the GIL while it encodes, so a frame is encoded while the next is painted (or received from
-    a worker). The order, and so the bytes, are those of a plain loop."""
-    q: queue.Queue = queue.Queue(depth)
-    failed: list[BaseException] = []
-
-    def run() -> None:
-        try:
-            while (img := q.get()) is not None:
-                write(img)
-        except BaseException as e:  # noqa: BLE001 - raised again in the caller's thread
-            failed.append(e)
-            while q.get() is not None:  # take what comes, so that the painter never blocks
-                pass
-
-    th = threading.Thread(target=run, name="vgact-encode", daemon=True)
-    th.start()
-    try:
-        for img in frames:
-            if failed:
-                break
-            q.put(img)
-            if progress:
-                progress()
-    finally:
-        q.put(None)
-        th.join()
-    if failed:
-        raise failed[0]
 
 
 def workers_for(jobs: int, frames: int) -> int:

@@ -276,10 +276,11 @@ def write_video(frames, times: np.ndarray, job, cfg: AnimateConfig, path: Path, 
                              (cfg.video_width, cfg.video_height))
     if not writer.isOpened():
         raise RenderError(f"{path}: OpenCV cannot write MPEG-4 video here — set [animate] video = false")
-    from ..animation.video import encode
-
     try:
-        encode(frames, writer.write, progress)
+        for img in frames:
+            writer.write(img)
+            if progress:
+                progress()
     finally:
         writer.release()
     return {"frames": int(len(times)), "fps": cfg.video_fps, "speedup": round(float(cfg.video_speed), 3),
