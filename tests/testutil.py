@@ -111,6 +111,25 @@ def handmade_work(tmp: Path, fixture: str) -> Path:
     return work
 
 
+def handmade_timelines(tmp: Path, fixture: str, cfg=None):
+    """The animate stage's timelines of :func:`handmade_work` of ``fixture``: (scene, grid,
+    timelines, keyframes, duration, cfg)."""
+    from vgact import io
+    from vgact.animation import clips as clipmod
+    from vgact.scene import load_scene
+    from vgact.stages import animate
+    from vgact.workdir import Workdir
+
+    work = Workdir(handmade_work(tmp, fixture))
+    scene = load_scene(work.scene_json)
+    table = clipmod.load()
+    chars, per = animate.key_states(work, scene, io.read_json(work.activity_json, "activity"),
+                                    io.read_json(work.placement_json, "placement"), table)
+    cfg = cfg or animate.AnimateConfig()
+    grid, tls, kfs, duration = animate.build_timelines(scene, chars, per, cfg, table)
+    return scene, grid, tls, kfs, duration, cfg
+
+
 def fixture_work(folder: Path, name: str) -> Path:
     """A work dir holding fixture ``name``'s scene.json and meshes (as 'vgact areas' leaves them)."""
     import shutil

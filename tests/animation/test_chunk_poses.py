@@ -6,16 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vgact import io
-from vgact.animation import clips as clipmod
 from vgact.animation import mannequin as mq
 from vgact.animation.timeline import KeyState, Segment, Timeline
 from vgact.animation.video import CHUNK, chunk_poses
-from vgact.scene import load_scene
-from vgact.stages import animate
-from vgact.workdir import Workdir
 
-from testutil import handmade_work
+from testutil import handmade_timelines
 
 
 def _per_frame(tls, t):
@@ -38,12 +33,7 @@ def _check(tls, times):
 
 @pytest.mark.parametrize("fixture", ["apartment"])
 def test_chunk_poses_equal_per_frame_on_built_timelines(tmp_path, fixture):
-    work = Workdir(handmade_work(tmp_path, fixture))
-    scene = load_scene(work.scene_json)
-    table = clipmod.load()
-    chars, per = animate.key_states(work, scene, io.read_json(work.activity_json, "activity"),
-                                    io.read_json(work.placement_json, "placement"), table)
-    _, tls, _, _ = animate.build_timelines(scene, chars, per, animate.AnimateConfig(), table)
+    tls = handmade_timelines(tmp_path, fixture)[2]
     end = max(tl.duration for tl in tls)
     times = np.arange(0.0, end + 0.5, 1 / 12)
     for k in range(0, len(times), CHUNK * 3):  # chunks of the video's size and of other sizes

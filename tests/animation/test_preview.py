@@ -12,25 +12,16 @@ import pytest
 from vgact.animation import mannequin as mq
 from vgact.animation.frames import ActivityRenderer
 from vgact.animation.video import Canvas, Frames, Painter, workers_for
-from vgact.scene import load_scene
 from vgact.stages import animate
 from vgact.views.render import Intrinsics
-from vgact import io
-from vgact.animation import clips as clipmod
-from vgact.workdir import Workdir
 
-from testutil import handmade_work
+from testutil import handmade_timelines, handmade_work
 
 
 @pytest.fixture(scope="module")
 def job(tmp_path_factory):
-    work = Workdir(handmade_work(tmp_path_factory.mktemp("preview"), "tiny"))
-    scene = load_scene(work.scene_json)
-    table = clipmod.load()
-    chars, per = animate.key_states(work, scene, io.read_json(work.activity_json, "activity"),
-                                    io.read_json(work.placement_json, "placement"), table)
     cfg = animate.AnimateConfig(video_width=320, video_height=240, video_fps=2.0)
-    _, tls, kfs, duration = animate.build_timelines(scene, chars, per, cfg, table)
+    scene, _, tls, kfs, duration, cfg = handmade_timelines(tmp_path_factory.mktemp("preview"), "tiny", cfg)
     with ActivityRenderer(scene, Intrinsics(cfg.frame_width, cfg.frame_height, cfg.yfov), cfg.cutaway) as r:
         times, job = animate.video_job(r, tls, kfs, duration, cfg)
         # the same shot rendered whole by pyrender, for comparison

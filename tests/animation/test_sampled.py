@@ -7,17 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from vgact import io
-from vgact.animation import clips as clipmod
 from vgact.animation import mannequin as mq
 from vgact.animation import poses, sampled
 from vgact.animation.gltf import sample_times
 from vgact.animation.timeline import Segment
-from vgact.scene import load_scene
-from vgact.stages import animate
-from vgact.workdir import Workdir
 
-from testutil import handmade_work
+from testutil import handmade_timelines
 
 
 def _same(a: dict, b: dict) -> None:
@@ -104,12 +99,7 @@ def test_walk_segments_equal_pose_at():
 
 @pytest.mark.parametrize("fixture", ["tiny", "apartment"])
 def test_timeline_fields_equal_pose_at_on_built_timelines(tmp_path, fixture):
-    work = Workdir(handmade_work(tmp_path, fixture))
-    scene = load_scene(work.scene_json)
-    table = clipmod.load()
-    chars, per = animate.key_states(work, scene, io.read_json(work.activity_json, "activity"),
-                                    io.read_json(work.placement_json, "placement"), table)
-    _, tls, _, _ = animate.build_timelines(scene, chars, per, animate.AnimateConfig(), table)
+    tls = handmade_timelines(tmp_path, fixture)[2]
     moves = set()
     for tl in tls:
         times = np.r_[sample_times(tl, 10.0), -1.0, tl.duration + 1.0]

@@ -7,26 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from vgact import io
-from vgact.animation import clips as clipmod
 from vgact.animation.crowd import speed_factor
 from vgact.animation.frames import body_points
-from vgact.scene import load_scene
-from vgact.stages import animate
-from vgact.workdir import Workdir
 
-from testutil import handmade_placement, handmade_work, walk_violations
+from testutil import handmade_placement, handmade_timelines, walk_violations
 
 
 def _build(tmp, fixture):
-    work = Workdir(handmade_work(tmp, fixture))
-    scene = load_scene(work.scene_json)
-    table = clipmod.load()
-    chars, per = animate.key_states(work, scene, io.read_json(work.activity_json, "activity"),
-                                    io.read_json(work.placement_json, "placement"), table)
-    cfg = animate.AnimateConfig()
-    grid, tls, kfs, duration = animate.build_timelines(scene, chars, per, cfg, table)
-    return scene, grid, tls, kfs, duration, cfg
+    return handmade_timelines(tmp, fixture)
 
 
 @pytest.fixture(scope="module", params=["tiny", "apartment"])

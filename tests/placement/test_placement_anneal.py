@@ -224,12 +224,17 @@ def test_keyframe_placement_early_stop_keeps_every_constraint(site):
     assert float(early.scores["cost"].sum()) <= float(full.scores["cost"].sum()) + 1e-3
 
 
+def _move_cdf(P):
+    """Each character's cumulative move weights, the last one exactly 1."""
+    cum = np.cumsum(A.move_weights(P, CFG.jump_share), axis=1)
+    cum[:, -1] = 1.0
+    return cum
+
+
 def test_the_polish_only_translates_standing_characters(site):
     spec, spots = talk_on_sofa(site)
     P = compile_keyframe(site, spec, spots, CFG)
-    w = A.move_weights(P, CFG.jump_share)
-    cum = np.cumsum(w, axis=1)
-    cum[:, -1] = 1.0
+    cum = _move_cdf(P)
     pc = A._polish_moves(P, cum)
     # any uniform number picks TRANSLATE for the standing one; the sitters keep their head turns and hops
     assert (pc[0] == 1.0).all() and ((np.array([0.01, 0.5, 0.99])[:, None] > pc[0]).sum(1) == A.TRANSLATE).all()
@@ -252,9 +257,7 @@ def test_a_polished_group_ends_faced_and_a_zero_cost_one_stops_at_once(site):
 def test_faced_exploration_moves_places_not_turns(site):
     spec, spots = talk_on_sofa(site)
     P = compile_keyframe(site, spec, spots, CFG)
-    w = A.move_weights(P, CFG.jump_share)
-    cum = np.cumsum(w, axis=1)
-    cum[:, -1] = 1.0
+    cum = _move_cdf(P)
     fc = A._faced_moves(P, CFG.jump_share, cum)
     u = np.linspace(0.001, 0.999, 200)[:, None]
     stand = (u > fc[0]).sum(1)  # the standing one: translations and jumps in the usual share, no turns

@@ -74,11 +74,8 @@ def _wall_stub(s, mesh: trimesh.Trimesh, height: float) -> trimesh.Trimesh | Non
 
 
 def body_points(pose: mq.Pose) -> np.ndarray:
-    """Feet, pelvis and head top of a posed mannequin (world), for framing and occlusion tests."""
-    tf = pose.world_transforms()
-    head = tf["head"] @ np.array([0.0, 0.0, 0.26, 1.0])
-    feet = [tf[k] @ np.array([0.0, 0.0, -mq.SOLE, 1.0]) for k in ("foot_l", "foot_r")]
-    return np.array([head[:3], tf["hips"][:3, 3], feet[0][:3], feet[1][:3]])
+    """Head top, pelvis and feet of a posed mannequin (world), for framing and occlusion tests."""
+    return body_points_many([pose])[0]
 
 
 def body_points_many(poses: list[mq.Pose]) -> np.ndarray:
