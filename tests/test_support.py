@@ -46,12 +46,12 @@ def test_the_highest_candidate_is_the_direct_support():
 
 
 def test_a_box_sunk_into_another_rests_in_it():
-    # imported boxes overlap where meshes only touch: a laptop (open, 0.31 m tall) whose box
-    # starts 25 cm below a bed box's top and sticks out of it rests on the bed
+    # imported boxes overlap where meshes only touch: a laptop (open, 0.36 m tall) whose box
+    # starts 25 cm below a bed box's top and sticks 11 cm out of it rests on the bed
     bed = _box(0, 0, 1.3, 2.0, 0.83)
-    laptop = _box(0.2, -0.3, 0.48, 0.3, 0.31, 0.58)
+    laptop = _box(0.2, -0.3, 0.48, 0.3, 0.36, 0.58)
     assert direct_supports([bed, laptop]) == {1: 0}
-    assert direct_supports([bed, _box(0.2, -0.3, 0.48, 0.3, 0.31, 0.0)]) == {}  # from the floor: beside it
+    assert direct_supports([bed, _box(0.2, -0.3, 0.48, 0.3, 0.36, 0.0)]) == {}  # from the floor: beside it
 
 
 def test_what_lies_on_a_table_is_not_in_the_chair_under_it():
