@@ -1,4 +1,12 @@
-"""One object per worker process of a multiprocessing pool (a candidate renderer, a video painter).
+"""Worker processes for a multiprocessing pool (candidate renderers, video painters): how they
+start, and one object per worker.
+
+A worker is forked from this process only where that is safe: a single-threaded process (no
+GL driver threads, no progress bar) that asks for it. Otherwise it is forked from a fork
+server, a fresh interpreter that imports vgact's worker modules once (PRELOAD) and forks a
+worker per request, so a pool of n workers costs one import of vgact, not n, and never a fork
+of a process that holds a GL context or driver threads. The server is started once per process
+and serves every pool after it (render-views' and animate's in one ``vgact run``).
 
 multiprocessing restarts a worker for ever when its initializer raises, so the error of building
 the object is kept and raised from the worker's first task instead.
@@ -6,8 +14,46 @@ the object is kept and raised from the worker's first task instead.
 
 from __future__ import annotations
 
+import os
+
+# what the fork server imports before it forks a worker: every module a worker's object comes from
+PRELOAD = ["vgact.views.candidates", "vgact.animation.video"]
+
 _obj = None
 _failed: BaseException | None = None
+
+
+def cores() -> int:
+    """The CPU cores this process may run on."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def context(fork: bool = True):
+    """The multiprocessing context of a pool: fork where ``fork`` allows it and this process is
+    single-threaded, else the fork server with vgact preloaded."""
+    import multiprocessing
+
+    try:
+        single = len(os.listdir("/proc/self/task")) == 1
+    except OSError:
+        single = False
+    if fork and single and "fork" in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("fork")
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(PRELOAD)
+    return ctx
+
+
+def start_server() -> None:
+    """Start the fork server now (it imports vgact on another core while this process works);
+    nothing where it runs already or where the platform has none."""
+    ctx = context(fork=False)
+    if ctx.get_start_method() == "forkserver":
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
 
 
 def init(factory, *args) -> None:

@@ -359,9 +359,10 @@ class Canvas:
         GL.glDrawElements(GL.GL_TRIANGLES, self._body_count, GL.GL_UNSIGNED_INT, ctypes.c_void_p(0))
         GL.glBindVertexArray(0)
 
-    def frame(self, joints: np.ndarray | None = None, order: str = "rgb") -> np.ndarray:
+    def frame(self, joints: np.ndarray | None = None, order: str = "rgb", out: np.ndarray | None = None) -> np.ndarray:
         """The background with the mannequins posed by ``joints`` (:func:`joint_texture`; None: no
-        bodies) drawn over it, as an (H, W, 3) uint8 picture, channels in ``order`` ("rgb", "bgr")."""
+        bodies) drawn over it, as an (H, W, 3) uint8 picture, channels in ``order`` ("rgb", "bgr"),
+        written into ``out`` when given (a contiguous (H, W, 3) uint8 array)."""
         GL = self.gl
         self._current()
         w, h = self.width, self.height
@@ -386,7 +387,8 @@ class Canvas:
         self._read(0, 0, w, h, GL.GL_RGBA, GL.GL_UNSIGNED_BYTE, self._pixels.ctypes.data_as(ctypes.c_void_p))
         import cv2
 
-        return cv2.cvtColor(self._pixels, cv2.COLOR_RGBA2BGR if order == "bgr" else cv2.COLOR_RGBA2RGB)
+        code = cv2.COLOR_RGBA2BGR if order == "bgr" else cv2.COLOR_RGBA2RGB
+        return cv2.cvtColor(self._pixels, code) if out is None else cv2.cvtColor(self._pixels, code, dst=out)
 
     def close(self) -> None:
         """Release the GL context."""

@@ -26,6 +26,7 @@ character's ``body_yaw`` is the direction from its pelvis to its head.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, replace
 
@@ -502,11 +503,23 @@ class Mannequin:
     def __init__(self, index: int, lod: str = "full"):
         self.index, self.lod = index, lod
         self.colour = shirt_colour(index)
-        self.parts = part_meshes(self.colour, HAIRS[index % len(HAIRS)], lod)
-        # per joint: the part's triangle corners (homogeneous, joint frame) and face colours 0..1
-        self.corners = {j: np.c_[np.asarray(m.vertices)[np.asarray(m.faces)].reshape(-1, 3), np.ones(3 * len(m.faces))]
-                        for j, m in self.parts.items()}
-        self.face_rgb = {j: np.asarray(m.visual.face_colors, float)[:, :3] / 255 for j, m in self.parts.items()}
+        parts, corners, face_rgb = _body(self.colour, HAIRS[index % len(HAIRS)], lod)
+        self.parts, self.corners, self.face_rgb = dict(parts), dict(corners), dict(face_rgb)
+
+
+@functools.lru_cache(maxsize=64)
+def _body(shirt, hair, lod: str) -> tuple[dict, dict, dict]:
+    """The part meshes of a body in these colours, per joint its triangle corners (homogeneous,
+    joint frame) and its face colours 0..1: built once per colours and level of detail, as the
+    palette repeats every len(SHIRTS) characters and a stage makes each body more than once. The
+    arrays are read-only, as every body of these colours shares them."""
+    parts = part_meshes(shirt, hair, lod)
+    corners = {j: np.c_[np.asarray(m.vertices)[np.asarray(m.faces)].reshape(-1, 3), np.ones(3 * len(m.faces))]
+               for j, m in parts.items()}
+    face_rgb = {j: np.asarray(m.visual.face_colors, float)[:, :3] / 255 for j, m in parts.items()}
+    for a in (*corners.values(), *face_rgb.values()):
+        a.flags.writeable = False
+    return parts, corners, face_rgb
 
 
 def posed_triangles(bodies: list[tuple[Mannequin, Pose]], tf: dict | None = None) -> tuple[np.ndarray, np.ndarray]:

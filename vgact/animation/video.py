@@ -7,8 +7,9 @@ joints' world transforms, lets the GPU pose and light the bodies over a copy of 
 background, and reads the pixels back in OpenCV's BGR order, so that the encoder only encodes.
 The tags are pasted from sprites drawn once per text and colour.
 
-Frames can be painted by worker processes (``jobs``): each is SPAWNED (a fresh interpreter,
-never a fork: Mesa's llvmpipe threads do not survive one) and opens its own GL context. A
+Frames can be painted by worker processes (``jobs``): each is forked from vgact's fork server
+(vgact.workers; never from this process, whose GL context and driver threads do not survive a
+fork) and opens its own GL context. A
 frame depends only on its time and the job, and every worker runs the same code on the same GL
 driver, so the video's bytes do not depend on the number of workers.
 """
@@ -26,7 +27,7 @@ from . import sampled
 from .canvas import Canvas, joint_texture
 from .frames import Labels, label_marks
 
-MIN_FRAMES_PER_WORKER = 400  # frames below which a spawned worker costs more to start than it saves
+MIN_FRAMES_PER_WORKER = 400  # frames below which a worker process costs more to start than it saves
 CHUNK = 24  # frames per task handed to a worker
 
 
@@ -67,19 +68,23 @@ class Painter:
         """The frame at ``t`` seconds, (H, W, 3) uint8 in BGR order (as OpenCV encodes it)."""
         return self.frames([t])[0]
 
-    def frames(self, times: list[float]) -> list[np.ndarray]:
-        """The frames at ``times``: every body's pose at every time in one array pass, then one frame each."""
+    def frames(self, times: list[float], out: np.ndarray | None = None) -> list[np.ndarray]:
+        """The frames at ``times``: every body's pose at every time in one array pass, then one
+        frame each (painted into ``out[i]``, (N, H, W, 3) uint8, when given)."""
         tfs, hidden, segs = chunk_poses(self.job.timelines, times)
-        return [self._paint(t, tf, h, s) for t, tf, h, s in zip(times, tfs, hidden, segs)]
+        return [self._paint(t, tf, h, s, None if out is None else out[i])
+                for i, (t, tf, h, s) in enumerate(zip(times, tfs, hidden, segs))]
 
-    def _paint(self, t: float, tf: dict, hidden: list[bool], segs: list) -> np.ndarray:
+    def _paint(self, t: float, tf: dict, hidden: list[bool], segs: list, out: np.ndarray | None) -> np.ndarray:
         job = self.job
-        img = self.canvas.frame(joint_texture(tf, hidden), order="bgr")
+        img = self.canvas.frame(joint_texture(tf, hidden), order="bgr", out=out)
         if job.labels:
             k = max(i for i, kt in enumerate(self.kf_times) if kt <= t + 1e-9)
             marks = label_marks(job.timelines, job.colours, tf, [s.clip for s in segs], job.crowd, hidden=hidden)
             img = self.labels.draw(img, self.intr, job.cam_pose, marks,
                                    caption=f"t = {t:5.1f} s   keyframe {self.kf_index[k]}", copy=False)
+        if out is not None and img is not out:
+            out[...] = img
         return img
 
     def close(self) -> None:
@@ -110,34 +115,63 @@ def workers_for(jobs: int, frames: int) -> int:
     core, at most one per MIN_FRAMES_PER_WORKER frames (1 below that: paint here)."""
     if jobs > 0:
         return max(1, min(jobs, frames))
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    return max(1, min(cores, frames // MIN_FRAMES_PER_WORKER))
+    return max(1, min(worker_objects.cores(), frames // MIN_FRAMES_PER_WORKER))
 
 
-def _paint(times: list[float]) -> list[np.ndarray]:
-    return worker_objects.this().frames(times)
+_slots: dict = {}  # this worker's view of the frame slots in shared memory, by block name
+
+
+def _paint_into(block: str, shape: tuple, slot: int, times: list[float]) -> None:
+    """Paint the frames at ``times`` into slot ``slot`` of the shared block ``block`` (a worker's task)."""
+    if block not in _slots:
+        from multiprocessing import shared_memory
+
+        _slots.clear()
+        shm = shared_memory.SharedMemory(name=block)
+        _slots[block] = (shm, np.ndarray(shape, np.uint8, shm.buf))
+    worker_objects.this().frames(times, _slots[block][1][slot])
 
 
 class Frames:
-    """The video's frames in order, painted here (one worker) or by spawned workers.
+    """The video's frames in order, painted here (one worker) or by worker processes.
 
-    Start it early: the workers import vgact and open their GL contexts while this process
-    does other work (the keyframe stills); :meth:`paint` then yields the frames in order.
+    Start it early: the pool is built on a thread of its own (forked from the fork server of
+    vgact.workers, which imports vgact once, on another core) and the workers open their GL
+    contexts while this process does other work (the keyframe stills); :meth:`paint` then
+    yields the frames in order.
     """
 
     def __init__(self, job: VideoJob, times: np.ndarray, workers: int):
         self.job, self.times, self.workers = job, [float(t) for t in times], workers
-        self.pool = None
+        self.pool, self._failed, self._starting = None, None, None
         if workers > 1:
-            import multiprocessing
+            import threading
 
-            self.pool = multiprocessing.get_context("spawn").Pool(workers, initializer=worker_objects.init,
-                                                                    initargs=(Painter, job))
+            worker_objects.start_server()
+            self._starting = threading.Thread(target=self._start, name="vgact-video-pool", daemon=True)
+            self._starting.start()
+
+    def _start(self) -> None:
+        try:
+            self.pool = worker_objects.context(fork=False).Pool(self.workers, initializer=worker_objects.init,
+                                                                initargs=(Painter, self.job))
+        except BaseException as e:  # raised from paint() or close(), on the caller's thread
+            self._failed = e
+
+    def _started(self):
+        if self._starting is not None:
+            self._starting.join()
+            self._starting = None
+        if self._failed is not None:
+            e, self._failed = self._failed, None
+            raise e
+        return self.pool
 
     def paint(self):
         """Yield every frame, in time order."""
         chunks = [self.times[i:i + CHUNK] for i in range(0, len(self.times), CHUNK)]
-        if self.pool is None:
+        pool = self._started()
+        if pool is None:
             painter = Painter(self.job)
             try:
                 for c in chunks:
@@ -145,11 +179,39 @@ class Frames:
             finally:
                 painter.close()
             return
-        for imgs in self.pool.imap(_paint, chunks):
-            yield from imgs
+        yield from self._pooled(pool, chunks)
+
+    def _pooled(self, pool, chunks: list[list[float]]):
+        """The workers' frames in order. A worker paints a chunk straight into a slot of shared
+        memory (no pickling, no pipe: a frame is ``W x H x 3`` bytes); a slot is handed out again
+        once its frames are copied out, with 2 slots per worker so that none waits for work."""
+        from collections import deque
+        from multiprocessing import shared_memory
+
+        slots = min(len(chunks), 2 * self.workers)
+        shape = (slots, CHUNK, self.job.height, self.job.width, 3)
+        shm = shared_memory.SharedMemory(create=True, size=int(np.prod(shape)))
+        try:
+            buf = np.ndarray(shape, np.uint8, shm.buf)
+            pending = deque(pool.apply_async(_paint_into, (shm.name, shape, i, chunks[i])) for i in range(slots))
+            for i, chunk in enumerate(chunks):
+                pending.popleft().get()
+                imgs = buf[i % slots, :len(chunk)].copy()  # the caller may keep frames; the slot is reused
+                if i + slots < len(chunks):
+                    pending.append(pool.apply_async(_paint_into, (shm.name, shape, i % slots, chunks[i + slots])))
+                yield from imgs
+        finally:
+            buf = imgs = None
+            shm.close()
+            shm.unlink()
 
     def close(self, ok: bool = True) -> None:
         """Let the workers exit (or stop them, after an error)."""
+        try:
+            self._started()
+        except Exception:
+            if ok:
+                raise
         if self.pool is not None:
             if ok:
                 self.pool.close()

@@ -351,6 +351,11 @@ def pictures(scene: Scene, timelines, mannequins, keyframes, duration: float, cf
     from ..views.render import Intrinsics
 
     frames = None
+    if cfg.video and workers_for(cfg.jobs, len(video_times(duration, cfg.video_fps, cfg.video_max_frames,
+                                                           cfg.video_speed))) > 1:
+        from ..workers import start_server
+
+        start_server()  # it imports vgact on another core while the GL context opens here
     try:
         with ActivityRenderer(scene, Intrinsics(cfg.frame_width, cfg.frame_height, cfg.yfov), cfg.cutaway) as r:
             if cfg.video:

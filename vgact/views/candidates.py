@@ -182,24 +182,11 @@ def start_early(jobs: int) -> None:
     vgact on another core while this process loads the scene and samples the cameras."""
     if workers_for(jobs, MIN_PER_WORKER * 2) == 1:
         return
-    ctx = _context()
-    if ctx.get_start_method() == "forkserver":
-        from multiprocessing import forkserver
-
-        forkserver.ensure_running()
+    if _context().get_start_method() == "forkserver":
+        worker_objects.start_server()
 
 
 def _context():
-    """fork where it is safe (a single-threaded process: no GL driver threads, no progress bar), as
-    it costs no imports; else a fork server that imports vgact once for all workers."""
-    import multiprocessing
-
-    try:
-        single = len(os.listdir("/proc/self/task")) == 1
-    except OSError:
-        single = False
-    if single and "fork" in multiprocessing.get_all_start_methods():
-        return multiprocessing.get_context("fork")
-    ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["vgact.views.candidates"])
-    return ctx
+    """fork where it is safe (a single-threaded process), as it costs no imports; else the fork
+    server that imports vgact once for all workers (vgact.workers)."""
+    return worker_objects.context()
