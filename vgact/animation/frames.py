@@ -360,6 +360,9 @@ class Labels:
         """The tag ``text`` on ``colour`` (RGB), drawn once and kept."""
         import cv2
 
+        fast = (text, colour if type(colour) is tuple else tuple(colour), scale)
+        if fast in self._sprites:
+            return self._sprites[fast]
         key = (text, tuple(int(c) for c in colour[:3]), scale)
         if key not in self._sprites:
             (tw, th), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, 1)
@@ -369,6 +372,7 @@ class Labels:
             ink = (0, 0, 0) if lum > 150 else (255, 255, 255)
             cv2.putText(img, text, (3, th + 2), cv2.FONT_HERSHEY_SIMPLEX, scale, ink, 1, cv2.LINE_AA)
             self._sprites[key] = img
+        self._sprites[fast] = self._sprites[key]
         return self._sprites[key]
 
     def draw(self, img: np.ndarray, intr: Intrinsics, cam_pose: np.ndarray, labels, caption: str | None = None,
@@ -384,15 +388,17 @@ class Labels:
             uv, depth = intr.project(cam_pose, np.array([head for head, _, _ in labels], float).reshape(-1, 3))
             with np.errstate(invalid="ignore"):
                 px = np.where(depth[:, None] > 0, np.round(np.clip(uv, -1e6, 1e6)), 0).astype(int)
-            for (_, text, colour), (u, v), d in zip(labels, px, depth):
+            # plain ints, not numpy scalars: this loop runs for every tag of every video frame
+            for (_, text, colour), (u, v), d in zip(labels, px.tolist(), depth.tolist()):
                 if d <= 0:
                     continue
                 sp = self.sprite(text, colour, scale)
+                sh, sw = sp.shape[:2]
                 v -= 6
-                x0, y0 = u - sp.shape[1] // 2, v - sp.shape[0]
-                if x0 < 0 or y0 < 0 or x0 + sp.shape[1] >= w or v >= h:
+                x0, y0 = u - sw // 2, v - sh
+                if x0 < 0 or y0 < 0 or x0 + sw >= w or v >= h:
                     continue
-                out[y0:v, x0:x0 + sp.shape[1]] = sp
+                out[y0:v, x0:x0 + sw] = sp
         if caption:
             (tw, th), base = cv2.getTextSize(caption, cv2.FONT_HERSHEY_SIMPLEX, 0.5, 1)
             box = (36, 32, 32) if self.bgr else (32, 32, 36)

@@ -507,13 +507,36 @@ class Mannequin:
         self.parts, self.corners, self.face_rgb = dict(parts), dict(corners), dict(face_rgb)
 
 
+# stand-ins for a character's shirt and hair in the parts built once per level of detail: no
+# other part has these colours
+_SHIRT_KEY, _HAIR_KEY = (1, 2, 3), (3, 2, 1)
+
+
+@functools.lru_cache(maxsize=len(LODS))
+def _template(lod: str) -> dict[str, tuple[trimesh.Trimesh, np.ndarray, np.ndarray]]:
+    """Per joint: the part in stand-in colours, and which of its vertices are shirt and hair."""
+    out = {}
+    for j, m in part_meshes(_SHIRT_KEY, _HAIR_KEY, lod).items():
+        rgb = np.asarray(m.visual.vertex_colors)[:, :3]
+        out[j] = (m, (rgb == _SHIRT_KEY).all(axis=1), (rgb == _HAIR_KEY).all(axis=1))
+    return out
+
+
 @functools.lru_cache(maxsize=64)
 def _body(shirt, hair, lod: str) -> tuple[dict, dict, dict]:
-    """The part meshes of a body in these colours, per joint its triangle corners (homogeneous,
-    joint frame) and its face colours 0..1: built once per colours and level of detail, as the
-    palette repeats every len(SHIRTS) characters and a stage makes each body more than once. The
-    arrays are read-only, as every body of these colours shares them."""
-    parts = part_meshes(shirt, hair, lod)
+    """:func:`part_meshes` for these colours (the same arrays), per joint its triangle corners
+    (homogeneous, joint frame) and its face colours 0..1. The shapes are built once per level of
+    detail and only shirt and hair are coloured per body (the palette repeats every len(SHIRTS)
+    characters, and a stage makes each body more than once); a part of neither is shared by
+    every body, and the arrays are read-only."""
+    parts = {}
+    for j, (m, is_shirt, is_hair) in _template(lod).items():
+        if not (is_shirt.any() or is_hair.any()):
+            parts[j] = m
+            continue
+        rgba = np.array(m.visual.vertex_colors, np.uint8)
+        rgba[is_shirt, :3], rgba[is_hair, :3] = shirt, hair
+        parts[j] = trimesh.Trimesh(np.array(m.vertices), np.array(m.faces), vertex_colors=rgba, process=False)
     corners = {j: np.c_[np.asarray(m.vertices)[np.asarray(m.faces)].reshape(-1, 3), np.ones(3 * len(m.faces))]
                for j, m in parts.items()}
     face_rgb = {j: np.asarray(m.visual.face_colors, float)[:, :3] / 255 for j, m in parts.items()}
