@@ -1,15 +1,17 @@
 """The preview: the scene drawn once, the bodies over it, the same bytes from one process or two
-spawned workers, a resolution and rate the config sets."""
+worker processes, a resolution and rate the config sets."""
 
 from __future__ import annotations
 
 import json
+import os
 
 import cv2
 import numpy as np
 import pytest
 
 from vgact.animation import mannequin as mq
+from vgact.animation import video
 from vgact.animation.frames import ActivityRenderer
 from vgact.animation.video import Canvas, Frames, Painter, workers_for
 from vgact.stages import animate
@@ -60,18 +62,76 @@ def test_the_background_is_drawn_once_and_bodies_move(job):
     assert len(np.unique(empty.reshape(-1, 3), axis=0)) > 20  # the scene is there
 
 
-def test_two_spawned_workers_paint_the_same_frames(job):
+def _blocks() -> set[str]:
+    """The shared memory blocks of multiprocessing on this machine (where /dev/shm shows them)."""
+    return {n for n in os.listdir("/dev/shm") if n.startswith("psm_")} if os.path.isdir("/dev/shm") else set()
+
+
+def test_two_worker_processes_paint_the_same_frames(job, monkeypatch):
     times, job, _, _ = job
     times = times[:30]
+    # small chunks: 10 tasks over 4 shared slots, so every slot is painted, read and painted again
+    monkeypatch.setattr(video, "CHUNK", 3)
+    before = _blocks()
     one = Frames(job, times, 1)
     two = Frames(job, times, 2)
     try:
-        a, b = list(one.paint()), list(two.paint())
+        a, b = list(one.paint()), list(two.paint())  # every frame kept: none is a view of a reused slot
     finally:
         one.close()
         two.close()
     assert len(a) == len(b) == len(times)
     assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert len({x.tobytes() for x in b}) > 1  # the bodies move: distinct frames, not one slot read again
+    assert _blocks() <= before  # the shared block is gone
+
+
+def test_a_painter_that_cannot_start_fails_the_video_and_leaves_no_block(job):
+    times, job, _, _ = job
+    broken = job.__class__(**{**job.__dict__, "static_rgba": job.static_rgba[:, :2]})  # two channels, not RGBA
+    before = _blocks()
+    frames = Frames(broken, times[:12], 2)
+    with pytest.raises(ValueError):
+        list(frames.paint())
+    frames.close(ok=False)
+    assert _blocks() <= before
+
+
+def test_a_video_stopped_early_lets_its_workers_go(job):
+    times, job, _, _ = job
+    before = _blocks()
+    frames = Frames(job, times[:60], 2)
+    it = frames.paint()
+    first = next(it)
+    it.close()  # the consumer stops (an encoder error): the generator cleans up
+    frames.close(ok=False)
+    assert first.shape == (job.height, job.width, 3)
+    assert frames.pool is None and _blocks() <= before
+
+
+def test_video_workers_never_fork_this_process():
+    from vgact import workers
+
+    assert workers.context(fork=False).get_start_method() in ("forkserver", "spawn")
+    assert "vgact.animation.video" in workers.PRELOAD and "vgact.views.candidates" in workers.PRELOAD
+
+
+def test_bodies_share_shapes_and_match_the_part_meshes():
+    for lod in mq.LODS:
+        for i in (0, 5, 12, 13):
+            m = mq.Mannequin(i, lod)
+            ref = mq.part_meshes(mq.shirt_colour(i), mq.HAIRS[i % len(mq.HAIRS)], lod)
+            assert set(m.parts) == set(ref)
+            for j, r in ref.items():
+                p = m.parts[j]
+                assert np.array_equal(p.vertices, r.vertices) and np.array_equal(p.faces, r.faces)
+                assert np.array_equal(p.visual.vertex_colors, r.visual.vertex_colors)
+                assert np.array_equal(p.visual.face_colors, r.visual.face_colors)
+        a, b, c = mq.Mannequin(1, lod), mq.Mannequin(13, lod), mq.Mannequin(2, lod)
+        assert a.parts["foot_l"] is c.parts["foot_l"]  # the same shoes on everyone
+        assert a.corners["chest"] is b.corners["chest"]  # the palette repeats: the same body
+        assert a.colour == b.colour and a.colour != c.colour
+        assert not a.face_rgb["chest"].flags.writeable
 
 
 def test_worker_count():
