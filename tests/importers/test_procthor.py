@@ -164,6 +164,55 @@ def test_wall_hugging_furniture_faces_into_its_room(imported):
     assert checked > 20
 
 
+def _depth_in_walls(data) -> dict[int, float]:
+    """Per object, the largest share of its depth (across a wall) that lies inside one wall."""
+    walls = [e for e in data["structure"] if e["kind"] == "wall"]
+    worst = {}
+    for o in data["objects"]:
+        b, share = o["box"], 0.0
+        for w in walls:
+            wb = w["box"]
+            if (b["center"][2] + b["size"][2] / 2 <= wb["center"][2] - wb["size"][2] / 2
+                    or b["center"][2] - b["size"][2] / 2 >= wb["center"][2] + wb["size"][2] / 2):
+                continue
+            along = np.array([math.cos(wb["yaw"]), math.sin(wb["yaw"])])
+            across = np.array([-along[1], along[0]])
+            rel = procthor._box_corners_xy(b) - np.asarray(wb["center"][:2])
+            u, v = rel @ along, rel @ across
+            if u.max() <= -wb["size"][0] / 2 or u.min() >= wb["size"][0] / 2:
+                continue
+            inside = min(v.max(), wb["size"][1] / 2) - max(v.min(), -wb["size"][1] / 2)
+            share = max(share, inside / (v.max() - v.min()))
+        worst[o["id"]] = share
+    return worst
+
+
+def test_hung_objects_are_on_the_wall_not_in_it(imported):
+    """ProcTHOR hangs paintings and flat TVs millimetres off a wall's line; in a 10 cm wall centred
+    on that line they would be invisible. Each is moved out onto the face of the wall, in front of it."""
+    scene, data = imported
+    worst = _depth_in_walls(data)
+    hung = [o for o in data["objects"] if o["category"] in ("painting", "television") and o["box"]["center"][2] > 1.0]
+    assert len(hung) >= 15
+    for o in hung:
+        assert worst[o["id"]] <= 0.05, (o["id"], o["category"], worst[o["id"]])
+    assert max(worst.values()) <= 0.5 + 1e-6  # nothing is more buried than half its depth
+
+
+def test_buried_painting_moves_to_its_rooms_side():
+    rooms = [{"id": "a", "polygon": [[0, 0], [4, 0], [4, 3], [0, 3]]},
+             {"id": "b", "polygon": [[0, 3], [4, 3], [4, 6], [0, 6]]}]
+    wall = {"kind": "wall", "box": {"center": [2, 3, 1.3], "size": [4, 0.1, 2.6], "yaw": 0.0}}
+    for room, y, expect in (("a", 2.995, 2.95 - 0.015), ("b", 3.005, 3.05 + 0.015)):
+        obj = {"id": 0, "room": room, "extras": {},
+               "box": {"center": [1.0, y, 1.5], "size": [0.8, 0.03, 0.6], "yaw": 0.0 if room == "b" else math.pi}}
+        moved = procthor._hang_on_walls([obj], [wall], rooms)
+        assert moved == 1 and obj["box"]["center"][1] == pytest.approx(expect, abs=1e-6), (room, obj["box"])
+    sofa = {"id": 0, "room": "a", "extras": {},  # only its back, 2.5 cm, is in the wall: it stays
+            "box": {"center": [2.0, 2.6, 0.4], "size": [2.0, 0.8, 0.8], "yaw": math.pi}}
+    assert procthor._hang_on_walls([sofa], [wall], rooms) == 0 and sofa["box"]["center"][1] == 2.6
+
+
 def test_objects_lie_in_their_rooms(imported):
     scene, _ = imported
     rooms = {r.id: r for r in scene.rooms}

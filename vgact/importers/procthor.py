@@ -32,6 +32,11 @@ Decisions:
   (one room for an exterior door); each window a ``window`` element (box = the hole). A wall
   marked ``"empty": true`` (ProcTHOR's open plan, e.g. between two living rooms) is no wall at all:
   the rooms on its sides are open to each other without a door.
+- Hung objects. ProcTHOR's walls have no thickness: a painting or a flat TV hangs a few millimetres
+  off the wall's line, so a thick wall centred on that line would bury it. An object more than half
+  of whose depth (across a wall) lies inside a wall is moved out, across that wall, to the side of
+  its room until its back touches the wall's face; its children move with it. Furniture that only
+  touches a wall (its back a few centimetres in) stays where the house puts it.
 - Floors. One ``floor`` per room: the floor polygon triangulated at z = 0, meshes/floor_<room>.glb.
   Ceilings are left out (they would hide the rooms from any top-down view).
 - Data sets. A JSON Lines file (ProcTHOR-10k's layout: one house per line, ``.jsonl`` or
@@ -443,6 +448,69 @@ def _objects(house: dict, src: Path, assets: dict, assets_path: Path, rooms: lis
     return objects
 
 
+def _box_corners_xy(box: dict) -> np.ndarray:
+    c, s = math.cos(box["yaw"]), math.sin(box["yaw"])
+    hx, hy = box["size"][0] / 2, box["size"][1] / 2
+    local = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+    return local @ np.array([[c, s], [-s, c]]) + np.asarray(box["center"][:2])
+
+
+def _buried_shift(obj: dict, wall: dict, rooms: list[dict]) -> np.ndarray | None:
+    """The xy shift that brings ``obj`` out of ``wall`` to its room's side, when more than half of
+    its depth across the wall lies inside it (else None)."""
+    b, w = obj["box"], wall["box"]
+    z0, z1 = b["center"][2] - b["size"][2] / 2, b["center"][2] + b["size"][2] / 2
+    if z1 <= w["center"][2] - w["size"][2] / 2 or z0 >= w["center"][2] + w["size"][2] / 2:
+        return None
+    along = np.array([math.cos(w["yaw"]), math.sin(w["yaw"])])
+    across = np.array([-along[1], along[0]])
+    rel = _box_corners_xy(b) - np.asarray(w["center"][:2])
+    u, v = rel @ along, rel @ across
+    half_len, half_t = w["size"][0] / 2, w["size"][1] / 2
+    if abs(u.mean()) >= half_len:
+        return None  # beside the wall's end, not on its face
+    depth = v.max() - v.min()
+    inside = min(v.max(), half_t) - max(v.min(), -half_t)
+    if inside <= depth / 2:
+        return None
+    side = 1.0 if v.mean() >= 0 else -1.0
+    room = obj.get("room")
+    if room is not None:
+        centre = np.asarray(b["center"][:2])
+        reach = half_t + depth
+        if room_of(rooms, centre + side * reach * across) != room and room_of(rooms, centre - side * reach * across) == room:
+            side = -side
+    step = (half_t - v.min()) if side > 0 else (-half_t - v.max())
+    return step * across
+
+
+def _hang_on_walls(objects: list[dict], walls: list[dict], rooms: list[dict]) -> int:
+    """Move objects buried in a wall out onto its face (see the module's notes); how many moved."""
+    children: dict[int, list[int]] = {}
+    for o in objects:
+        if "parent" in o["extras"]:
+            children.setdefault(o["extras"]["parent"], []).append(o["id"])
+    moved = 0
+    for o in objects:
+        if "parent" in o["extras"]:
+            continue  # moves with its parent
+        total = np.zeros(2)
+        for w in walls:
+            shift = _buried_shift(o, w, rooms)
+            if shift is None:
+                continue
+            todo = [o["id"]]
+            while todo:
+                k = todo.pop()
+                c = objects[k]["box"]["center"]
+                objects[k]["box"]["center"] = [round(c[0] + float(shift[0]), 6), round(c[1] + float(shift[1]), 6), c[2]]
+                todo += children.get(k, [])
+            total += shift
+        if total.any():
+            moved += 1
+    return moved
+
+
 def _floor_mesh(room: dict):
     import trimesh
 
@@ -462,6 +530,9 @@ def convert(house, src: str, boxes: dict, assets: Path, wall_thickness: float, n
     rooms, room_ids = _rooms(house, where)
     walls, openings = _walls(house, where, room_ids, rooms, wall_thickness)
     objects = _objects(house, where, boxes, assets, rooms)
+    hung = _hang_on_walls(objects, walls, rooms)
+    if hung:
+        log.info("moved %d objects out of the walls they hang on", hung)
     floors, meshes = [], []
     for r in rooms:
         rel = f"meshes/floor_{r['id']}.glb"
