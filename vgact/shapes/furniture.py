@@ -14,6 +14,7 @@ Per category that means:
 * reception_desk: the receptionist sits at +y; the high visitor ledge is at -y;
 * bar_counter: +y is the guests' side (where the stools stand, under the overhang and the
   foot rail); the bartender works at -y;
+* faucet: the spout reaches +y (over the basin), the post stands at -y;
 * sink, stove, fridge, counter, wardrobe, bookshelf, cabinet, coffee_machine: +y is where one
   stands to use it (doors, drawers, basin, knobs face +y; back against the wall at -y);
 * toilet: the tank is at -y, one sits facing +y; shower: the open entry is on the +y side.
@@ -561,6 +562,28 @@ def sink(w: float, d: float, h: float) -> trimesh.Trimesh:
     return p.mesh()
 
 
+def faucet(w: float, d: float, h: float) -> trimesh.Trimesh:
+    """A chrome tap: a plate and a post at -y, a spout reaching +y over the basin, a nozzle under
+    its tip; two handles at the sides when the box is wide (a widespread set), else a lever on top."""
+    p = Parts()
+    r = max(0.006, min(0.02, 0.22 * min(w, d)))
+    yb = -d / 2 + r
+    p.box(-min(w / 2, 3 * r), min(w / 2, 3 * r), -d / 2, min(d / 2, yb + r), 0, min(0.015, 0.1 * h), STEEL)
+    p.cylinder(r, 0, h - r, CHROME, y=yb, sections=10)
+    p.box(-0.8 * r, 0.8 * r, yb, d / 2, h - 1.6 * r, h, CHROME)
+    p.cylinder(0.7 * r, max(0.0, h - 1.6 * r - min(0.03, 0.2 * h)), h - 1.6 * r, CHROME, y=d / 2 - 0.7 * r, sections=8)
+    if w >= 8 * r:
+        hr = min(0.025, w / 8)
+        for sx in (-1, 1):
+            x = sx * (w / 2 - hr)
+            p.cylinder(hr, 0, min(0.06, 0.45 * h), CHROME, x=x, y=yb, sections=10)
+            p.box(x - hr / 3, x + hr / 3, yb, yb + min(0.06, d / 3), min(0.06, 0.45 * h) - 0.012,
+                  min(0.06, 0.45 * h), STEEL)
+    else:
+        p.box(-0.5 * r, 0.5 * r, -d / 2, yb, h - 0.6 * r, h, STEEL)
+    return p.mesh()
+
+
 def stove(w: float, d: float, h: float) -> trimesh.Trimesh:
     """A cooker: a body with an oven door at +y, a black hob with four burners, a back panel."""
     p = Parts()
@@ -767,6 +790,7 @@ FURNITURE: dict[str, Callable[[float, float, float], trimesh.Trimesh]] = {
     "plant": plant,
     "counter": counter,
     "sink": sink,
+    "faucet": faucet,
     "stove": stove,
     "fridge": fridge,
     "coffee_machine": coffee_machine,
@@ -803,7 +827,7 @@ DEFAULT_SIZE: dict[str, Size] = {
     "computer": (0.6, 0.4, 0.48), "laptop": (0.34, 0.24, 0.24), "tv": (1.2, 0.35, 1.25),
     "lamp": (0.4, 0.4, 1.6), "desk_lamp": (0.2, 0.2, 0.45), "mirror": (0.8, 0.04, 1.0),
     "painting": (0.9, 0.04, 0.7), "dartboard": (0.45, 0.04, 0.45), "plant": (0.5, 0.5, 1.1),
-    "counter": (1.2, 0.6, 0.9), "sink": (0.6, 0.5, 1.0), "stove": (0.6, 0.6, 1.0),
+    "counter": (1.2, 0.6, 0.9), "sink": (0.6, 0.5, 1.0), "faucet": (0.2, 0.22, 0.3), "stove": (0.6, 0.6, 1.0),
     "fridge": (0.7, 0.7, 1.8), "coffee_machine": (0.3, 0.38, 0.42), "microwave": (0.5, 0.38, 0.3),
     "washing_machine": (0.6, 0.6, 0.85), "toilet": (0.4, 0.65, 0.8), "shower": (0.9, 0.9, 2.1),
     "bathtub": (1.7, 0.75, 0.6), "garbage_can": (0.35, 0.35, 0.6), "bar_counter": (2.5, 0.6, 1.1),
