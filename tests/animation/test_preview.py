@@ -153,3 +153,22 @@ def test_the_video_plays_at_the_rate_and_size_set(tmp_path, cli):
     n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
     assert n == doc["video"]["frames"]
     assert n / 3.0 == pytest.approx(doc["duration"], abs=0.5)  # real time
+
+
+@pytest.mark.parametrize("fixture", ["tiny", "apartment"])
+def test_the_frame_bound_before_planning_never_exceeds_the_video(tmp_path, fixture):
+    from vgact import io
+    from vgact.animation import clips as clipmod
+    from vgact.animation.video import frames_at_least
+    from vgact.scene import load_scene
+    from vgact.workdir import Workdir
+
+    work = Workdir(handmade_work(tmp_path, fixture))
+    scene, table, cfg = load_scene(work.scene_json), clipmod.load(), animate.AnimateConfig(speed_spread=0.2)
+    chars, per = animate.key_states(work, scene, io.read_json(work.activity_json, "activity"),
+                                    io.read_json(work.placement_json, "placement"), table)
+    bound = frames_at_least(per, cfg.keyframe_hold, cfg.min_gap, cfg.speed * (1 + cfg.speed_spread), cfg.video_fps,
+                            cfg.video_speed)
+    duration = animate.build_timelines(scene, chars, per, cfg, table)[3]
+    frames = len(animate.video_times(duration, cfg.video_fps, 0, cfg.video_speed))
+    assert len(per[chars[0][0]]) * cfg.keyframe_hold * cfg.video_fps <= bound <= frames

@@ -110,6 +110,21 @@ def chunk_poses(timelines: list, times: list[float]) -> tuple[list[dict], list[l
     return [{j: m[i] for j, m in tf.items()} for i in range(n)], hidden, segs
 
 
+def frames_at_least(per: dict[str, list], hold: float, gap: float, speed: float, fps: float, video_speed: float) -> int:
+    """A lower bound of the preview's frame count before any walk is planned, from each
+    character's KeyStates: every keyframe is held ``hold`` seconds, and the next one comes at
+    least ``gap`` seconds later and no sooner than the longest straight line a present character
+    moves at ``speed`` (the fastest walker's m/s; a walk is no shorter than the straight line)."""
+    rows = [v for v in per.values() if v]
+    n = min((len(v) for v in rows), default=0)
+    duration = n * hold
+    for k in range(n - 1):
+        far = max((float(np.linalg.norm(np.subtract(v[k + 1].position[:2], v[k].position[:2])))
+                   for v in rows if not (v[k].absent or v[k + 1].absent)), default=0.0)
+        duration += max(gap, far / speed)
+    return int(duration * fps / video_speed)
+
+
 def workers_for(jobs: int, frames: int) -> int:
     """Worker processes for ``frames`` frames: ``jobs`` when set (1: none, paint here), else one per
     core, at most one per MIN_FRAMES_PER_WORKER frames (1 below that: paint here)."""

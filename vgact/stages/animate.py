@@ -376,6 +376,19 @@ def pictures(scene: Scene, timelines, mannequins, keyframes, duration: float, cf
     return frame_paths, shots, video, t2
 
 
+def _start_painters_early(per: dict, cfg: AnimateConfig) -> None:
+    """Start the preview workers' fork server while the walks are planned, when the video is sure
+    to be long enough for workers (it imports vgact on another core meanwhile)."""
+    from ..animation.video import frames_at_least, workers_for
+
+    fastest = cfg.speed * (1 + cfg.speed_spread)
+    if cfg.video and workers_for(cfg.jobs, frames_at_least(per, cfg.keyframe_hold, cfg.min_gap, fastest,
+                                                          cfg.video_fps, cfg.video_speed)) > 1:
+        from ..workers import start_server
+
+        start_server()
+
+
 def run(work_dir: Path, cfg: AnimateConfig, ctx: Context) -> list[Path]:
     """Animate the placed activity; write animation.json, frames/, preview.mp4, animation.glb.
 
@@ -396,6 +409,7 @@ def run(work_dir: Path, cfg: AnimateConfig, ctx: Context) -> list[Path]:
     scene = load_scene(work.scene_json)
     table = clipmod.load(cfg.clips or None)
     chars, per = key_states(work, scene, activity, placement, table)
+    _start_painters_early(per, cfg)
     t0 = time.perf_counter()
     with _progress() as prog:
         task = prog.add_task("animate: paths", total=len(chars) * max(len(per[chars[0][0]]) - 1, 0))
