@@ -86,6 +86,20 @@ def test_two_worker_processes_paint_the_same_frames(job, monkeypatch):
     assert _blocks() <= before  # the shared block is gone
 
 
+def test_without_room_for_shared_memory_the_frames_come_through_pipes(job, monkeypatch):
+    times, job, _, _ = job
+    times = times[:8]
+    monkeypatch.setattr(video, "shared_room", lambda: 0)  # as in a container with a small /dev/shm
+    monkeypatch.setattr(video, "CHUNK", 3)
+    one, two = Frames(job, times, 1), Frames(job, times, 2)
+    try:
+        a, b = list(one.paint()), list(two.paint())
+    finally:
+        one.close()
+        two.close()
+    assert len(b) == len(times) and all(np.array_equal(x, y) for x, y in zip(a, b))
+
+
 def test_a_painter_that_cannot_start_fails_the_video_and_leaves_no_block(job):
     times, job, _, _ = job
     broken = job.__class__(**{**job.__dict__, "static_rgba": job.static_rgba[:, :2]})  # two channels, not RGBA

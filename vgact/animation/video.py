@@ -133,6 +133,19 @@ def workers_for(jobs: int, frames: int) -> int:
     return max(1, min(worker_objects.cores(), frames // MIN_FRAMES_PER_WORKER))
 
 
+def shared_room() -> int:
+    """Bytes free for shared memory (/dev/shm; unbounded where there is none to ask)."""
+    try:
+        st = os.statvfs("/dev/shm")
+    except (OSError, AttributeError):
+        return 1 << 62
+    return st.f_bavail * st.f_frsize
+
+
+def _paint(times: list[float]) -> list[np.ndarray]:
+    return worker_objects.this().frames(times)
+
+
 _slots: dict = {}  # this worker's view of the frame slots in shared memory, by block name
 
 
@@ -194,17 +207,25 @@ class Frames:
             finally:
                 painter.close()
             return
-        yield from self._pooled(pool, chunks)
+        slots = min(len(chunks), 2 * self.workers)
+        shape = (slots, CHUNK, self.job.height, self.job.width, 3)
+        if int(np.prod(shape)) * 2 > shared_room():
+            # a small /dev/shm (a container's 64 MB): a worker writing past it would be killed
+            # (SIGBUS), so the frames come pickled through the pool's pipes instead
+            for imgs in pool.imap(_paint, chunks):
+                yield from imgs
+            return
+        yield from self._pooled(pool, chunks, shape)
 
-    def _pooled(self, pool, chunks: list[list[float]]):
+    def _pooled(self, pool, chunks: list[list[float]], shape: tuple):
         """The workers' frames in order. A worker paints a chunk straight into a slot of shared
-        memory (no pickling, no pipe: a frame is ``W x H x 3`` bytes); a slot is handed out again
-        once its frames are copied out, with 2 slots per worker so that none waits for work."""
+        memory (``shape``: slots x CHUNK frames; no pickling, no pipe: a frame is ``W x H x 3``
+        bytes); a slot is handed out again once its frames are copied out, with 2 slots per
+        worker so that none waits for work."""
         from collections import deque
         from multiprocessing import shared_memory
 
-        slots = min(len(chunks), 2 * self.workers)
-        shape = (slots, CHUNK, self.job.height, self.job.width, 3)
+        slots = shape[0]
         shm = shared_memory.SharedMemory(create=True, size=int(np.prod(shape)))
         try:
             buf = np.ndarray(shape, np.uint8, shm.buf)
