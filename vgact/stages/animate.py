@@ -382,8 +382,8 @@ def _start_painters_early(per: dict, cfg: AnimateConfig) -> None:
     from ..animation.video import frames_at_least, workers_for
 
     fastest = cfg.speed * (1 + cfg.speed_spread)
-    if cfg.video and workers_for(cfg.jobs, frames_at_least(per, cfg.keyframe_hold, cfg.min_gap, fastest,
-                                                          cfg.video_fps, cfg.video_speed)) > 1:
+    frames = frames_at_least(per, cfg.keyframe_hold, cfg.min_gap, fastest, cfg.video_fps, cfg.video_speed)
+    if cfg.video and workers_for(cfg.jobs, min(frames, cfg.video_max_frames or frames)) > 1:
         from ..workers import start_server
 
         start_server()
