@@ -9,9 +9,10 @@ The tags are pasted from sprites drawn once per text and colour.
 
 Frames can be painted by worker processes (``jobs``): each is forked from vgact's fork server
 (vgact.workers; never from this process, whose GL context and driver threads do not survive a
-fork) and opens its own GL context. A
-frame depends only on its time and the job, and every worker runs the same code on the same GL
-driver, so the video's bytes do not depend on the number of workers.
+fork) and opens its own GL context. Workers paint their chunks of frames straight into slots
+of one shared memory block that this process reads in order, so a frame is never pickled or
+sent through a pipe. A frame depends only on its time and the job, and every worker runs the
+same code on the same GL driver, so the video's bytes do not depend on the number of workers.
 """
 
 from __future__ import annotations
