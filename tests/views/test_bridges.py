@@ -155,3 +155,49 @@ def test_median_is_numpys():
     for n in (1, 2, 3, 64, 65, 256):
         for x in (rng.normal(size=n), np.round(rng.normal(size=n), 1)):  # (rounded: repeated values)
             assert bridges._median(x) == float(np.median(x))
+
+
+def _frame_one_by_one(p, pts, eye, intr, outside=0.12):
+    """The framing of one floor point as the bridge search worked it out before its array pass:
+    the reference that :func:`bridges._frames` must equal, number for number."""
+    import cv2
+
+    az = [np.arctan2(q[:, 1] - p[1], q[:, 0] - p[0]) for q in pts]
+    el = [np.arctan2(q[:, 2] - eye, np.hypot(q[:, 0] - p[0], q[:, 1] - p[1])) for q in pts]
+    ref = float(np.median(az[0]))
+    az = [(a - ref + math.pi) % (2 * math.pi) - math.pi for a in az]
+    lo, hi = min(a.min() for a in az), max(a.max() for a in az)
+    if hi - lo > math.pi:
+        return None
+    heading = ref + (lo + hi) / 2
+    pitch = float(np.clip((min(e.min() for e in el) + max(e.max() for e in el)) / 2, -0.9, -0.05))
+    pose = look_pose(np.array([p[0], p[1], eye]), heading, pitch)
+    shares = []
+    for q in pts:
+        uv, z = intr.project(pose, q)
+        inside = (z > 0.05) & (uv[:, 0] >= 0) & (uv[:, 0] < intr.width) & (uv[:, 1] >= 0) & (uv[:, 1] < intr.height)
+        if 1.0 - inside.mean() > outside or inside.sum() < 3:
+            return None
+        hull = cv2.convexHull(np.round(uv[inside] * 4).astype(np.int32))
+        shares.append(cv2.contourArea(hull) / 16.0 / (intr.width * intr.height))
+    return heading, pitch, min(shares)
+
+
+def test_framing_in_one_array_pass_equals_one_point_at_a_time(tmp_path):
+    scene, walls = _walled_scene(tmp_path)
+    samples = bridges.Samples(scene)
+    rng = np.random.default_rng(11)
+    lo, hi = walls.origin, walls.origin + np.array(walls.shape[::-1]) * walls.resolution
+    names = [o.name for o in scene.objects]
+    kinds = set()
+    for trial in range(12):
+        a, b = rng.choice(names, 2, replace=False)
+        step = (4, 3, 5)[trial % 3]  # odd and even sample counts: both ways of taking the median
+        pts = [samples(a)[::step], samples(b)[::step]]
+        ps = rng.uniform(lo, hi, (25, 2))
+        got = bridges._frames(ps, pts, 1.6, INTR)
+        want = [_frame_one_by_one(p, pts, 1.6, INTR) for p in ps]
+        assert got == want
+        assert [bridges._frame(p, pts, 1.6, INTR) for p in ps[:5]] == want[:5]
+        kinds.update("none" if f is None else "framed" for f in want)
+    assert kinds == {"none", "framed"}  # both answers occur

@@ -93,3 +93,24 @@ def test_som_draws_tag_at_anchor():
     ids, _ = _square_view(40)
     out = draw_som(rgb, ids, [{"id": 7, "anchor": [30, 30]}])
     assert out.shape == rgb.shape and out[30, 25:35].min() < 60  # a dark tag with light text
+
+
+def test_anchor_in_the_bounding_box_is_the_whole_images():
+    """The anchor found inside a mask's bounding box (grown by the distance mask's reach, the
+    image border added where the box meets it) is the whole image's, for masks at the corners,
+    along the edges and inside, of odd shapes."""
+    from scipy import ndimage
+
+    from vgact.views.marks import _anchor_in
+
+    rng = np.random.default_rng(4)
+    h, w = 60, 80
+    for trial in range(40):
+        ids = np.zeros((h, w), np.uint16)
+        for code in range(1, 6):  # overlapping blobs: each code a ragged shape, some cut by the border
+            y, x = int(rng.integers(-10, h)), int(rng.integers(-10, w))
+            ids[max(y, 0):y + int(rng.integers(3, 30)), max(x, 0):x + int(rng.integers(3, 40))] = code
+        ids[rng.uniform(size=ids.shape) < 0.05] = 0  # holes
+        for code, box in enumerate(ndimage.find_objects(ids), start=1):
+            if box is not None:
+                assert _anchor_in(ids, code, box) == label_anchor(ids == code)

@@ -67,6 +67,13 @@ def _sight_clear(walls: FloorGrid, a: np.ndarray, b: np.ndarray, end: float = 0.
     return not walls.blocked[rc[:, 0], rc[:, 1]].any()
 
 
+def _cells(grid: FloorGrid, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``grid.to_cell(xy)`` as (rows, cols) index arrays, without stacking them: the bridge search
+    looks up thousands of sight lines."""
+    cr = np.floor((xy - grid.origin) / grid.resolution).astype(int)
+    return np.clip(cr[:, 1], 0, grid.shape[0] - 1), np.clip(cr[:, 0], 0, grid.shape[1] - 1)
+
+
 def _faces(box) -> list[np.ndarray]:
     """The middles of a box's four side faces, in plan."""
     c, half = np.asarray(box.center[:2], float), np.asarray(box.size[:2], float) / 2
@@ -99,8 +106,7 @@ def _sight_clear_many(walls: FloorGrid, a: np.ndarray, b: np.ndarray, end: float
     t = k[None, :] * (stop / (n - 1))[:, None]  # linspace(0, stop, n): i * step, the last exactly stop
     t[np.arange(len(live)), n - 1] = stop
     pts = a[:, None, :] + d[:, None, :] * t[..., None]
-    rc = walls.to_cell(pts.reshape(-1, 2))
-    hit = walls.blocked[rc[:, 0], rc[:, 1]].reshape(t.shape) & (k[None, :] < n[:, None])
+    hit = walls.blocked[_cells(walls, pts.reshape(-1, 2))].reshape(t.shape) & (k[None, :] < n[:, None])
     out[live] = ~hit.any(1)
     return out
 
@@ -182,25 +188,61 @@ def _frame(p: np.ndarray, pts: list[np.ndarray], eye: float, intr: Intrinsics, o
     """Heading, pitch and the smaller pixel share (the convex hull of its projected samples) of
     the objects seen from floor point ``p`` looking between them, or None when more than
     ``outside`` of either's samples falls out of the frame (the marks' filter allows 20%)."""
-    az = [np.arctan2(q[:, 1] - p[1], q[:, 0] - p[0]) for q in pts]
-    el = [np.arctan2(q[:, 2] - eye, np.hypot(q[:, 0] - p[0], q[:, 1] - p[1])) for q in pts]
-    ref = _median(az[0])
-    az = [(a - ref + math.pi) % (2 * math.pi) - math.pi for a in az]
-    lo, hi = min(a.min() for a in az), max(a.max() for a in az)
-    if hi - lo > math.pi:
-        return None
+    return _frames(np.asarray(p, float).reshape(1, 2), pts, eye, intr, outside)[0]
+
+
+def _aims(ps: np.ndarray, pts: list[np.ndarray], eye: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Heading, pitch and whether the objects fit within half a turn, from each floor point of
+    ``ps`` (K, 2) looking between the objects whose samples are ``pts``: one array pass for all K
+    (the same element-wise arithmetic as one point at a time, so the same numbers)."""
+    az, el = [], []
+    for q in pts:
+        dx = q[:, 0][None, :] - ps[:, 0][:, None]
+        dy = q[:, 1][None, :] - ps[:, 1][:, None]
+        az.append(np.arctan2(dy, dx))
+        el.append(np.arctan2((q[:, 2] - eye)[None, :], np.hypot(dx, dy)))
+    n = az[0].shape[1]
+    h = n // 2
+    if n % 2:  # the median of each row, as _median takes it
+        ref = np.partition(az[0], h, axis=1)[:, h]
+    else:
+        part = np.partition(az[0], [h - 1, h], axis=1)
+        ref = (part[:, h - 1] + part[:, h]) / 2
+    az = [(a - ref[:, None] + math.pi) % (2 * math.pi) - math.pi for a in az]
+    lo = np.min([a.min(1) for a in az], axis=0)
+    hi = np.max([a.max(1) for a in az], axis=0)
     heading = ref + (lo + hi) / 2
-    pitch = float(np.clip((min(e.min() for e in el) + max(e.max() for e in el)) / 2, -0.9, -0.05))
+    pitch = np.clip((np.min([e.min(1) for e in el], axis=0) + np.max([e.max(1) for e in el], axis=0)) / 2, -0.9, -0.05)
+    return heading, pitch, hi - lo <= math.pi
+
+
+def _frames(ps: np.ndarray, pts: list[np.ndarray], eye: float, intr: Intrinsics, outside: float = 0.12) -> list:
+    """:func:`_frame` from each floor point of ``ps`` (K, 2): the aims in one array pass, then each
+    view's projection on its own."""
+    heading, pitch, fits = _aims(ps, pts, eye)
+    out = []
+    for k in range(len(ps)):
+        out.append(_share(ps[k], heading[k], float(pitch[k]), pts, eye, intr, outside) if fits[k] else None)
+    return out
+
+
+def _share(p: np.ndarray, heading, pitch: float, pts: list[np.ndarray], eye: float, intr: Intrinsics,
+           outside: float):
+    """(heading, pitch, the smaller hull share) of the view from ``p``, or None (see :func:`_frame`)."""
     pose = look_pose(np.array([p[0], p[1], eye]), heading, pitch)
     shares = []
     for q in pts:
         uv, z = intr.project(pose, q)
         inside = (z > 0.05) & (uv[:, 0] >= 0) & (uv[:, 0] < intr.width) & (uv[:, 1] >= 0) & (uv[:, 1] < intr.height)
-        if 1.0 - inside.mean() > outside or inside.sum() < 3:
+        n_in = int(np.count_nonzero(inside))
+        if 1.0 - n_in / len(inside) > outside or n_in < 3:
             return None
         hull = cv2.convexHull(np.round(uv[inside] * 4).astype(np.int32))  # quarter pixels: integers, no ulp
         shares.append(cv2.contourArea(hull) / 16.0 / (intr.width * intr.height))
     return heading, pitch, min(shares)
+
+
+FRAME_BATCH = 8  # positions whose aims are worked out together (a pair usually needs a few dozen)
 
 
 def _pair_cameras(scene: Scene, a: str, b: str, free: np.ndarray, grid: FloorGrid, walls: FloorGrid,
@@ -221,8 +263,7 @@ def _pair_cameras(scene: Scene, a: str, b: str, free: np.ndarray, grid: FloorGri
     ring = np.array([[math.cos(t), math.sin(t)] for t in ANGLES])
     cand = (mid + dists[:, None, None] * ring[None]).reshape(-1, 2)
     meta = [(float(d), float(t)) for d in dists for t in ANGLES]
-    rc = grid.to_cell(cand)
-    ok = free[rc[:, 0], rc[:, 1]]
+    ok = free[_cells(grid, cand)]
     # cheap rejections first: both centres within the frame's width, both near enough for the
     # share their boxes would have (an upper bound of their drawn shapes')
     hfov = 2 * math.atan(math.tan(intr.yfov / 2) * intr.width / intr.height)
@@ -241,12 +282,16 @@ def _pair_cameras(scene: Scene, a: str, b: str, free: np.ndarray, grid: FloorGri
         head = order[: 40 * per_pair]
         sight = _in_sight_both(walls, cand[np.asarray(head, int)], boxes)
         order = [k for k, y in zip(head, sight) if y]
-    for k in order[: 6 * per_pair]:
-        f = _frame(cand[k], pts, eye_height, intr)
-        if f is not None and f[2] >= min_share:
-            found.append((-f[2], *meta[k], cand[k], f))
-            if len(found) >= 2 * per_pair:
-                break
+    order = order[: 6 * per_pair]
+    for start in range(0, len(order), FRAME_BATCH):
+        batch = order[start:start + FRAME_BATCH]
+        for k, f in zip(batch, _frames(cand[np.asarray(batch, int)], pts, eye_height, intr)):
+            if f is not None and f[2] >= min_share:
+                found.append((-f[2], *meta[k], cand[k], f))
+                if len(found) >= 2 * per_pair:
+                    break
+        if len(found) >= 2 * per_pair:
+            break
     kept: list = []
     found.sort(key=lambda x: x[:3])
     ends = np.array([x[3] for x in found]).reshape(-1, 2)
@@ -395,20 +440,21 @@ def _lightest_path(g: nx.Graph, source, target, banned: set) -> list | None:
     seen, pred = {source: 0}, {}
     push = itertools.count()
     fringe = [(0, next(push), source)]
+    pop, put, unseen = heapq.heappop, heapq.heappush, math.inf
     while fringe:
-        d, _, v = heapq.heappop(fringe)
+        d, _, v = pop(fringe)
         if v in dist:
             continue
         dist[v] = d
         if v == target:
             break
         for u, e in adj[v].items():
-            if (v, u) in banned or u in dist:
+            if u in dist or (banned and (v, u) in banned):
                 continue
             vu = d + e["weight"]
-            if u not in seen or vu < seen[u]:
+            if vu < seen.get(u, unseen):  # (no weight is infinite: "not seen yet or nearer")
                 seen[u] = vu
-                heapq.heappush(fringe, (vu, next(push), u))
+                put(fringe, (vu, next(push), u))
                 pred[u] = v
     if target not in dist:
         return None

@@ -72,8 +72,8 @@ class Worker:
         marks, dropped = view_marks(ids, depth, self.ray_scale, pose, self.job.intr, self.samples, self.names,
                                     self.job.filters, frozenset(pair), self.job.pair_share if pair else None)
         offset = self._spill.tell()
-        self._spill.write(ids.tobytes())
-        self._spill.write(depth_mm(depth).tobytes())
+        self._spill.write(np.ascontiguousarray(ids).data)  # (the array's own buffer: no copy)
+        self._spill.write(depth_mm(depth).data)
         self._spill.flush()
         return marks, dropped, (self.spill_path.name, offset)
 

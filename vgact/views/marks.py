@@ -74,9 +74,9 @@ def _anchor_in(ids: np.ndarray, code: int, box: tuple[slice, slice]) -> tuple[in
     h, w = ids.shape
     y0, y1 = max(box[0].start - 2, 0), min(box[0].stop + 2, h)
     x0, x1 = max(box[1].start - 2, 0), min(box[1].stop + 2, w)
-    m = (ids[y0:y1, x0:x1] == code).astype(np.uint8)
     top, left = int(y0 == 0), int(x0 == 0)
-    m = np.pad(m, ((top, int(y1 == h)), (left, int(x1 == w))))
+    m = np.zeros((y1 - y0 + top + int(y1 == h), x1 - x0 + left + int(x1 == w)), np.uint8)
+    np.equal(ids[y0:y1, x0:x1], code, out=m[top:top + y1 - y0, left:left + x1 - x0].view(bool))
     dist = cv2.distanceTransform(m, cv2.DIST_L2, 5)
     v, u = np.unravel_index(int(np.argmax(dist)), dist.shape)
     return int(u) - left + x0, int(v) - top + y0
