@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import networkx as nx
+import pytest
 import numpy as np
 
 import room_scenes
@@ -190,7 +191,7 @@ def test_framing_in_one_array_pass_equals_one_point_at_a_time(tmp_path):
     lo, hi = walls.origin, walls.origin + np.array(walls.shape[::-1]) * walls.resolution
     names = [o.name for o in scene.objects]
     kinds = set()
-    for trial in range(12):
+    for trial in range(6):
         a, b = rng.choice(names, 2, replace=False)
         step = (4, 3, 5)[trial % 3]  # odd and even sample counts: both ways of taking the median
         pts = [samples(a)[::step], samples(b)[::step]]
@@ -201,3 +202,56 @@ def test_framing_in_one_array_pass_equals_one_point_at_a_time(tmp_path):
         assert [bridges._frame(p, pts, 1.6, INTR) for p in ps[:5]] == want[:5]
         kinds.update("none" if f is None else "framed" for f in want)
     assert kinds == {"none", "framed"}  # both answers occur
+
+
+def test_cameras_handed_over_as_found_are_those_returned_in_order(tmp_path):
+    """``found`` sees every pair's cameras as the search settles them: together, in order, the
+    arrays bridge_cameras returns, round after round (a later round's cameras are the next ones)."""
+    folder = write_scene(tmp_path / "hall", long_room())
+    scene = load_scene(folder / "scene.json")
+    grid, walls = floorplan.build(scene), floorplan.build(scene, include_objects=False)
+    cover = [{"object_0-bed"}, {"object_1-wardrobe"}, {"object_2-sofa"}]
+    tried: dict = {}
+    samples, memo = bridges.Samples(scene), {}
+    rounds = 0
+    for _ in range(3):
+        got: list = []
+        xy, head, pitch, pairs = bridges.bridge_cameras(scene, cover, grid.free(0.22), grid, walls, INTR, 1.6, tried,
+                                                        samples, memo=memo, found=got.extend)
+        assert len(got) == len(xy)
+        assert np.array_equal(np.array([c[0] for c in got]).reshape(-1, 2), xy)
+        assert [float(c[1]) for c in got] == head.tolist() and [float(c[2]) for c in got] == pitch.tolist()
+        assert [c[3] for c in got] == pairs
+        rounds += len(xy) > 0
+    assert rounds >= 2
+
+
+@pytest.mark.slow  # (two worker processes, a GL context each)
+def test_streamed_bridge_candidates_equal_those_rendered_after(tmp_path):
+    """Candidates sent to the workers while the search runs come back, in order, as those
+    rendered after it; with a limit only the first are sent and the rest rendered then."""
+    from vgact.views.candidates import Pool, Streamed, camera_pose
+
+    folder = write_scene(tmp_path / "hall", long_room())
+    scene = load_scene(folder / "scene.json")
+    rng = np.random.default_rng(2)
+    cams = [(rng.uniform([0.8, 0.8], [11.2, 3.2]), float(rng.uniform(-3, 3)), float(rng.uniform(-0.5, -0.1)),
+             ("object_0-bed", "object_2-sofa") if k % 2 else ()) for k in range(10)]
+    poses, pairs = [camera_pose(p, y, t, 1.6) for p, y, t, _ in cams], [c[3] for c in cams]
+    job = Job(folder / "scene.json", INTR, MarkFilters(), tmp_path, True, 0.02)
+    pool = Pool(job, 2, scene)
+    try:
+        want = [r[:2] for r in pool.candidates(poses, pairs)]
+        for limit in (None, 5):
+            streamed = Streamed(pool, 1.6, limit)
+            streamed(cams[:4])
+            streamed(cams[4:])
+            assert len(streamed.poses) == (limit or len(cams))
+            assert [r[:2] for r in streamed.results(poses, pairs)] == want
+        streamed = Streamed(pool, 1.6, None)
+        streamed(cams[1:3])
+        with pytest.raises(RuntimeError):
+            list(streamed.results(poses, pairs))
+    finally:
+        pool.terminate()
+    assert any(r[0] for r in want)

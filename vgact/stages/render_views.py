@@ -30,7 +30,7 @@ from ..errors import BadInput
 from ..views.ahead import Ahead
 from ..views.bridges import Samples, bridge_cameras
 from ..views.floor import MIN_CLEARANCE, camera_floor
-from ..views.candidates import Job, Pool, image_names, start_early, workers_for
+from ..views.candidates import Job, Pool, Streamed, camera_pose, image_names, start_early, workers_for
 from ..views.marks import MarkFilters
 from ..views.render import Intrinsics, look_pose
 from ..scene import Scene, load_scene
@@ -384,17 +384,19 @@ def _bridges(scene: Scene, cfg: RenderConfig, grid, rendered: list, pool, prog, 
         guess.start()
         # cameras whose estimate is a little under the share the pair is marked from (as the
         # estimate of a box's drawn shape runs a little over the rendered pixels)
+        # each pair's cameras render as soon as the search settles them
+        streamed = Streamed(pool, cfg.eye_height, None if budget is None else budget - len(out))
         xy, head, pitch, pair = bridge_cameras(scene, cover, free, grid, walls, intr, cfg.eye_height, tried, samples,
                                                seen=small - set().union(*cover),
-                                               min_share=0.875 * cfg.bridge_min_share, memo=memo)
+                                               min_share=0.875 * cfg.bridge_min_share, memo=memo, found=streamed)
         guess.ahead.stop()
         cut = len(xy) if budget is None else budget - len(out)
-        cams = [(look_pose(np.array([p[0], p[1], cfg.eye_height]), float(y), float(t)), float(y), float(t), q)
+        cams = [(camera_pose(p, y, t, cfg.eye_height), float(y), float(t), q)
                 for p, y, t, q in list(zip(xy, head, pitch, pair))[:cut]]
         if not cams:
             break
         task = prog.add_task("render-views: bridges", total=len(cams))
-        for r in pool.candidates([c[0] for c in cams], [c[3] for c in cams]):
+        for r in streamed.results([c[0] for c in cams], [c[3] for c in cams]):
             rendered.append(r)
             prog.advance(task)
         out += cams

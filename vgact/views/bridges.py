@@ -491,7 +491,7 @@ RETRIES = 3  # rounds in which a pair whose views all failed the real filters ge
 def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: FloorGrid, walls: FloorGrid,
                    intr: Intrinsics, eye_height: float, tried: dict | None = None, samples: Samples | None = None,
                    seen: set = frozenset(), per_pair: int = 4, min_share: float = 0.035, max_hops: int = 4,
-                   chains: int = 2, memo: dict | None = None
+                   chains: int = 2, memo: dict | None = None, found=None
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[tuple[str, str]]]:
     """Positions (N, 2), headings (N,) and pitches (N,) of bridge views (see the module docstring),
     and the pair of objects each frames. ``min_share`` is the share each of the pair must be
@@ -505,7 +505,9 @@ def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: Floor
     cut by the frame; each joins the rest as a component of its own, so a view framing it
     whole beside a neighbour marks it too. ``memo``: what a round works out that the next rounds
     reuse (the object graph's pairs and the objects' rooms), for the same scene, walls, intrinsics
-    and ``min_share``.
+    and ``min_share``. ``found``, when given, is called with the cameras of each pair as the search
+    settles them, (position, heading, pitch, pair) each, in the order of the returned arrays: they
+    can be rendered while the search goes on.
     """
     yfov = intr.yfov
     hfov = 2 * math.atan(math.tan(yfov / 2) * intr.width / intr.height)
@@ -559,10 +561,19 @@ def bridge_cameras(scene: Scene, cover: list[set], free: np.ndarray, grid: Floor
             if not hops:
                 break
             banned.update(hops)
-            used += [p for p in hops if p not in used]
+            fresh = [p for p in hops if p not in used]
+            used += fresh
+            if found is not None and fresh:  # a pair's cameras are settled once it is used
+                found([(c[0], c[1][0], c[1][1], p) for p in fresh for c in _next_cameras(p, framed, tried, per_pair)])
             for k in passed:
                 parent[root(k)] = root(j)
     return _take(used, framed, tried, per_pair)
+
+
+def _next_cameras(pair, framed: dict, tried: dict, per_pair: int) -> list:
+    """The ``per_pair`` cameras of ``pair`` not rendered yet, (position, (heading, pitch, share)) each."""
+    k = tried.get(pair, 0)
+    return framed[pair][k:k + per_pair]
 
 
 def _take(used: list, framed: dict, tried: dict, per_pair: int) -> tuple:
@@ -570,9 +581,8 @@ def _take(used: list, framed: dict, tried: dict, per_pair: int) -> tuple:
     has none left) as bridge_cameras returns them."""
     cams = []
     for p in used:
-        k = tried.get(p, 0)
-        cams += [(*c, p) for c in framed[p][k:k + per_pair]]
-        tried[p] = k + per_pair
+        cams += [(*c, p) for c in _next_cameras(p, framed, tried, per_pair)]
+        tried[p] = tried.get(p, 0) + per_pair
     for p, c in framed.items():
         if len(c) <= tried.get(p, 0):
             tried[p] = -1  # nothing left to try

@@ -23,7 +23,7 @@ import numpy as np
 
 from .. import workers as worker_objects
 from .marks import MarkFilters, draw_som, surface_samples, view_marks
-from .render import Intrinsics, SceneRenderer
+from .render import Intrinsics, SceneRenderer, look_pose
 
 MIN_PER_WORKER = 64  # candidates per worker below which a process costs more to start than it saves
 
@@ -149,6 +149,11 @@ class Pool:
             return (self.local.candidate(*t) for t in tasks)
         return self.pool.imap(_candidate, tasks, chunksize=4)
 
+    def candidates_async(self, poses: list[np.ndarray], pairs: list[tuple[str, ...]]):
+        """Start rendering candidates in the workers now (not with jobs 1): an AsyncResult of
+        their (marks, dropped, spill), in order."""
+        return self.pool.map_async(_candidate, list(zip(poses, pairs)), chunksize=1)
+
     def images(self, tasks: list[tuple]) -> Iterable[dict]:
         """Images per (index, pose, marks, spill, som, dest) task, in order."""
         if self.local is not None:
@@ -175,6 +180,47 @@ class Pool:
             self.pool.join()
         elif self.local is not None:
             self.local.close()
+
+
+class Streamed:
+    """Bridge candidates sent to a pool's workers as the bridge search settles them, so that they
+    render while the search goes on; at most ``limit`` of them (None: all). With one worker (no
+    pool) nothing is sent ahead: they render after the search, as the rest."""
+
+    def __init__(self, pool: Pool, eye_height: float, limit: int | None):
+        self.pool, self.eye, self.limit = pool, eye_height, limit
+        self.poses: list = []
+        self.pairs: list = []
+        self.sent: list = []  # AsyncResults, in order
+
+    def __call__(self, cams: list[tuple]) -> None:
+        """Send (position, heading, pitch, pair) cameras to the workers."""
+        if self.pool.pool is None:
+            return
+        if self.limit is not None:
+            cams = cams[: max(0, self.limit - len(self.poses))]
+        if not cams:
+            return
+        poses = [camera_pose(p, y, t, self.eye) for p, y, t, _ in cams]
+        self.sent.append(self.pool.candidates_async(poses, [c[3] for c in cams]))
+        self.poses += poses
+        self.pairs += [c[3] for c in cams]
+
+    def results(self, poses: list[np.ndarray], pairs: list) -> Iterable:
+        """(marks, dropped, spill) of every camera of ``poses`` (with ``pairs``), in order: those
+        sent ahead (which must be the first of them), then the rest rendered now."""
+        n = len(self.poses)
+        if n > len(poses) or any(not np.array_equal(a, b) for a, b in zip(self.poses, poses)) or self.pairs != pairs[:n]:
+            raise RuntimeError("render-views: the bridge cameras sent ahead are not those the search returned")
+        for sent in self.sent:
+            yield from sent.get()
+        if n < len(poses):
+            yield from self.pool.candidates(poses[n:], pairs[n:])
+
+
+def camera_pose(xy, heading: float, pitch: float, eye_height: float) -> np.ndarray:
+    """The pose of a camera at floor point ``xy`` and ``eye_height``, looking along ``heading``, ``pitch``."""
+    return look_pose(np.array([xy[0], xy[1], eye_height]), float(heading), float(pitch))
 
 
 def start_early(jobs: int) -> None:
