@@ -109,3 +109,21 @@ def test_a_replica_no_better_than_a_stalled_one_stops_with_it():
     # without replicas each group keeps its own budget
     started = run(Schedule(CFG, 2, K), worse, K)
     assert started[0] == started[1] > CFG.stall_steps
+
+
+def test_a_replica_better_than_a_settled_one_goes_on():
+    # row 0 settles at 0.03 after the longer window; row 1 (same group) is still descending
+    # below it: the group's answer may be row 1's, so it keeps exploring until it settles itself
+    costs = lambda k: [0.03, max(0.02 - 0.0005 * k, 0.001)]  # noqa: E731
+    sched = Schedule(CFG, 2, K, sibling=np.array([0, 0]))
+    ready_at = np.full(2, -1)
+    for k in range(400):
+        sched.update(k, np.asarray(costs(k), float))
+        ready_at[sched.ready & (ready_at < 0)] = k
+        if sched.polishing:
+            break
+    assert ready_at[0] == CFG.settle_window * Schedule.LONGER
+    assert ready_at[1] >= 38 + CFG.settle_window  # its descent ends at step 38, then its own window
+    # a replica worse than the settled one is done with it
+    started = run(Schedule(CFG, 2, K, sibling=np.array([0, 0])), lambda k: [0.004, 0.3], 400)
+    assert (started == CFG.settle_window).all()

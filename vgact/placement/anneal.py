@@ -14,7 +14,9 @@ uniformly), of one of these types:
 The target density is f(G) = exp(-C(G) / t); a proposal G' is accepted with probability
 min(1, exp((C(G) - C(G')) / t)); t falls geometrically from t_start to t_end and the step sizes
 shrink with sqrt(t); the last 15% of the steps polish (t -> 0, steps shrinking tenfold). The
-best state each group visited is returned. All random numbers come
+best state each group visited is returned. With early stopping (:class:`Schedule`), a group
+whose chains ended apart (no two within AGREE_SHARE) is annealed once more on its own
+(:func:`_tail`), and keeps that result where it is better. All random numbers come
 from one numpy Generator, so a seed fixes the result. A step costs one vectorised evaluation of
 all groups, so a keyframe's cost grows with the number of constraint rows, i.e. about linearly
 with the number of groups.
@@ -32,6 +34,8 @@ from .problem import STAND, Problem, State, _targets, group_costs, wrap
 
 TRANSLATE, BODY, HEAD, HOP = 0, 1, 2, 3
 POLISH = 0.15  # the last share of the steps only accepts improvements, with ever smaller steps
+AGREE_SHARE = 0.1  # replicas whose bests differ by at most this share of it have found the same minimum
+TAIL_SHARE, TAIL_CHAINS = 0.13, 2  # the second annealing: this share of the iterations, this many times the chains
 
 
 @dataclass
@@ -185,7 +189,8 @@ class Schedule:
       budget of a constraint that cannot be met, rather than the whole schedule; a replica whose
       best is no better (within AGREE) than a stalled replica's stops with it, as it cannot
       better the group's answer;
-    * or a replica of a settled group: the group has its answer.
+    * or a replica no better (within AGREE) than a settled replica of its group: the group has
+      that answer or a better one; a replica still below it goes on until it settles itself.
 
     A step costs one batch however many groups still explore, so a ready group explores on
     until every group is ready. Then every group restarts from its best and polishes: only
@@ -202,6 +207,7 @@ class Schedule:
     AGREE = 1e-3  # replicas whose bests differ by at most this have found the same minimum
     COOL = 0.02  # the temperature of a group under the threshold, as a share of it
     NOTHING = 1e-9  # a best cost this low has nothing left to polish
+    NOTHING_LEFT = 1e-4  # a best cost this low is not worth a second annealing
 
     def __init__(self, cfg, rows: int, K: int, sibling: np.ndarray | None = None):
         self.cfg, self.K = cfg, K
@@ -299,10 +305,8 @@ class Schedule:
         self.ready |= settle | stalled
         if stalled.any() and not self.alone.all():
             self.ready |= ex & self._behind(best, stalled)
-        if settle.any():  # replicas of a settled group: the group has its answer
-            answered = np.zeros(len(self.alone), bool)
-            answered[self.sibling[settle]] = True
-            self.ready |= ex & answered[self.sibling]
+        if settle.any():  # replicas no better than a settled one: the group has that answer, or a better one
+            self.ready |= ex & self._behind(best, settle)
         # a step costs one batch whatever the number of rows still exploring, so a group that is
         # ready goes on exploring (for free) until every group is; then all polish together
         if not (ex.any() and self.ready[ex].all()):
@@ -314,11 +318,12 @@ class Schedule:
         self.phase[start & (best <= self.NOTHING)] = self.DONE  # nothing left to polish
         return start & (self.phase == self.DESCEND)
 
-    def _behind(self, best: np.ndarray, stalled: np.ndarray) -> np.ndarray:
-        """Per row: a replica of it has stalled (the budget of a constraint that cannot be met) with a
-        best no worse than this row's: this chain cannot better the group's answer in budget."""
+    def _behind(self, best: np.ndarray, done: np.ndarray) -> np.ndarray:
+        """Per row: a replica of it is ``done`` (settled, or stalled: the budget of a constraint that
+        cannot be met) with a best no worse than this row's (within AGREE): this chain would only
+        better the group's answer by leaving its own basin, which the low temperature rarely does."""
         floor = np.full(len(self.alone), np.inf)
-        np.minimum.at(floor, self.sibling[stalled], best[stalled])
+        np.minimum.at(floor, self.sibling[done], best[done])
         return best >= floor[self.sibling] - self.AGREE
 
     def _agree(self, best: np.ndarray, under: np.ndarray) -> np.ndarray:
@@ -462,18 +467,24 @@ def _face_best(P: Problem, best: State, best_cost: np.ndarray, ga: np.ndarray) -
 
 def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndarray | None = None,
            iterations: int | None = None, replicas: int | None = None,
-           sibling: np.ndarray | None = None) -> tuple[State, np.ndarray, AnnealStats]:
+           sibling: np.ndarray | None = None, faced: bool | None = None) -> tuple[State, np.ndarray, AnnealStats]:
     """Anneal the groups marked ``active`` (default: all with a movable character) from ``s0``.
 
     With ``replicas`` R > 1 (default ``cfg.replicas``), every group runs R chains in the same batch,
     one from ``s0`` and the others from fresh random starts, and keeps the best: a chain caught
     on the wrong side of a table does not decide the result. Each group stops on its own
-    :class:`Schedule` (``sibling`` names, per group, the group it is a replica of). Returns the
-    best state each group reached, its cost per group, and the run's statistics.
+    :class:`Schedule` (``sibling`` names, per group, the group it is a replica of); with early
+    stopping, a group whose chains end apart is annealed once more (:func:`_tail`). ``faced``
+    (default: with early stopping) judges every proposal with its best facing (see
+    ``PlaceConfig.faced``). Returns the best state each group reached, its cost per group, and
+    the run's statistics.
     """
     R = int(replicas if replicas is not None else getattr(cfg, "replicas", 1))
     if R > 1:
-        return _anneal_replicas(P, s0, rng, cfg, active, iterations, R)
+        best, cost, stats, unsure = _anneal_replicas(P, s0, rng, cfg, active, iterations, R, faced)
+        if getattr(cfg, "early_stop", False) and unsure.any():
+            _tail(P, best, cost, rng, cfg, unsure, iterations, R, stats)
+        return best, cost, stats
     t_start = time.perf_counter()
     weights = move_weights(P, cfg.jump_share)
     movable = weights.sum(1) > 0
@@ -501,7 +512,7 @@ def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndar
     sched = Schedule(cfg, len(ga), K, None if sibling is None else np.asarray(sibling)[ga])
     rows = np.arange(len(ga))
     single = mem.shape[1] == 1  # one movable character per group: no choice to draw
-    faced = bool(getattr(cfg, "faced", False)) and sched.early
+    faced = bool(getattr(cfg, "faced", False)) and (sched.early if faced is None else faced)
     k = 0
     while k < K and not sched.finished:
         t, sxy, syaw = sched.values(k)
@@ -529,22 +540,24 @@ def anneal(P: Problem, s0: State, rng: np.random.Generator, cfg, active: np.ndar
             holder[:] = -1
             holder[s.opt[seated]] = seated
         k += 1
-    if sched.early:  # close the last degrees of facing, where that lowers a group's cost
+    if sched.early or faced:  # close the last degrees of facing, where that lowers a group's cost
         _face_best(P, best, best_cost, ga)
     stats.steps = k
     stats.seconds = time.perf_counter() - t_start
     return best, best_cost, stats
 
 
-def _anneal_replicas(P: Problem, s0: State, rng, cfg, active, iterations, R: int):
+def _anneal_replicas(P: Problem, s0: State, rng, cfg, active, iterations, R: int, faced: bool | None = None):
     """R chains for the groups with a standing character to place (where local minima are: the
-    wrong side of a table), one for the others, all in one batch; each group keeps its best."""
+    wrong side of a table), one for the others, all in one batch; each group keeps its best.
+    Also returns, per group, whether it has R chains and no two of them ended together
+    (:func:`_agreed`)."""
     n, G, M = P.n, P.G, len(P.opt_xy)
     act = np.ones(G, bool) if active is None else np.asarray(active, bool)
     multi = act & (np.bincount(P.group[P.move_xy], minlength=G) > 0)
     extra = np.flatnonzero(multi[P.group])
     if len(extra) == 0:
-        return anneal(P, s0, rng, cfg, act, iterations, replicas=1)
+        return (*anneal(P, s0, rng, cfg, act, iterations, replicas=1, faced=faced), np.zeros(G, bool))
     copies = [np.arange(n)] + [extra] * (R - 1)
     big, maps, gmaps = P.take(copies)
     xy, body, head, opt = [], [], [], []
@@ -567,18 +580,60 @@ def _anneal_replicas(P: Problem, s0: State, rng, cfg, active, iterations, R: int
     for gm in gmaps:
         ok = np.flatnonzero(gm >= 0)
         sibling[gm[ok]] = ok
-    best, cost, stats = anneal(big, sR, rng, cfg, act_big, iterations, replicas=1, sibling=sibling)
+    best, cost, stats = anneal(big, sR, rng, cfg, act_big, iterations, replicas=1, sibling=sibling, faced=faced)
     out = s0.copy()
     best_cost = np.full(G, np.inf)
+    each = np.full((R, G), np.inf)  # per replica, each group's best
     for r, (m, gm) in enumerate(zip(maps, gmaps)):
         groups = np.flatnonzero(gm >= 0)
+        each[r, groups] = cost[gm[groups]]
         better = groups[cost[gm[groups]] < best_cost[groups]]
         best_cost[better] = cost[gm[better]]
         chars = np.flatnonzero(np.isin(P.group, better) & (m >= 0))
         j = m[chars]
         out.xy[chars], out.body[chars], out.head[chars] = best.xy[j], best.body[j], best.head[j]
         out.opt[chars] = np.where(best.opt[j] >= 0, best.opt[j] - r * M, -1)
-    return out, best_cost, stats
+    return out, best_cost, stats, multi & ~_agreed(each, best_cost)
+
+
+def _agreed(each: np.ndarray, best: np.ndarray) -> np.ndarray:
+    """Per group: its best is (about) nothing, or a second replica (row of ``each``) ended within
+    AGREE_SHARE of it: chains from different starts that meet have found the group's minimum."""
+    tol = np.maximum(Schedule.NOTHING_LEFT, best * AGREE_SHARE)
+    return (best <= Schedule.NOTHING_LEFT) | ((each <= (best + tol)[None]).sum(0) >= 2)
+
+
+def _tail(P: Problem, best: State, cost: np.ndarray, rng: np.random.Generator, cfg, unsure: np.ndarray,
+          iterations: int | None, R: int, stats: AnnealStats) -> None:
+    """Anneal the ``unsure`` groups once more, on the full schedule compressed to TAIL_SHARE of the
+    iterations, with TAIL_CHAINS x ``R`` chains (one from their best, the others fresh) and
+    faced proposals, in a problem of their own so that a step costs only their rows; keep what
+    lowers a group's cost (``best`` and ``cost`` in place, ``stats`` counts the steps).
+
+    The early stop ends a group's chains once one settles; where no two of them ended together
+    the group may sit in a local minimum (the worse end of a counter, half-way down a narrow
+    valley along a wall) that the full schedule's slow cooling from a high temperature leaves.
+    Many short chains from fresh starts find the other basins at a fraction of its cost."""
+    import dataclasses
+
+    chars = np.flatnonzero(unsure[P.group])
+    sub, maps, gmaps = P.take([chars])
+    m, gm = maps[0], gmaps[0]
+    s_sub = State(best.xy[chars].copy(), best.body[chars].copy(), best.head[chars].copy(), best.opt[chars].copy())
+    full = dataclasses.replace(cfg, early_stop=False)
+    K = max(1, int(round(int(iterations or cfg.iterations) * TAIL_SHARE)))
+    t_b, c_b, st = anneal(sub, s_sub, rng, full, None, K, replicas=R * TAIL_CHAINS, faced=True)
+    groups = np.flatnonzero(unsure)
+    better = groups[c_b[gm[groups]] < cost[groups] - 1e-12]
+    if len(better):
+        take = np.flatnonzero(np.isin(P.group, better))
+        j = m[take]
+        best.xy[take], best.body[take], best.head[take], best.opt[take] = t_b.xy[j], t_b.body[j], t_b.head[j], t_b.opt[j]
+        cost[better] = c_b[gm[better]]
+    stats.steps += st.steps
+    stats.proposals += st.proposals
+    stats.accepted += st.accepted
+    stats.seconds += st.seconds
 
 
 def decode_vector(P: Problem, base: State):
