@@ -327,27 +327,41 @@ def bench_place(root: Path, fixtures: list[str], tmp: Path, da_keyframes: int = 
 
 
 def _place_all(site, cons: dict, cfg) -> dict:
-    """Every keyframe of ``cons`` placed with ``cfg``: CPU ms per character-keyframe, cost, constraints met."""
+    """Every keyframe of ``cons`` placed with ``cfg``: CPU ms per character-keyframe, cost, constraints met,
+    and each group's cost per keyframe."""
+    import numpy as np
+
     from .placement import solve
 
-    prev, ms, n, cost, rows, met, steps = None, 0.0, 0, 0.0, 0, 0, 0
+    prev, ms, n, cost, rows, met, steps, groups = None, 0.0, 0, 0.0, 0, 0, 0, {}
     for kf in cons["keyframes"]:
         c = time.process_time()
         prev = solve.place_keyframe(site, kf, cons["spots"], cfg, 0, None, prev)
         ms += 1000 * (time.process_time() - c)
         n += len(kf["characters"])
         cost += float(prev.scores["cost"].sum())
+        per = np.bincount(prev.problem.group, prev.scores["cost"], minlength=prev.problem.G)
+        groups.update({f"keyframe {kf['index']} {g}": float(v) for g, v in zip(prev.problem.group_ids, per)})
         vals = list(prev.scores["rows"].values())
         rows, met = rows + len(vals), met + sum(v < cfg.satisfied for v in vals)
         steps += sum(st.steps for st in prev.stats)
     return {"ms_per_character_keyframe": round(ms / max(n, 1), 2), "cost": round(cost, 4),
-            "constraints": rows, "satisfied": met, "steps": steps}
+            "constraints": rows, "satisfied": met, "steps": steps, "groups": groups}
+
+
+def _behind(new: dict, old: dict, tol: float = 1e-4) -> dict:
+    """The groups (per keyframe) whose cost ends above the other run's by more than ``tol``."""
+    return {k: [round(v, 4), round(old["groups"][k], 4)] for k, v in new.items()
+            if k in old["groups"] and v > old["groups"][k] + tol}
 
 
 def bench_schedule(root: Path, fixtures: list[str], tmp: Path) -> dict:
     """Placement with the early-stopping schedule against the full schedule (``early_stop = false``,
     the schedule every group ran before) on the same constraints in the same run: per fixture's
-    scripted activity and on the peer benchmark room (../shared/bench/synthroom)."""
+    scripted activity and on the peer benchmark room (../shared/bench/synthroom). Costs are
+    summed over keyframes (rounded to 1e-4: ``cost_no_worse`` holds on a tie); ``groups_behind``
+    names each group whose early-stopped cost ends over 1e-4 above the full schedule's (early,
+    full), so that a shortfall shows where it is."""
     import dataclasses
     import shutil
 
@@ -382,10 +396,13 @@ def bench_schedule(root: Path, fixtures: list[str], tmp: Path) -> dict:
         cons = io.read_json(work / "constraints.json", "constraints")
         load0 = load_avg()
         new, old = _place_all(site, cons, cfg), _place_all(site, cons, full)
+        behind = _behind(new.pop("groups"), old)
+        old.pop("groups")
         out[name] = {"early_stop": new, "full_schedule": old, "load_avg": {"before": load0, "after": load_avg()},
                      "speedup": round(old["ms_per_character_keyframe"] / max(new["ms_per_character_keyframe"], 1e-9), 2),
-                     "cost_no_worse": new["cost"] <= old["cost"] + 1e-3,
-                     "satisfied_no_fewer": new["satisfied"] >= old["satisfied"]}
+                     "cost_no_worse": new["cost"] <= old["cost"],
+                     "satisfied_no_fewer": new["satisfied"] >= old["satisfied"],
+                     "groups_behind": behind}
         _log(f"schedule {name}: {out[name]}")
     return out
 

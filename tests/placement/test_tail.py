@@ -50,7 +50,7 @@ def site(tmp_path_factory):
 
 
 def _row(rid, kind, to, **kw):
-    return {"id": rid, "kind": kind, "to": to, "weight": 1.0, **kw}
+    return {"id": rid, "kind": kind, "to": to, "weight": 1.0, "why": "test", **kw}
 
 
 def keyframe(site) -> dict:
@@ -154,3 +154,17 @@ def test_the_tail_keeps_only_what_lowers_a_group(site):
     assert np.allclose(group_costs(P, best), cost)  # the state and its costs agree
     same = cost == before[1]
     assert np.array_equal(best.xy[same[P.group]], before[0].xy[same[P.group]])
+
+
+def test_the_bench_names_the_groups_behind(site):
+    from vgact import bench
+
+    cons = {"keyframes": [keyframe(site)], "spots": {}}
+    short = dataclasses.replace(FULL, iterations=200)  # a short full schedule: only the bookkeeping is tested
+    early, full = bench._place_all(site, cons, CFG), bench._place_all(site, cons, short)
+    assert set(early["groups"]) == {"keyframe 0 g0", "keyframe 0 g1", "keyframe 0 g2"}
+    assert early["cost"] == pytest.approx(sum(early["groups"].values()), abs=1e-4)
+    worse = {k: v + 0.01 if k.endswith("g1") else v for k, v in full["groups"].items()}
+    assert bench._behind(worse, full) == {"keyframe 0 g1": [round(worse["keyframe 0 g1"], 4),
+                                                             round(full["groups"]["keyframe 0 g1"], 4)]}
+    assert bench._behind(full["groups"], full) == {}
