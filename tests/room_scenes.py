@@ -1,5 +1,5 @@
 """Walled test scenes without room polygons, unlike the fixtures: a long corridor with rooms off
-it, an L-shaped flat, a crowded small bedroom. Walls are boxes with gaps for doorways."""
+it, an L-shaped flat, a crowded small bedroom, a bistro. Walls are boxes with gaps for doorways."""
 
 from __future__ import annotations
 
@@ -122,3 +122,24 @@ def open_l() -> dict:
                ("armchair", box(0.6, 0.6, 0.8, 0.8, 0.85)), ("bookshelf", box(2.2, 0.2, 1.2, 0.35, 1.8)),
                ("floor_lamp", box(0.35, 1.6, 0.35, 0.35, 1.6))]
     return _scene("open-l", walls, [(4.5, 1.75, 9, 3.5), (1.75, 6.25, 3.5, 5.5)], objects)
+
+
+def bistro() -> dict:
+    """A bistro unlike the restaurant fixture: no room polygons, a 9 x 6 m dining room with a bar
+    of four stools on its east wall, three four-seat tables and a table for two; a 4 x 3 m kitchen
+    north-west through a 1.0 m doorway and a 2 x 3 m restroom north-east through a 0.8 m one."""
+    walls = wall_x(0, 9, 0, gaps=[(5.3, 6.3)]) + wall_y(0, 9, 0) + wall_y(0, 9, 9) + wall_x(0, 9, 9)
+    walls += wall_x(0, 9, 6, gaps=[(2.5, 3.5), (7.6, 8.4)]) + wall_y(6, 9, 4) + wall_y(6, 9, 7)
+    objects = [("bar_counter", box(8.5, 2.5, 3.0, 0.6, 1.1, yaw=math.pi / 2))]
+    objects += [("stool", box(7.75, y, 0.4, 0.4, 0.75)) for y in (1.4, 2.1, 2.8, 3.5)]
+    for cx, cy, seats in ((1.5, 1.5, 4), (1.5, 4.2, 4), (4.6, 1.5, 4), (4.6, 4.4, 2)):
+        objects.append(("table", box(cx, cy, 1.0 if seats == 4 else 0.7, 0.8, 0.75)))
+        sides = [(0, -0.75, 0.0), (0, 0.75, math.pi)] + ([(-0.85, 0, -math.pi / 2), (0.85, 0, math.pi / 2)]
+                                                         if seats == 4 else [])
+        objects += [("chair", box(cx + dx, cy + dy, 0.45, 0.5, 0.9, yaw=yaw)) for dx, dy, yaw in sides]
+    objects += [("stove", box(1.0, 8.65, 0.7, 0.6, 0.9, yaw=math.pi)), ("counter", box(2.4, 8.65, 1.6, 0.6, 0.9, yaw=math.pi)),
+                ("fridge", box(3.55, 8.6, 0.7, 0.7, 1.8, yaw=math.pi)),
+                ("sink", box(0.3, 7.3, 0.6, 0.5, 0.9, yaw=-math.pi / 2)),
+                ("toilet", box(8.55, 8.5, 0.45, 0.7, 0.8, yaw=math.pi / 2)), ("sink", box(7.5, 8.7, 0.6, 0.5, 0.9, yaw=math.pi))]
+    doors = [box(5.8, 0.0, 1.0, 0.1, 2.1)]  # the way in, on the street side
+    return _scene("bistro", walls, [(4.5, 4.5, 9, 9)], objects, doors)

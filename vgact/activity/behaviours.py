@@ -138,8 +138,11 @@ def stay(r: "Reasoner", step: Step) -> bool:
         near = []
         for o in mates:
             ost = new.get(o.id) or r.cur.get(o.id)
-            if ost is None or o.id in r.lead or (o.id in new and not start and new[o.id].target not in (None, c)):
+            if ost is None or (o.id in new and not start and new[o.id].target not in (None, c)):
                 continue
+            leader = r.lead.get(o.id)
+            if leader is not None and (not (leader in new and new[leader].target != o.id) or r.script_next(o)):
+                continue  # (still answering someone; free once that one has moved on, unless served: one eats)
             if ost.ref == st.ref or r.world.anchor(ost.ref) == anchor:
                 near.append(o.id)
         if not near:
@@ -211,7 +214,7 @@ def serve(r: "Reasoner", step: Step) -> bool:
         if a.client_at and r.world.objects[anchor].kind not in a.client_at \
                 and r.world.objects[st.ref].kind not in a.client_at:
             continue  # (a table's guest, or one on a bench of the waiting room)
-        if r.served_now(anchor, c, new):
+        if r.served_now(anchor, c, new, st.ref):
             continue
         recent = r.served.get(o.id, -99) >= t - 3
         cost = r.cost(origin, anchor)
@@ -227,9 +230,33 @@ def serve(r: "Reasoner", step: Step) -> bool:
         return False
     led.put(anchor, "standing", c)
     new[c] = St("standing", anchor, a.verb, who, r.say(a, anchor, who) + r.path(origin, anchor), a.name)
-    r.served[who] = t
-    r.answer(who, c, a.verb, new, led, start)
+    for o in [who, *_table_party(r, who, anchor, a.verb, new, start)]:
+        r.served[o] = t
+        r.answer(o, c, a.verb, new, led, start)
     return True
+
+
+def _table_party(r: "Reasoner", who: str, anchor: str, verb: str, new: dict, start: bool) -> list[str]:
+    """The others of ``who``'s party seated at the same ``anchor`` who may answer ``verb`` now: a
+    waiter takes the whole table's order and brings the whole table's dishes."""
+    party = r.members[who].party
+    if not party:
+        return []
+    out = []
+    for o in r.cast.members:
+        if o.id == who or o.user or o.party != party or o.id in r.had_service:
+            continue
+        if o.id in new and not start:
+            continue  # already doing something new this keyframe
+        st = new.get(o.id) if start else r.cur.get(o.id)
+        if st is None or st.absent or st.pose == "standing" or r.world.anchor(st.ref) != anchor:
+            continue
+        if start and st.target and CHAR_RE.match(st.target):
+            continue  # (talking to someone else)
+        if o.id in r.lead or o.id in r.lead.values() or not r.answer_allowed(o.id, verb):
+            continue
+        out.append(o.id)
+    return out
 
 
 def station(r: "Reasoner", step: Step) -> bool:

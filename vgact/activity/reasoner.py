@@ -44,6 +44,13 @@ from . import story, visits
 from .state import St, gerund, third
 from .world import World
 
+SERVE_APART = 1.5  # metres between two clients' seats at one object that two staff may serve at once
+
+
+def _apart(a, b) -> float:
+    return float(math.dist(a.center[:2], b.center[:2]))
+
+
 SEAT_KINDS_NOT_FOR_SITTING_AROUND = ("toilet", "bed", "barber_chair")
 
 
@@ -427,8 +434,12 @@ class Reasoner:
         cap = max(1, int(math.floor(self.share * n_free)))
         # a short trip or a chain (the toilet, then the sink) ends on time; others may wait a keyframe
         trips = [c for c in due if self._temporary(self.members[c], self.cur[c]) or self._one_off(c)]
-        due = trips + [c for c in due if c not in trips]
-        wants = bumped + (due + maybe)[:max(cap, len(trips))]
+        self._calls = self._called(t, free)
+        # (the staff go first, before the guest they are called to turns to something else)
+        trips = [c for c in trips if c not in self._calls]
+        due = self._calls + trips + [c for c in due if c not in trips and c not in self._calls]
+        maybe = [c for c in maybe if c not in self._calls]
+        wants = bumped + (due + maybe)[:max(cap, len(trips) + len(self._calls))]
         if not wants and not user_moved and free:
             longest = max(self.dwell.get(c, 1) for c in free)
             wants = [self.rng.choice([c for c in free if self.dwell.get(c, 1) == longest])]
@@ -602,6 +613,10 @@ class Reasoner:
                 tries.append(la.client_then)
         if a is not None and a.then and not released_by:
             tries.append(a.then)
+        if st.verb in self.answers:
+            tries += self.script_next(m)
+        if c in getattr(self, "_calls", ()):
+            tries += self._services(m)  # a guest waits: the waiter goes to them  # (served, one eats: the meal, not the phone call before it)
         resume = self.resume.get(c)
         if resume is not None and c in self.had_service and m.role.after and resume.act not in m.role.after:
             resume = None  # served and paid: no going back to the meal
@@ -614,11 +629,15 @@ class Reasoner:
                 return
         if resume is not None and self.go_back(m, resume, led, new):
             return
-        if resume is None and (released_by or st.verb in self.answers or (a is not None and a.away)):
+        trip = a is not None and (a.away or a.name in self.then_targets)
+        if resume is None and (released_by or st.verb in self.answers or trip):
             for name, act in ((n, self.activity(n)) for n in self.draw(self.repertoire(m))):
                 if act.where == "home" and act.kind == "use" and self._realize(m, act, origin, led, new, t):
                     new[c] = replace(new[c], thought="goes back: " + new[c].thought)
                     return
+            if trip and m.home and m.home != st.ref and m.role.home_pose == "sitting" and \
+                    self.go_back(m, St("sitting", m.home, "wait", None, "", None), led, new):
+                return  # (back from the restroom to one's seat, to wait there)
         exclude = {st.act} if st.act else set()
         rep = self.repertoire(m)
         fresh = exclude | self.recent.get(c, set())
@@ -630,6 +649,61 @@ class Reasoner:
             if self._realize(m, act, origin, led, new, t):
                 return
         new[c] = self.fallback(m, led, new)
+
+    def _services(self, m: Member) -> list[str]:
+        """``m``'s serve activities, the likeliest first."""
+        rep = self.repertoire(m)
+        return sorted((n for n in rep if self.activity(n).kind == "serve"), key=lambda n: (-rep[n], n))
+
+    def _waiting(self, o: Member, a: Activity, t: int) -> bool:
+        """Whether client ``o`` sits waiting for serve activity ``a``: its answer is the next step of
+        the client's script (to order once the menu is read, to be brought the dishes once ordered)."""
+        st = self.cur.get(o.id)
+        if st is None or st.absent or st.pose == "standing" or o.id in self.lead or o.id in self.had_service:
+            return False
+        soc, p = self.kb.answer_of(a.verb), getattr(self, "progress", {}).get(o.id)
+        if soc is None or not soc.answer or p is None or p.script is None:
+            return False  # (unscripted guests, at a bar, are served as the staff see fit)
+        step = p.script.step_of(soc.answer)
+        if step is None or step.name in p.done or self.served.get(o.id, -99) >= t - 1 or not self.answer_allowed(o.id, a.verb):
+            return False
+        roles = set(a.partner_roles())
+        if roles and o.role.key not in roles:
+            return False
+        kinds = {self.world.objects[self.world.anchor(st.ref)].kind, self.world.objects[st.ref].kind}
+        return not a.client_at or bool(kinds & set(a.client_at))
+
+    def _called(self, t: int, free: list[str]) -> list[str]:
+        """Staff free to change who are not serving anyone while a client waits for one of their
+        serve activities: one per waiting client, nearest first (a waiter standing by goes to a
+        guest who has read the menu; a bartender to a guest at the bar)."""
+        clients = [o for o in self.cast.members if o.role.client and not o.user]
+        out, taken = [], set()
+        for c in free:
+            m = self.members[c]
+            if m.role.client:
+                continue
+            acts = [self.activity(n) for n in self._services(m)]
+            waiting = [o.id for o in clients if o.id not in taken and any(self._waiting(o, a, t) for a in acts)]
+            if waiting:
+                out.append(c)
+                taken.add(min(waiting, key=lambda x: (self.cost(self.cur[c].ref, self.cur[x].ref), x)))
+        return out
+
+    def script_next(self, m: Member) -> list[str]:
+        """Activities of ``m``'s repertoire that do a step of its script which it may begin now and
+        has not done (after being served: eating), in the script's order."""
+        p = getattr(self, "progress", {}).get(m.id)
+        if p is None or p.script is None:
+            return []
+        order = {stp.name: i for i, stp in enumerate(p.script.steps)}
+        out = []
+        for name in sorted(self.repertoire(m)):
+            act = self.activity(name)
+            stp = p.script.step_of(act.verb) if act is not None else None
+            if stp is not None and stp.name not in p.done and self.allowed(m.id, act.verb):
+                out.append((order[stp.name], name))
+        return [name for _, name in sorted(out)]
 
     def fallback(self, m: Member, led: Seats, new: dict[str, St]) -> St:
         """Nothing else fits: stay put and wait (still a state change)."""
@@ -692,7 +766,19 @@ class Reasoner:
             return False
         if not self.allowed(m.id, a.verb) or not visits.party_free(self, m, a.verb, new):
             return False  # its script says not now (no meal before it is served, no second order)
+        if m.party and (a.away or a.then) and a.kind == "use" and self._mate_away(m, a, new):
+            return False  # (one of a party at a time slips out to the toilet)
         return KINDS[a.kind](self, Step(m, a, origin, led, new, t, start, partner))
+
+    def _mate_away(self, m: Member, a: Activity, new: dict[str, St]) -> bool:
+        """Whether someone of ``m``'s party is on the short trip ``a`` (or its follow-up) now."""
+        trip = {a.name, a.then} - {""}
+        for o in self.cast.members:
+            if o.id != m.id and o.party == m.party:
+                st = new.get(o.id) or self.cur.get(o.id)
+                if st is not None and st.act in trip:
+                    return True
+        return False
 
     def pose_of(self, a: Activity, kind: str | None) -> tuple[str, bool, str]:
         """(pose, from a seat, target kind) of ``a`` at a category."""
@@ -842,15 +928,20 @@ class Reasoner:
             return st.ref, "standing"  # (a third may join two who stand at a stove, to talk)
         return None
 
-    def served_now(self, anchor: str, me: str, new: dict[str, St]) -> bool:
-        """Whether someone else is serving at ``anchor`` in this keyframe (one waiter to a table)."""
+    def served_now(self, anchor: str, me: str, new: dict[str, St], seat: str | None = None) -> bool:
+        """Whether someone else is serving at ``anchor`` in this keyframe (one waiter to a table);
+        with ``seat`` (the client's), only someone serving a client within SERVE_APART of it (two
+        guests far apart at one long bar are served by two)."""
         for c in self.ids:
             if c == me:
                 continue
             st = new.get(c) or self.cur.get(c)
             if st is not None and st.ref == anchor and st.pose == "standing" and st.target and CHAR_RE.match(st.target):
                 a = self.activity(st.act)
-                if a is not None and a.kind == "serve":
+                if a is None or a.kind != "serve":
+                    continue
+                other = (new.get(st.target) or self.cur.get(st.target)) if seat is not None else None
+                if other is None or _apart(self.world.objects[seat].box, self.world.objects[other.ref].box) < SERVE_APART:
                     return True
         return False
 
