@@ -96,8 +96,11 @@ class VenueFit:
         """Whether a character of role ``role`` is a family member in a venue that is no home."""
         if self.home:
             return False
-        found = self.kb.roles_named(role, self.venues[0].name)
-        return bool(found) and found[0].party == "all" and found[0].scene_type == "home"
+        family = self.__dict__.setdefault("_family", {})  # asked for every state: once per role
+        if role not in family:
+            found = self.kb.roles_named(role, self.venues[0].name)
+            family[role] = bool(found) and found[0].party == "all" and found[0].scene_type == "home"
+        return family[role]
 
     def problem(self, state: dict, role: str = "") -> str | None:
         """Why ``state`` does not fit the venue and its room, or None when it fits (an absent one is nowhere)."""

@@ -43,6 +43,18 @@ class Route:
     clearance: float  # the clearance the search needed (smaller than configured in tight spots)
 
 
+_UNIT: dict[int, np.ndarray] = {}
+
+
+def _unit(n: int) -> np.ndarray:
+    """``np.linspace(0, 1, n)``, made once per ``n`` (the line checks ask for the same few thousands of times)."""
+    u = _UNIT.get(n)
+    if u is None:
+        u = _UNIT[n] = np.linspace(0.0, 1.0, n)
+        u.flags.writeable = False
+    return u
+
+
 def polyline_length(pts: np.ndarray) -> float:
     pts = np.asarray(pts, float)
     return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()) if len(pts) > 1 else 0.0
@@ -62,6 +74,7 @@ class WalkGrid:
         # raw figure can overstate the true gap by up to a cell. One cell off keeps it conservative.
         self._dist = (ndimage.distance_transform_edt(self.floor) - 1.0) * resolution
         self._levels: dict[float, tuple] = {}
+        self._step_outs: dict[tuple, list] = {}
         # footprints of each object, for letting a sitter's step-out cross its own seat
         self._objects = {o.name: o for o in scene.objects}
         self._centres = np.array([o.box.center[:2] for o in scene.objects]).reshape(-1, 2)
@@ -100,15 +113,17 @@ class WalkGrid:
     def _samples(self, a, b) -> np.ndarray:
         a, b = np.asarray(a, float)[:2], np.asarray(b, float)[:2]
         n = max(2, int(math.ceil(np.linalg.norm(b - a) / (self.resolution * 0.4))) + 1)
-        u = np.linspace(0.0, 1.0, n)[:, None]
-        return a + (b - a) * u
+        return a + (b - a) * _unit(n)[:, None]
 
     def _cells(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Rows and columns of world points (N, 2), clipped to the grid: ``FloorGrid.to_cell``'s
         cells, as two index arrays (the searches call this thousands of times)."""
         cr = np.floor((xy - self.grid.origin) / self.grid.resolution).astype(int)
         h, w = self.grid.shape
-        return np.clip(cr[:, 1], 0, h - 1), np.clip(cr[:, 0], 0, w - 1)
+        # np.minimum/np.maximum in place: np.clip's integer result without its per-call overhead
+        rows, cols = cr[:, 1], cr[:, 0]
+        return (np.minimum(np.maximum(rows, 0, out=rows), h - 1, out=rows),
+                np.minimum(np.maximum(cols, 0, out=cols), w - 1, out=cols))
 
     def clear_line(self, a, b, mask: np.ndarray) -> bool:
         """True when every grid cell the segment a-b passes over is True in ``mask``."""
@@ -119,7 +134,7 @@ class WalkGrid:
         a = np.asarray(a, float)[:2]
         d = np.linalg.norm(targets - a, axis=1)
         n = max(2, int(math.ceil(d.max() / (self.resolution * 0.4))) + 1) if len(d) else 2
-        u = np.linspace(0.0, 1.0, n)
+        u = _unit(n)
         pts = a[None, None, :] + (targets[:, None, :] - a[None, None, :]) * u[None, :, None]
         return mask[self._cells(pts.reshape(-1, 2))].reshape(len(targets), n).all(axis=1)
 
@@ -169,15 +184,25 @@ class WalkGrid:
     def step_outs(self, xy, facing: float | None = None, own: list[str] = (), clearance: float | None = None,
                   radius: float = 2.5, limit: int = 8) -> list[np.ndarray]:
         """Up to ``limit`` walkable points a straight step from ``xy`` reaches, cheapest first (the
-        cost of :meth:`step_out`)."""
-        _, cells, tree, _, _ = self._level(self.clearance if clearance is None else clearance)
+        cost of :meth:`step_out`; remembered: seats and spots are stepped out of again and again)."""
+        c = self.clearance if clearance is None else clearance
         xy = np.asarray(xy, float)[:2]
+        key = (xy.tobytes(), None if facing is None else float(facing), tuple(own), round(float(c), 4),
+               float(radius), int(limit))
+        if key not in self._step_outs:
+            self._step_outs[key] = self._find_step_outs(xy, facing, own, c, radius, limit)
+        return list(self._step_outs[key])
+
+    def _find_step_outs(self, xy: np.ndarray, facing, own, clearance: float, radius: float,
+                        limit: int) -> list[np.ndarray]:
+        _, cells, tree, _, _ = self._level(clearance)
         if tree is None:
             return []
         idx = tree.query_ball_point(xy, radius)
         if not idx:
             return []
         pts = self.grid.to_world(cells[idx])
+        pts.flags.writeable = False  # the points are handed out again from the memo
         d = np.linalg.norm(pts - xy, axis=1)
         cost = d.copy()
         if facing is not None:

@@ -123,6 +123,11 @@ def bed_via(lying: KeyState, rise_xy: np.ndarray, exit_xy: np.ndarray) -> tuple[
     return poses, (0.3, 0.55, 0.72, 0.86)
 
 
+def _seat_key(s: KeyState) -> tuple:
+    """What a seated or lying state's exit and rise points depend on (not who sits there, nor when)."""
+    return (np.asarray(s.position, float).tobytes(), s.pose, float(s.body_yaw), s.reference)
+
+
 def _ms(seconds: float) -> int:
     return max(1, int(round(seconds * 1000)))
 
@@ -150,7 +155,7 @@ class Planner:
 
     def exit_point(self, character: str, s: KeyState) -> np.ndarray:
         """Where a seated or lying character stands when it gets up (and before it sits down)."""
-        key = (character, s.keyframe)
+        key = _seat_key(s)  # a function of the seat state alone: the same seat at later keyframes repeats it
         if key not in self._exits:
             own = self.grid.seat_objects(s.position[:2], s.reference)
             facing = s.body_yaw if s.pose == "sitting" else None
@@ -170,7 +175,7 @@ class Planner:
         """Where a sitter's (or a lying character's) feet are when it rises: free floor a straight
         step from its seat (in front of it for a sitter), the nearest where the half-risen and the
         standing body stay out of the furniture around (a chair pushed under a table: beside it)."""
-        key = (character, s.keyframe, "rise")
+        key = _seat_key(s) + ("rise",)
         if key not in self._exits:
             self._exits[key] = self._rise(character, s)
         return self._exits[key]

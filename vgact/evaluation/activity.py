@@ -19,12 +19,16 @@ _VALIDITY_FIELDS = ("character", "reference", "pose", "interaction.target")
 
 
 def _world(run: Run):
+    """The activity stage's world of the run (built once: the activity, venue and story sections share it)."""
     from ..activity import knowledge
     from ..activity.world import World
 
-    folder = run.stage_settings("activity").get("knowledge") or None
-    kb = knowledge.load(folder)
-    return World.from_artifacts(kb, run.get("scene.json"), run.get("areas.json"), run.get("scene_graph.json"))
+    def make():
+        folder = run.stage_settings("activity").get("knowledge") or None
+        kb = knowledge.load(folder)
+        return World.from_artifacts(kb, run.get("scene.json"), run.get("areas.json"), run.get("scene_graph.json"))
+
+    return run.memo("world", make)
 
 
 def validity(world, activity: dict) -> tuple[int, list[str], set[tuple[int, int]]]:

@@ -52,6 +52,14 @@ class Run:
             self.warnings += self.work.ledger.stale_inputs(path)
         return self._cache[name]
 
+    def memo(self, key: str, make):
+        """``make()``, made once per run and shared by every score that asks for ``key`` (the activity
+        world: three sections read it)."""
+        key = f"memo:{key}"
+        if key not in self._cache:
+            self._cache[key] = make()
+        return self._cache[key]
+
     def maybe(self, name: str) -> dict | None:
         """Artifact ``name``, or None when it is not there."""
         try:

@@ -67,10 +67,14 @@ def score(run: Run, cfg) -> dict:
     stype = kb.scene_types.get(activity.get("scene_type") or "generic", kb.scene_types["generic"])
     chars = {c["id"]: c for c in activity["characters"]}
 
-    def role(cid: str):
-        c = chars[cid]
-        venue = kb.scene_types.get(c.get("venue") or "", stype)
-        return castmod.resolve_role(kb, venue, c["role"])
+    roles: dict[str, object] = {}
+
+    def role(cid: str):  # asked for every state: each character's role resolved once
+        if cid not in roles:
+            c = chars[cid]
+            venue = kb.scene_types.get(c.get("venue") or "", stype)
+            roles[cid] = castmod.resolve_role(kb, venue, c["role"])
+        return roles[cid]
 
     r = story.story(kb, activity, lambda c: role(c).scene_type, lambda c: role(c).key,
                     lambda ref: world.anchor(ref) if ref in world.objects else ref)
