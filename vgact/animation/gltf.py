@@ -194,13 +194,40 @@ def linear_keys(times: np.ndarray, values: np.ndarray, tol: float = 1e-4) -> np.
         u = ((t1 - t0) / np.maximum(t2 - t0, 1e-12))[:, None]
         guess = values[:-2] + (values[2:] - values[:-2]) * u
         keep[1:-1] = np.abs(values[1:-1] - guess).max(axis=1) > tol
-        for _ in range(3):  # a long run of nearly linear keys may drift: put back where it does
-            rec = np.stack([np.interp(times, times[keep], values[keep, k]) for k in range(values.shape[1])], axis=1)
-            bad = np.abs(rec - values).max(axis=1) > 10 * tol
-            if not bad.any():
-                break
-            keep |= bad
+        keep = _refit(times, values, keep, tol)
     return keep
+
+
+def _refit(times: np.ndarray, values: np.ndarray, keep: np.ndarray, tol: float) -> np.ndarray:
+    """A long run of nearly linear keys may drift: put keys back where it does (three rounds)."""
+    for _ in range(3):
+        if keep.all():  # np.interp through every key gives every key back exactly: nothing to add
+            break
+        rec = np.stack([np.interp(times, times[keep], values[keep, k]) for k in range(values.shape[1])], axis=1)
+        bad = np.abs(rec - values).max(axis=1) > 10 * tol
+        if not bad.any():
+            break
+        keep |= bad
+    return keep
+
+
+def linear_keys_many(times: np.ndarray, arrays: list[np.ndarray], tol: float = 1e-4) -> list[np.ndarray]:
+    """:func:`linear_keys` of each of ``arrays`` (values at the same ``times``, one dtype): the
+    first pass over all of them in one array operation (elementwise, so every number is the same)."""
+    if len(times) <= 2 or len({a.dtype for a in arrays}) > 1:
+        return [linear_keys(times, a, tol) for a in arrays]
+    t0, t1, t2 = times[:-2], times[1:-1], times[2:]
+    u = ((t1 - t0) / np.maximum(t2 - t0, 1e-12))[:, None]
+    values = np.concatenate(arrays, axis=1)
+    err = np.abs(values[1:-1] - (values[:-2] + (values[2:] - values[:-2]) * u))
+    firsts = np.cumsum([0] + [a.shape[1] for a in arrays[:-1]])
+    worst = np.maximum.reduceat(err, firsts, axis=1)  # per array, the largest miss of each key
+    out = []
+    for k, a in enumerate(arrays):
+        keep = np.ones(len(times), bool)
+        keep[1:-1] = worst[:, k] > tol
+        out.append(_refit(times, a, keep, tol))
+    return out
 
 
 def _joints(b: "_Builder", add_node, character: str, man: mq.Mannequin, p0: mq.Pose, root: int, rig: str) -> dict:
@@ -271,10 +298,10 @@ def _animate(b: "_Builder", tl: Timeline, fps: float, root: int, joint_node: dic
     values = channels(tl, times)
     t_all = None
     inputs: dict[bytes, int] = {}
-    for key, arr in values.items():
+    keeps = linear_keys_many(times, list(values.values()))
+    for (key, arr), keep in zip(values.items(), keeps):
         part, path = key.split(".")
         target = root if part == "root" else joint_node[part]
-        keep = linear_keys(times, arr)
         if keep.all():
             if t_all is None:
                 t_all = b.accessor(times.astype(np.float32), "SCALAR", minmax=True)
