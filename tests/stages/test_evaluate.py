@@ -451,3 +451,27 @@ def test_a_stale_artifact_is_warned_about(placed_work):
     _write(placed_work, "activity.json", act, "activity")
     report = _report(placed_work)
     assert any("placement.json" in w and "activity.json" in w for w in report["warnings"])
+
+
+def test_shared_world_and_roles_change_no_score(placed_work, monkeypatch):
+    """The activity world built once for the activity, venue and story sections (and each role
+    resolved once) gives the report that a world built per section gives."""
+    from vgact.activity import fit
+    from vgact.evaluation.context import Run
+    from vgact.stages.evaluate import evaluate
+
+    shared, _ = evaluate(placed_work)
+    monkeypatch.setattr(Run, "memo", lambda self, key, make: make())
+    plain_fit = fit.VenueFit.family_outside_home
+
+    def unremembered(self, role):
+        self.__dict__.pop("_family", None)
+        return plain_fit(self, role)
+
+    monkeypatch.setattr(fit.VenueFit, "family_outside_home", unremembered)
+    plain, _ = evaluate(placed_work)
+    for r in (shared, plain):
+        r["sections"].pop("cost")
+        r["summary"] = {k: v for k, v in r["summary"].items() if not k.startswith("cost.")}
+    assert json.dumps(shared, sort_keys=True) == json.dumps(plain, sort_keys=True)
+    assert all(shared["sections"][s]["status"] == "scored" for s in ("activity", "venue", "story"))
