@@ -75,8 +75,7 @@ class Track:
                 sel, later = (t >= clock - 1e-9) & (t <= clock + d + 1e-9), t > clock + d + 1e-9
             u = np.clip((t[sel] - clock) / max(d, 1e-9), 0.0, 1.0)
             if m.move == "walk":
-                pts = np.asarray(m.route.waypoints, float)
-                cum = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))]
+                pts, cum = _along(m.route)
                 s = u * cum[-1]
                 xy[sel, 0], xy[sel, 1] = np.interp(s, cum, pts[:, 0]), np.interp(s, cum, pts[:, 1])
                 walking[sel] = True
@@ -93,10 +92,21 @@ class Track:
         return xy, walking, waiting, walked
 
 
+def _along(route: Route) -> tuple[np.ndarray, np.ndarray]:
+    """A route's waypoints and the metres along it at each (worked out once per route: the
+    scheduler samples the same walks for every wait it tries)."""
+    got = route.__dict__.get("_along")
+    if got is None:
+        pts = np.asarray(route.waypoints, float)
+        cum = np.concatenate(([0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))))
+        cum.flags.writeable = False
+        got = route.__dict__["_along"] = (pts, cum)
+    return got
+
+
 def _split(route: Route, s: float) -> tuple[Route, Route, np.ndarray, float]:
     """A route cut ``s`` metres along: the two parts, the cut point, the heading there."""
-    pts = np.asarray(route.waypoints, float)
-    cum = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))]
+    pts, cum = _along(route)
     i = int(min(max(np.searchsorted(cum, s, side="right") - 1, 0), len(pts) - 2))
     u = (s - cum[i]) / max(cum[i + 1] - cum[i], 1e-12)
     p = np.round(pts[i] + (pts[i + 1] - pts[i]) * u, 4)
