@@ -12,6 +12,7 @@ import copy
 import json
 import shutil
 
+import numpy as np
 import pytest
 
 from testutil import FIXTURES, handmade_activity
@@ -475,3 +476,24 @@ def test_shared_world_and_roles_change_no_score(placed_work, monkeypatch):
         r["summary"] = {k: v for k, v in r["summary"].items() if not k.startswith("cost.")}
     assert json.dumps(shared, sort_keys=True) == json.dumps(plain, sort_keys=True)
     assert all(shared["sections"][s]["status"] == "scored" for s in ("activity", "venue", "story"))
+
+
+@pytest.mark.parametrize("tol", [0.05, 0.0, -0.3])
+def test_overlap_prefilter_finds_every_pair_all_pairs_find(tol):
+    """Only pairs whose bodies can reach each other are measured; the pairs found are those of
+    measuring every pair (bodies standing, sitting and lying, packed close)."""
+    from vgact.evaluation.placement import _overlapping_pairs, discs, overlap_depth
+    from vgact.placement.config import PlaceConfig
+
+    rng = np.random.default_rng(7)
+    pcfg = PlaceConfig()
+    chars = [{"character": f"character_{i}", "pose": str(rng.choice(["standing", "sitting", "lying"])),
+              "position": [float(rng.uniform(0, 5)), float(rng.uniform(0, 4)), 0.0],
+              "body_yaw": float(rng.uniform(-3.1, 3.1))} for i in range(60)]
+    kf = {"index": 2, "characters": chars}
+    bodies = [discs(c["pose"], c["position"], c["body_yaw"], pcfg) for c in chars]
+    plain = [[chars[i]["character"], chars[j]["character"]] for i in range(60) for j in range(i + 1, 60)
+             if overlap_depth(bodies[i], bodies[j]) > tol]
+    got = _overlapping_pairs(kf, pcfg, None, tol)
+    assert [p["characters"] for p in got] == plain
+    assert 0 < len(plain) < 60 * 59 / 2  # some pairs overlap, some are apart

@@ -144,9 +144,11 @@ def _overlapping_pairs(kf: dict, pcfg, avatar: dict | None, tol: float) -> list[
     """Pairs of a keyframe's characters (and the fixed avatar) whose body discs overlap by more than ``tol``."""
     bodies = {c["character"]: discs(c["pose"], c["position"], c["body_yaw"], pcfg) for c in kf["characters"]}
     names = list(bodies)
+    maybe = _maybe_overlapping(kf["characters"], [bodies[n] for n in names], tol)
     pairs = []
     for i, a in enumerate(names):
-        for b in names[i + 1:]:
+        for j in np.flatnonzero(maybe[i, i + 1:]) + i + 1:
+            b = names[j]
             d = overlap_depth(bodies[a], bodies[b])
             if d > tol:
                 pairs.append({"keyframe": kf["index"], "characters": [a, b], "depth_m": rnd(d, 3)})
@@ -158,6 +160,16 @@ def _overlapping_pairs(kf: dict, pcfg, avatar: dict | None, tol: float) -> list[
                 if d > tol:
                     pairs.append({"keyframe": kf["index"], "characters": [c, "avatar"], "depth_m": rnd(d, 3)})
     return pairs
+
+
+def _maybe_overlapping(chars: list[dict], bodies: list[list], tol: float) -> np.ndarray:
+    """Which pairs of bodies may overlap by more than ``tol`` (N, N): by the triangle inequality no
+    two discs overlap deeper than the bodies' reaches (anchor to a disc's far edge) less the anchors'
+    distance, so a pair whose reaches fall short of it (with a micrometre to spare) is not measured."""
+    xy = np.array([np.asarray(c["position"][:2], float) for c in chars]).reshape(-1, 2)
+    reach = np.array([max(float(np.linalg.norm(cc - p)) + r for cc, r in body) for p, body in zip(xy, bodies)])
+    apart = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=2)
+    return reach[:, None] + reach[None, :] - apart > tol - 1e-6
 
 
 def _furniture_overlap(kf: dict, c: dict, pos: dict, obstacles: Obstacles, pcfg, tol: float) -> dict | None:
