@@ -148,3 +148,21 @@ def test_batched_linear_keys_equal_one_channel_at_a_time(seed):
     assert all(np.array_equal(a, gltf.linear_keys(t, b)) for a, b in zip(gltf.linear_keys_many(t, mixed), mixed))
     short = gltf.linear_keys_many(t[:2], [a[:2] for a in arrays])
     assert all(k.all() for k in short)
+
+
+def test_held_poses_shared_between_equal_states_equal_their_own(tmp_path):
+    """A held pose is built once per distinct state; each equals the one built for it alone, and
+    states that differ only in the sign of a zero yaw do not share one."""
+    from vgact.animation import poses
+
+    table = clipmod.load()
+    spec = table.pose(table.clip_for("read", "sitting")[0])
+    a = _state(0, "sitting", "object_4-chair", [1.5, 0.9, 0.47], 0.0, table)
+    b = _state(3, "sitting", "object_4-chair", [1.5, 0.9, 0.47], 0.0, table)
+    c = _state(1, "sitting", "object_4-chair", [1.5, 0.9, 0.47], -0.0, table)
+    reach = KeyState(2, "standing", np.array([2.0, 1.0, 0.0]), 0.4, 0.2, "object_0-table", "type", None, "type", "test",
+                     spec, hands=np.array([2.4, 1.1, 0.78]))
+    assert a.mannequin() is b.mannequin()
+    assert c.mannequin() is not a.mannequin()
+    for s in (a, c, reach):
+        assert s.mannequin() == poses.build(s.spec, s.pose, s.position, s.body_yaw, s.head_yaw, s.hands)

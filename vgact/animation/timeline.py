@@ -56,10 +56,24 @@ class KeyState:
     entrance: str | None = None
 
     def mannequin(self) -> mq.Pose:
-        """The held pose (built once: hands on a prop take a little inverse kinematics)."""
+        """The held pose (built once per distinct state: hands on a prop take a little inverse
+        kinematics, and a character often holds the same state over several keyframes)."""
         if getattr(self, "_posed", None) is None:
-            self._posed = poses.build(self.spec, self.pose, self.position, self.body_yaw, self.head_yaw, self.hands)
+            # the floats by their bytes: -0.0 and 0.0 are one dict key but may pose differently
+            key = (self.spec, self.pose, np.asarray(self.position, float).tobytes(),
+                   np.array([self.body_yaw, self.head_yaw], float).tobytes(),
+                   None if self.hands is None else np.asarray(self.hands, float).tobytes())
+            posed = _POSED.get(key)
+            if posed is None:
+                if len(_POSED) >= 20000:
+                    _POSED.clear()
+                posed = _POSED[key] = poses.build(self.spec, self.pose, self.position, self.body_yaw, self.head_yaw,
+                                                  self.hands)
+            self._posed = posed
         return self._posed
+
+
+_POSED: dict[tuple, mq.Pose] = {}  # held poses by state (poses are frozen: shared safely)
 
 
 @dataclass
