@@ -44,7 +44,8 @@ def score(run: Run, cfg) -> dict:
     """
     views = run.get("views.json")
     cands = views["candidates"]
-    selected = [c for c in cands if c["index"] in set(views["selected"])]
+    chosen = set(views["selected"])
+    selected = [c for c in cands if c["index"] in chosen]
     visible = {m["object"] for c in cands for m in c["marks"]}
     covered = {m["object"] for c in selected for m in c["marks"]}
     g = nx.Graph()
