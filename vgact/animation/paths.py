@@ -50,8 +50,10 @@ def _unit(n: int) -> np.ndarray:
     """``np.linspace(0, 1, n)``, made once per ``n`` (the line checks ask for the same few thousands of times)."""
     u = _UNIT.get(n)
     if u is None:
-        u = _UNIT[n] = np.linspace(0.0, 1.0, n)
-        u.flags.writeable = False
+        u = np.linspace(0.0, 1.0, n)
+        if n <= 512:  # lines up to 20 m at 0.1 m cells: a few hundred kilobytes at most
+            u.flags.writeable = False
+            _UNIT[n] = u
     return u
 
 
