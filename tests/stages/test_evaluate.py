@@ -497,3 +497,54 @@ def test_overlap_prefilter_finds_every_pair_all_pairs_find(tol):
     got = _overlapping_pairs(kf, pcfg, None, tol)
     assert [p["characters"] for p in got] == plain
     assert 0 < len(plain) < 60 * 59 / 2  # some pairs overlap, some are apart
+
+
+def _walker_distances_every_pair(anim: dict, close: float) -> dict:
+    """walker_distances measured over every pair of walks (the loop the time filter shortens)."""
+    from vgact.evaluation.walking import _at, walk_tracks
+
+    tracks = [(c, w) for c, ws in walk_tracks(anim).items() for w in ws]
+    best, passes, worst = None, 0, []
+    for i in range(len(tracks)):
+        ci, (ti, pi) = tracks[i]
+        for j in range(i + 1, len(tracks)):
+            cj, (tj, pj) = tracks[j]
+            lo, hi = max(ti[0], tj[0]), min(ti[-1], tj[-1])
+            if ci == cj or hi <= lo:
+                continue
+            ts = np.unique(np.r_[lo, hi, ti[(ti > lo) & (ti < hi)], tj[(tj > lo) & (tj < hi)]])
+            r = _at(ti, pi, ts) - _at(tj, pj, ts)
+            d0, d = r[:-1], np.diff(r, axis=0)
+            dd = np.einsum("ij,ij->i", d, d)
+            u = np.clip(np.where(dd > 1e-12, -np.einsum("ij,ij->i", d0, d) / np.maximum(dd, 1e-12), 0.0), 0.0, 1.0)
+            dist = np.linalg.norm(d0 + d * u[:, None], axis=1)
+            k = int(np.argmin(dist))
+            best = float(dist[k]) if best is None or float(dist[k]) < best else best
+            near = dist < close
+            passes += int(near[0]) + int(np.sum(near[1:] & ~near[:-1]))
+            worst.append((float(dist[k]), ci, cj, float(ts[k] + u[k] * (ts[k + 1] - ts[k]))))
+    worst.sort()
+    return {"min_distance": best, "close_passes": passes,
+            "closest": [{"characters": [a, b], "time": round(t, 3), "distance": round(m, 4)} for m, a, b, t in worst[:10]]}
+
+
+def test_walker_distances_over_overlapping_walks_equal_every_pair():
+    """Walks of 12 characters criss-crossing a 6 m room at random times, some back to back."""
+    from vgact.evaluation.walking import walker_distances
+
+    rng = np.random.default_rng(11)
+    chars = []
+    for c in range(12):
+        timeline, t = [], float(rng.uniform(0, 5))
+        for _ in range(int(rng.integers(1, 5))):
+            pts = rng.uniform(0, 6, size=(int(rng.integers(2, 6)), 2)).round(4)
+            dur = float(rng.uniform(1, 8))
+            timeline.append({"move": "walk", "start": t, "end": t + dur, "waypoints": pts.tolist()})
+            t += dur + float(rng.choice([0.0, rng.uniform(0, 6)]))
+        chars.append({"character": f"character_{c}", "timeline": timeline})
+    anim = {"characters": chars}
+    for close in (0.6, 1.5):
+        got, plain = walker_distances(anim, close), _walker_distances_every_pair(anim, close)
+        assert got == plain
+        assert plain["close_passes"] > 0 and plain["min_distance"] is not None
+    assert walker_distances({"characters": []}, 0.6) == {"min_distance": None, "close_passes": 0, "closest": []}

@@ -96,7 +96,7 @@ def walk_tracks(anim: dict) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
             if e.get("move") != "walk" or not e.get("waypoints"):
                 continue
             pts = np.asarray(e["waypoints"], float).reshape(-1, 2)
-            cum = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))]
+            cum = np.concatenate(([0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))))
             dur = e["end"] - e["start"]
             u = cum / cum[-1] if cum[-1] > 0 else np.linspace(0.0, 1.0, len(pts))
             walks.append((e["start"] + u * dur, pts))
@@ -106,6 +106,20 @@ def walk_tracks(anim: dict) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
 
 def _at(times: np.ndarray, pts: np.ndarray, t: np.ndarray) -> np.ndarray:
     return np.c_[np.interp(t, times, pts[:, 0]), np.interp(t, times, pts[:, 1])]
+
+
+def _overlapping(tracks: list) -> list[tuple[int, int]]:
+    """Pairs (i < j, in row order) of walks by two different characters that overlap in time."""
+    if not tracks:
+        return []
+    first = np.array([w[0][0] for _, w in tracks], float)
+    last = np.array([w[0][-1] for _, w in tracks], float)
+    ids = {c: k for k, c in enumerate(dict.fromkeys(c for c, _ in tracks))}
+    who = np.array([ids[c] for c, _ in tracks])
+    both = np.minimum(last[:, None], last[None, :]) > np.maximum(first[:, None], first[None, :])
+    both &= who[:, None] != who[None, :]
+    rows, cols = np.nonzero(np.triu(both, 1))
+    return list(zip(rows.tolist(), cols.tolist()))
 
 
 def walker_distances(anim: dict, close: float) -> dict:
@@ -119,28 +133,22 @@ def walker_distances(anim: dict, close: float) -> dict:
     """
     tracks = [(c, w) for c, ws in walk_tracks(anim).items() for w in ws]
     best, passes, worst = None, 0, []
-    for i in range(len(tracks)):
-        ci, (ti, pi) = tracks[i]
-        for j in range(i + 1, len(tracks)):
-            cj, (tj, pj) = tracks[j]
-            if ci == cj:
-                continue
-            lo, hi = max(ti[0], tj[0]), min(ti[-1], tj[-1])
-            if hi <= lo:
-                continue
-            ts = np.unique(np.r_[lo, hi, ti[(ti > lo) & (ti < hi)], tj[(tj > lo) & (tj < hi)]])
-            r = _at(ti, pi, ts) - _at(tj, pj, ts)
-            d0, d = r[:-1], np.diff(r, axis=0)
-            dd = np.einsum("ij,ij->i", d, d)
-            u = np.clip(np.where(dd > 1e-12, -np.einsum("ij,ij->i", d0, d) / np.maximum(dd, 1e-12), 0.0), 0.0, 1.0)
-            dist = np.linalg.norm(d0 + d * u[:, None], axis=1)
-            k = int(np.argmin(dist))
-            m = float(dist[k])
-            if best is None or m < best:
-                best = m
-            near = dist < close
-            passes += int(near[0]) + int(np.sum(near[1:] & ~near[:-1]))
-            worst.append((m, ci, cj, float(ts[k] + u[k] * (ts[k + 1] - ts[k]))))
+    for i, j in _overlapping(tracks):
+        (ci, (ti, pi)), (cj, (tj, pj)) = tracks[i], tracks[j]
+        lo, hi = max(ti[0], tj[0]), min(ti[-1], tj[-1])
+        ts = np.unique(np.concatenate(([lo, hi], ti[(ti > lo) & (ti < hi)], tj[(tj > lo) & (tj < hi)])))
+        r = _at(ti, pi, ts) - _at(tj, pj, ts)
+        d0, d = r[:-1], np.diff(r, axis=0)
+        dd = np.einsum("ij,ij->i", d, d)
+        u = np.clip(np.where(dd > 1e-12, -np.einsum("ij,ij->i", d0, d) / np.maximum(dd, 1e-12), 0.0), 0.0, 1.0)
+        dist = np.linalg.norm(d0 + d * u[:, None], axis=1)
+        k = int(np.argmin(dist))
+        m = float(dist[k])
+        if best is None or m < best:
+            best = m
+        near = dist < close
+        passes += int(near[0]) + int(np.sum(near[1:] & ~near[:-1]))
+        worst.append((m, ci, cj, float(ts[k] + u[k] * (ts[k + 1] - ts[k]))))
     worst.sort()
     return {"min_distance": best, "close_passes": passes,
             "closest": [{"characters": [a, b], "time": round(t, 3), "distance": round(m, 4)} for m, a, b, t in worst[:10]]}
