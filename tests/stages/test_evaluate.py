@@ -12,6 +12,7 @@ import copy
 import json
 import shutil
 
+import numpy as np
 import pytest
 
 from testutil import FIXTURES, handmade_activity
@@ -451,3 +452,99 @@ def test_a_stale_artifact_is_warned_about(placed_work):
     _write(placed_work, "activity.json", act, "activity")
     report = _report(placed_work)
     assert any("placement.json" in w and "activity.json" in w for w in report["warnings"])
+
+
+def test_shared_world_and_roles_change_no_score(placed_work, monkeypatch):
+    """The activity world built once for the activity, venue and story sections (and each role
+    resolved once) gives the report that a world built per section gives."""
+    from vgact.activity import fit
+    from vgact.evaluation.context import Run
+    from vgact.stages.evaluate import evaluate
+
+    shared, _ = evaluate(placed_work)
+    monkeypatch.setattr(Run, "memo", lambda self, key, make: make())
+    plain_fit = fit.VenueFit.family_outside_home
+
+    def unremembered(self, role):
+        self.__dict__.pop("_family", None)
+        return plain_fit(self, role)
+
+    monkeypatch.setattr(fit.VenueFit, "family_outside_home", unremembered)
+    plain, _ = evaluate(placed_work)
+    for r in (shared, plain):
+        r["sections"].pop("cost")
+        r["summary"] = {k: v for k, v in r["summary"].items() if not k.startswith("cost.")}
+    assert json.dumps(shared, sort_keys=True) == json.dumps(plain, sort_keys=True)
+    assert all(shared["sections"][s]["status"] == "scored" for s in ("activity", "venue", "story"))
+
+
+@pytest.mark.parametrize("tol", [0.05, 0.0, -0.3])
+def test_overlap_prefilter_finds_every_pair_all_pairs_find(tol):
+    """Only pairs whose bodies can reach each other are measured; the pairs found are those of
+    measuring every pair (bodies standing, sitting and lying, packed close)."""
+    from vgact.evaluation.placement import _overlapping_pairs, discs, overlap_depth
+    from vgact.placement.config import PlaceConfig
+
+    rng = np.random.default_rng(7)
+    pcfg = PlaceConfig()
+    chars = [{"character": f"character_{i}", "pose": str(rng.choice(["standing", "sitting", "lying"])),
+              "position": [float(rng.uniform(0, 5)), float(rng.uniform(0, 4)), 0.0],
+              "body_yaw": float(rng.uniform(-3.1, 3.1))} for i in range(60)]
+    kf = {"index": 2, "characters": chars}
+    bodies = [discs(c["pose"], c["position"], c["body_yaw"], pcfg) for c in chars]
+    plain = [[chars[i]["character"], chars[j]["character"]] for i in range(60) for j in range(i + 1, 60)
+             if overlap_depth(bodies[i], bodies[j]) > tol]
+    got = _overlapping_pairs(kf, pcfg, None, tol)
+    assert [p["characters"] for p in got] == plain
+    assert 0 < len(plain) < 60 * 59 / 2  # some pairs overlap, some are apart
+
+
+def _walker_distances_every_pair(anim: dict, close: float) -> dict:
+    """walker_distances measured over every pair of walks (the loop the time filter shortens)."""
+    from vgact.evaluation.walking import _at, walk_tracks
+
+    tracks = [(c, w) for c, ws in walk_tracks(anim).items() for w in ws]
+    best, passes, worst = None, 0, []
+    for i in range(len(tracks)):
+        ci, (ti, pi) = tracks[i]
+        for j in range(i + 1, len(tracks)):
+            cj, (tj, pj) = tracks[j]
+            lo, hi = max(ti[0], tj[0]), min(ti[-1], tj[-1])
+            if ci == cj or hi <= lo:
+                continue
+            ts = np.unique(np.r_[lo, hi, ti[(ti > lo) & (ti < hi)], tj[(tj > lo) & (tj < hi)]])
+            r = _at(ti, pi, ts) - _at(tj, pj, ts)
+            d0, d = r[:-1], np.diff(r, axis=0)
+            dd = np.einsum("ij,ij->i", d, d)
+            u = np.clip(np.where(dd > 1e-12, -np.einsum("ij,ij->i", d0, d) / np.maximum(dd, 1e-12), 0.0), 0.0, 1.0)
+            dist = np.linalg.norm(d0 + d * u[:, None], axis=1)
+            k = int(np.argmin(dist))
+            best = float(dist[k]) if best is None or float(dist[k]) < best else best
+            near = dist < close
+            passes += int(near[0]) + int(np.sum(near[1:] & ~near[:-1]))
+            worst.append((float(dist[k]), ci, cj, float(ts[k] + u[k] * (ts[k + 1] - ts[k]))))
+    worst.sort()
+    return {"min_distance": best, "close_passes": passes,
+            "closest": [{"characters": [a, b], "time": round(t, 3), "distance": round(m, 4)} for m, a, b, t in worst[:10]]}
+
+
+def test_walker_distances_over_overlapping_walks_equal_every_pair():
+    """Walks of 12 characters criss-crossing a 6 m room at random times, some back to back."""
+    from vgact.evaluation.walking import walker_distances
+
+    rng = np.random.default_rng(11)
+    chars = []
+    for c in range(12):
+        timeline, t = [], float(rng.uniform(0, 5))
+        for _ in range(int(rng.integers(1, 5))):
+            pts = rng.uniform(0, 6, size=(int(rng.integers(2, 6)), 2)).round(4)
+            dur = float(rng.uniform(1, 8))
+            timeline.append({"move": "walk", "start": t, "end": t + dur, "waypoints": pts.tolist()})
+            t += dur + float(rng.choice([0.0, rng.uniform(0, 6)]))
+        chars.append({"character": f"character_{c}", "timeline": timeline})
+    anim = {"characters": chars}
+    for close in (0.6, 1.5):
+        got, plain = walker_distances(anim, close), _walker_distances_every_pair(anim, close)
+        assert got == plain
+        assert plain["close_passes"] > 0 and plain["min_distance"] is not None
+    assert walker_distances({"characters": []}, 0.6) == {"min_distance": None, "close_passes": 0, "closest": []}
