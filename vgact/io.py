@@ -99,6 +99,16 @@ def _parse(path: Path, raw: bytes) -> Any:
         raise BadInput(f"{path}: invalid JSON ({_one_line(e)}) — fix the syntax") from None
 
 
+def read_bytes(path: Path) -> bytes:
+    """A file's bytes; a missing file or a folder is a one-line BadInput."""
+    return _read_bytes(Path(path))
+
+
+def parse_json(path: Path, raw: bytes) -> Any:
+    """Parse the JSON bytes ``raw`` read from ``path`` as :func:`load_json` does."""
+    return _parse(Path(path), raw)
+
+
 def load_json(path: Path) -> Any:
     """Parse a JSON file strictly (NaN and Infinity are refused); errors are one line."""
     path = Path(path)

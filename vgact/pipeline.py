@@ -76,6 +76,7 @@ def run(scene: Path, work_dir: Path, options: Options, from_stage: str | None = 
     start = names.index(from_stage) if from_stage else len(names)
     written: list[Path] = []
     with txn.locked(work.root):  # the whole run holds the lock; each stage commits on its own
+        _warm_up(work, scene, options, start)
         for k, stage in enumerate(stages.STAGES):
             forced = k >= start
             cfg, ctx = prepare(stage, scene, options, forced, log)
@@ -91,6 +92,21 @@ def run(scene: Path, work_dir: Path, options: Options, from_stage: str | None = 
             written = stage.run(work.root, cfg, stages.restarted(ctx))
             log(f"{stage.name}: done in {time.perf_counter() - t0:.1f} s")
     return written
+
+
+def _warm_up(work: Workdir, scene: Path, options: Options, start: int) -> None:
+    """Start render-views' worker fork server now when this run will render views, so that it
+    imports vgact on another core while this process imports and runs the stages before it."""
+    views = stages.names().index("render-views")
+    for k, stage in enumerate(stages.STAGES[:views + 1]):
+        cfg, ctx = prepare(stage, scene, options)
+        if k >= start or not work.ledger.status(stage.name, intent(stage.name, cfg, ctx)).fresh:
+            break
+    else:
+        return  # render-views and every stage before it are up to date: nothing will render
+    from .views.candidates import start_early
+
+    start_early(prepare(stages.STAGES[views], scene, options)[0].jobs)
 
 
 def status(work_dir: Path) -> list[str]:

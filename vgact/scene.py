@@ -5,8 +5,11 @@ Objects are named ``object_<id>-<category>`` in prompts and every later artifact
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
 import re
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path, PurePosixPath
@@ -184,27 +187,34 @@ class Scene:
         shape fitted to its box (:func:`vgact.shapes.object_mesh`), else, tagged ``plain_box``,
         the box itself.
 
-        Loaded once per scene; treat the result as read-only (copy before changing it).
+        Built once per scene content in this process and handed to each Scene as its own copy,
+        so changing it changes no other stage's scene (treat it as read-only all the same).
         """
         cache = self.__dict__.setdefault("_meshes", {})
         if obj.id not in cache:
-            if obj.mesh is None and PLAIN_BOX in obj.tags:
-                cache[obj.id] = obj.box.trimesh()
-            elif obj.mesh is None:
-                from .shapes import object_mesh
+            store = _store_of(self).objects
+            if obj.id not in store:
+                if obj.mesh is None and PLAIN_BOX in obj.tags:
+                    store[obj.id] = obj.box.trimesh()
+                elif obj.mesh is None:
+                    from .shapes import object_mesh
 
-                cache[obj.id] = object_mesh(obj)
-            else:
-                cache[obj.id] = load_mesh(obj.mesh)
+                    store[obj.id] = object_mesh(obj)
+                else:
+                    store[obj.id] = load_mesh(obj.mesh)
+            cache[obj.id] = store[obj.id].copy()
         return cache[obj.id]
 
     def structure_mesh(self, s: Structure):
-        """A structure element's geometry in world coordinates (loaded once; treat as read-only)."""
+        """A structure element's geometry in world coordinates (this scene's own copy; treat as read-only)."""
         if s.mesh is None:
             return s.box.trimesh()
         cache = self.__dict__.setdefault("_structure_meshes", {})
         if s.mesh not in cache:
-            cache[s.mesh] = load_mesh(s.mesh)
+            store = _store_of(self).structure
+            if s.mesh not in store:
+                store[s.mesh] = load_mesh(s.mesh)
+            cache[s.mesh] = store[s.mesh].copy()
         return cache[s.mesh]
 
     def bounds(self) -> np.ndarray:
@@ -216,12 +226,60 @@ class Scene:
         return np.array([allp.min(0), allp.max(0)])
 
 
+class _MeshStore:
+    """The meshes of one scene content, built once and copied into every Scene that uses them."""
+
+    def __init__(self):
+        self.objects: dict[int, object] = {}
+        self.structure: dict[Path, object] = {}
+
+
+def _store_of(scene: Scene) -> _MeshStore:
+    return scene.__dict__.setdefault("_store", _MeshStore())
+
+
+# Meshes parsed in this process, by the sha256 of their file's bytes, so that the same file (the
+# scene's, then WORK's copy of it) is parsed once per run. Only formats that hold all of their
+# geometry in one file: an OBJ's or glTF's side files are not in the key. Least recently used go
+# first beyond _MESH_CACHE_BYTES.
+_SELF_CONTAINED = (".glb", ".ply", ".stl", ".off")
+_MESH_CACHE: "OrderedDict[tuple[bytes, str], object]" = OrderedDict()
+_MESH_CACHE_BYTES = 256 << 20
+
+
 def load_mesh(path: Path):
-    """Load a mesh file as one trimesh (scenes are concatenated in world coordinates)."""
+    """Load a mesh file as one trimesh (scenes are concatenated in world coordinates); the caller's
+    own object (a file whose bytes were parsed before in this process is not parsed again)."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in _SELF_CONTAINED:
+        return _parse_mesh(path, str(path))
+    try:
+        raw = path.read_bytes()
+    except OSError:
+        return _parse_mesh(path, str(path))  # the one-line error of a file that cannot be read
+    key = (hashlib.sha256(raw).digest(), suffix)
+    if key in _MESH_CACHE:
+        _MESH_CACHE.move_to_end(key)
+        return _MESH_CACHE[key].copy()
+    import io as _bytes_io
+
+    m = _parse_mesh(path, _bytes_io.BytesIO(raw), suffix[1:])  # the bytes hashed, not a later state of the file
+    _MESH_CACHE[key] = m.copy()
+    while len(_MESH_CACHE) > 1 and sum(_mesh_bytes(x) for x in _MESH_CACHE.values()) > _MESH_CACHE_BYTES:
+        _MESH_CACHE.popitem(last=False)
+    return m
+
+
+def _mesh_bytes(m) -> int:
+    return int(m.vertices.nbytes + m.faces.nbytes)
+
+
+def _parse_mesh(path: Path, source, file_type: str | None = None):
     import trimesh
 
     try:
-        m = trimesh.load(str(path), force="mesh", process=False)
+        m = trimesh.load(source, file_type=file_type, force="mesh", process=False)
     except Exception as e:  # trimesh raises many kinds for a corrupt file
         raise BadInput(f"{path}: mesh does not load ({' '.join(str(e).split())[:120]}) — re-export it as GLB, OBJ or PLY") from None
     if not isinstance(m, trimesh.Trimesh) or len(m.faces) == 0:
@@ -268,6 +326,7 @@ def check_scene_data(data: dict, path: Path, check_meshes: bool = True, object_m
     folder = path.parent
     seen: dict[int, int] = {}
     objects = []
+    store = _MeshStore()
     room_ids = [r["id"] for r in data.get("rooms", [])]
     if len(set(room_ids)) != len(room_ids):
         dup = next(r for r in room_ids if room_ids.count(r) > 1)
@@ -293,8 +352,8 @@ def check_scene_data(data: dict, path: Path, check_meshes: bool = True, object_m
             if room_ids and r not in room_ids:
                 raise BadInput(f"{path}: {where}.rooms: unknown room {r!r} — use one of the ids in $.rooms")
         box = Box.from_json(s["box"]) if "box" in s else None
-        if box is None:
-            box = _box_of_mesh(mesh) if check_meshes else None
+        if box is None and check_meshes:
+            box = _box_of_mesh(mesh, store)
         structure.append(Structure(s["kind"], box, mesh, s.get("id"), tuple(s.get("rooms", ()))))
     rooms = []
     for i, r in enumerate(data.get("rooms", [])):
@@ -303,19 +362,20 @@ def check_scene_data(data: dict, path: Path, check_meshes: bool = True, object_m
             raise BadInput(f"{path}: $.rooms[{i}].polygon: the polygon has no area — list its corners in order")
         rooms.append(Room(r["id"], r["type"], poly))
     scene = Scene(path, data, objects, structure, rooms)
+    scene.__dict__["_store"] = store
     lo, hi = scene.bounds()
     for r in rooms:
         lo, hi = np.minimum(lo[:2], r.polygon.min(0)), np.maximum(hi[:2], r.polygon.max(0))
     limits.check_extent(lo, hi, path)
     if check_meshes and object_meshes:
-        for i, o in enumerate(objects):
+        for o in objects:
             if o.mesh is not None:
-                load_mesh(o.mesh)
+                store.objects[o.id] = load_mesh(o.mesh)  # checked here, drawn later from the scene
     return scene
 
 
-def _box_of_mesh(mesh_path: Path) -> Box:
-    m = load_mesh(mesh_path)
+def _box_of_mesh(mesh_path: Path, store: _MeshStore) -> Box:
+    m = store.structure[mesh_path] = load_mesh(mesh_path)
     lo, hi = m.bounds
     return Box(tuple((lo + hi) / 2), tuple(np.maximum(hi - lo, 1e-3)), 0.0)
 
@@ -325,10 +385,38 @@ def _polygon_area(poly: np.ndarray) -> float:
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
 
 
+# Scenes loaded in this process (one `vgact run` loads WORK/scene.json in most of its stages):
+# per path, the scene.json bytes' sha256, its mesh files' (path, size, mtime_ns) and the checked
+# Scene, per check_meshes. A hit needs the same bytes, the same mesh files and the same [limits];
+# each caller gets a Scene of its own (fresh data, lists, polygons and mesh copies).
+_SCENES: "OrderedDict[tuple, _Loaded]" = OrderedDict()
+_SCENES_KEPT = 4
+
+
+@dataclass
+class _Loaded:
+    digest: bytes
+    meshes: tuple
+    checked: dict[bool, Scene]
+
+
 def load_scene(path: Path, check_meshes: bool = True) -> Scene:
-    """Load SCENE (a folder holding scene.json, or the file), checking schema and meaning."""
+    """Load SCENE (a folder holding scene.json, or the file), checking schema and meaning.
+
+    What this process loaded and checked before is not checked again while the file's bytes and
+    its meshes' sizes and times are unchanged; the Scene returned is the caller's own."""
     path = resolve_scene_path(path)
-    data = io.load_json(path)
+    raw = io.read_bytes(path)
+    key = (str(path), os.path.abspath(path), limits.active())
+    digest = hashlib.sha256(raw).digest()
+    known = _SCENES.get(key)
+    if known is not None and (known.digest != digest or known.meshes != _mesh_stats(known.checked)):
+        del _SCENES[key]  # edited since: checked again from scratch
+        known = None
+    if known is not None and check_meshes in known.checked:
+        _SCENES.move_to_end(key)
+        return _own(known.checked[check_meshes], io.parse_json(path, raw))
+    data = io.parse_json(path, raw)
     if not isinstance(data, dict):
         raise BadInput(f"{path}: $: expected a JSON object with 'schema', 'objects' and 'structure' — see the README's scene format")
     if data.get("schema") != "vgact.scene/1":
@@ -336,7 +424,53 @@ def load_scene(path: Path, check_meshes: bool = True) -> Scene:
                        "convert other formats with 'vgact import'")
     if isinstance(data.get("objects"), list):  # before the schema check, which takes long on a huge scene
         limits.check_object_count(len(data["objects"]), path)
-    return check_scene_data(data, path, check_meshes)
+    scene = check_scene_data(data, path, check_meshes)
+    if known is not None:  # the same content checked the other way: one mesh store for both
+        shared = _store_of(next(iter(known.checked.values())))
+        for mine, theirs in ((_store_of(scene).objects, shared.objects), (_store_of(scene).structure, shared.structure)):
+            for k, m in mine.items():
+                theirs.setdefault(k, m)
+        scene.__dict__["_store"] = shared
+    else:
+        known = _SCENES[key] = _Loaded(digest, (), {})
+    known.checked[check_meshes] = _own(scene, None)
+    known.meshes = _mesh_stats(known.checked)
+    while len(_SCENES) > _SCENES_KEPT:
+        _SCENES.popitem(last=False)
+    return scene
+
+
+def _own(scene: Scene, data: dict | None) -> Scene:
+    """A Scene sharing nothing mutable with ``scene`` but its mesh store (whose meshes are copied on use)."""
+    out = Scene(scene.path, data if data is not None else _plain_copy(scene.data), list(scene.objects),
+                list(scene.structure), [Room(r.id, r.type, r.polygon.copy()) for r in scene.rooms])
+    out.__dict__["_store"] = _store_of(scene)
+    return out
+
+
+def _plain_copy(data):
+    """A deep copy of parsed JSON (dicts, lists and scalars only)."""
+    if type(data) is dict:
+        return {k: _plain_copy(v) for k, v in data.items()}
+    if type(data) is list:
+        return [_plain_copy(v) for v in data]
+    return data
+
+
+def _mesh_stats(checked: dict[bool, Scene]) -> tuple:
+    """(path, size, mtime_ns) of every mesh file the scene names (None for one that is gone)."""
+    scene = next(iter(checked.values()), None)
+    if scene is None:
+        return ()
+    paths = sorted({str(x.mesh) for x in list(scene.objects) + list(scene.structure) if x.mesh is not None})
+    out = []
+    for p in paths:
+        try:
+            st = os.stat(p)
+            out.append((p, st.st_size, st.st_mtime_ns))
+        except OSError:
+            out.append((p, None, None))
+    return tuple(out)
 
 
 def polygon_contains(poly: np.ndarray, xy: np.ndarray) -> np.ndarray:
