@@ -29,17 +29,31 @@ def _skipped(stderr: str) -> list[str]:
     return [l.split(":")[0] for l in stderr.splitlines() if l.endswith("up to date, skipped")]
 
 
-def test_run_then_rerun_redoes_nothing(cli, tmp_path, fast_config):
+def test_run_then_rerun_redoes_nothing(cli, tmp_path, fast_config, monkeypatch):
+    from vgact import pipeline
+    from vgact.stages import areas
     from vgact.stages import names as stage_names
+    from vgact.views import candidates
 
+    # render-views' fork server is started before the first stage runs, only when views will render
+    events = []
+    real_start, real_areas = candidates.start_early, areas.run
+    monkeypatch.setattr(candidates, "start_early", lambda jobs: events.append(("start_early", jobs)) or real_start(jobs))
+    monkeypatch.setattr(areas, "run", lambda *a: events.append(("areas", None)) or real_areas(*a))
     work = tmp_path / "w"
+    fast_config.write_text(fast_config.read_text() + "jobs = 2\n")
     r = cli("run", FIXTURES / "tiny", "-o", work, "--config", fast_config)
     assert r.exit_code == 0, r.output
     assert _ran(r.stderr) == stage_names()
+    assert events[:2] == [("start_early", 2), ("areas", None)]  # (render-views asks again: already running)
+    events.clear()
     r = cli("run", FIXTURES / "tiny", "-o", work, "--config", fast_config)
     assert r.exit_code == 0, r.output
     assert _ran(r.stderr) == [] and _skipped(r.stderr) == stage_names()
-    assert r.stdout == ""
+    assert r.stdout == "" and events == []
+    options = pipeline.Options(config=fast_config)
+    pipeline._warm_up(pipeline.Workdir(work), FIXTURES / "tiny", options, stage_names().index("render-views"))
+    assert events == [("start_early", 2)]  # --from render-views renders again
 
 
 def test_changed_input_redoes_the_stages_after_it(cli, tmp_path, fast_config):

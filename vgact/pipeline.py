@@ -96,17 +96,24 @@ def run(scene: Path, work_dir: Path, options: Options, from_stage: str | None = 
 
 def _warm_up(work: Workdir, scene: Path, options: Options, start: int) -> None:
     """Start render-views' worker fork server now when this run will render views, so that it
-    imports vgact on another core while this process imports and runs the stages before it."""
-    views = stages.names().index("render-views")
-    for k, stage in enumerate(stages.STAGES[:views + 1]):
-        cfg, ctx = prepare(stage, scene, options)
-        if k >= start or not work.ledger.status(stage.name, intent(stage.name, cfg, ctx)).fresh:
-            break
-    else:
-        return  # render-views and every stage before it are up to date: nothing will render
+    imports vgact on another core while this process imports and runs the stages before it.
+
+    Only render-views' own config is loaded first (for its --jobs): on a work dir where it has
+    not run, or with --from at or before it, that decides; else the stages up to it are asked
+    the ledger, as the run will ask them."""
+    names = stages.names()
+    views = names.index("render-views")
+    cfg, _ = prepare(stages.STAGES[views], scene, options)
+    if start > views and work.ledger.entry("render-views") is not None:
+        for stage in stages.STAGES[:views + 1]:
+            stage_cfg, ctx = prepare(stage, scene, options)
+            if not work.ledger.status(stage.name, intent(stage.name, stage_cfg, ctx)).fresh:
+                break
+        else:
+            return  # render-views and every stage before it are up to date: nothing will render
     from .views.candidates import start_early
 
-    start_early(prepare(stages.STAGES[views], scene, options)[0].jobs)
+    start_early(cfg.jobs)
 
 
 def status(work_dir: Path) -> list[str]:
