@@ -84,3 +84,18 @@ def test_dumps_layout_and_scalars_match_the_json_module():
     assert lines[4] == ' "many": [' and lines[5] == "  [1],"
     assert '"deep": {' in text and '    "b": {}' in text and text.endswith("}\n")
     assert io.dumps(np.float32(0.5)) == "0.5\n" and io.dumps([np.int64(2)]) == "[2]\n"
+
+
+def test_json_roundtrip_is_what_dumps_reads_back_as(tmp_path):
+    """json_roundtrip skips the text layout; every value, type and key must come out as the text's."""
+    import json
+    from pathlib import Path
+
+    data = {"t": (1, 2.0, np.float32(0.1), np.int64(-3), True), 7: "seven", 2.5: [], "p": Path("a/b"),
+            "s": "é\u2028\"\\\n", "n": [np.arange(3), np.eye(2), [1e-300, 5e300, -0.0, 1.0]], "z": None,
+            "deep": [{"a": [[1, 2], [3, 4]], "b": [{"c": ()}]}], "big": 2 ** 70}
+    got, text = io.json_roundtrip(data), json.loads(io.dumps(data))
+    assert got == text and repr(got) == repr(text)
+    assert [type(v) for v in got["t"]] == [int, float, float, int, bool]
+    with pytest.raises(ValueError):
+        io.json_roundtrip({"x": float("nan")})

@@ -176,8 +176,12 @@ def dumps(data: Any) -> str:
 
     Lists of scalars (coordinates, name lists) stay on one line so files read and diff well.
     """
-    plain = json.loads(json.dumps(data, default=_default, allow_nan=False))
-    return _fmt(plain, 0) + "\n"
+    return _fmt(_plain(data), 0) + "\n"
+
+
+def _plain(data: Any) -> Any:
+    """``data`` as plain JSON values (what :func:`dumps`' text reads back as, value for value)."""
+    return json.loads(json.dumps(data, default=_default, allow_nan=False))
 
 
 _encode_str = json.encoder.encode_basestring  # json.dumps(s, ensure_ascii=False) of a str
@@ -378,9 +382,10 @@ def glob(folder: Path, pattern: str) -> list[Path]:
 def write_json(path: Path, data: Any, name: str | None = None, checked: bool = False) -> Path:
     """Validate ``data`` against schema ``name`` (if given; ``checked``: the caller just did) and
     write it atomically."""
-    text = dumps(data)
+    plain = _plain(data)
+    text = _fmt(plain, 0) + "\n"
     if name is not None and not checked:
-        errors = validation_errors(json.loads(text), name)
+        errors = validation_errors(plain, name)  # what the text reads back as, without parsing it again
         if errors:
             # An invalid artifact from our own code is a bug, not bad user input.
             raise RuntimeError(f"refusing to write invalid {path}: {errors[0]}")
@@ -431,5 +436,7 @@ def sha256_file(path: Path) -> str:
 
 
 def json_roundtrip(data: Any) -> Any:
-    """``data`` as it reads back from JSON (tuples become lists, numpy scalars plain numbers)."""
-    return json.loads(dumps(data))
+    """``data`` as it reads back from JSON (tuples become lists, numpy scalars plain numbers).
+
+    Equal to ``json.loads(dumps(data))`` without laying out the text: the layout changes no value."""
+    return _plain(data)
