@@ -171,3 +171,17 @@ def test_cache_keeps_few_scenes(tmp_path):
     for k in range(scene_mod._SCENES_KEPT + 3):
         load_scene(_scene_with_meshes(tmp_path / f"s{k}", shift=0.01 * k))
     assert len(scene_mod._SCENES) == scene_mod._SCENES_KEPT
+
+
+def test_a_pickled_scene_carries_its_own_meshes_only(tmp_path):
+    import pickle
+
+    folder = _scene_with_meshes(tmp_path / "s")
+    a = load_scene(folder)
+    lamp = a.get("object_8-lamp")
+    a.object_mesh(lamp)
+    b = pickle.loads(pickle.dumps(a))
+    assert "_store" not in b.__dict__ and set(b.__dict__["_meshes"]) == {lamp.id}
+    assert np.array_equal(b.object_mesh(lamp).vertices, a.object_mesh(lamp).vertices)
+    table = b.get("object_3-table")
+    assert b.object_mesh(table).bounds[1][2] == pytest.approx(0.75)  # loaded where it is first needed

@@ -167,6 +167,12 @@ class Scene:
     def folder(self) -> Path:
         return self.path.parent
 
+    def __getstate__(self) -> dict:
+        # a worker process gets the meshes this scene drew, not the process's store of them again
+        state = dict(self.__dict__)
+        state.pop("_store", None)
+        return state
+
     @cached_property
     def by_id(self) -> dict[int, SceneObject]:
         return {o.id: o for o in self.objects}
