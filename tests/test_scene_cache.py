@@ -47,11 +47,9 @@ def _scene_with_meshes(folder, shift=0.0):
 
 @pytest.fixture(autouse=True)
 def _empty_cache():
-    scene_mod._SCENES.clear()
-    scene_mod._MESH_CACHE.clear()
+    scene_mod.forget_loaded()
     yield
-    scene_mod._SCENES.clear()
-    scene_mod._MESH_CACHE.clear()
+    scene_mod.forget_loaded()
 
 
 def _parses(monkeypatch) -> list:
@@ -185,3 +183,17 @@ def test_a_pickled_scene_carries_its_own_meshes_only(tmp_path):
     assert np.array_equal(b.object_mesh(lamp).vertices, a.object_mesh(lamp).vertices)
     table = b.get("object_3-table")
     assert b.object_mesh(table).bounds[1][2] == pytest.approx(0.75)  # loaded where it is first needed
+
+
+def test_mesh_cache_keeps_its_byte_budget(tmp_path, monkeypatch):
+    folder = _scene_with_meshes(tmp_path / "s")
+    one = scene_mod._mesh_bytes(load_mesh(folder / "meshes" / "table.glb"))
+    monkeypatch.setattr(scene_mod, "_MESH_CACHE_BYTES", 2 * one)
+    for k in range(5):
+        trimesh.creation.box(extents=(1.0, 1.0, 0.1 * (k + 1))).export(tmp_path / f"b{k}.glb")
+        load_mesh(tmp_path / f"b{k}.glb")
+    assert len(scene_mod._MESH_CACHE) == 2 and scene_mod._mesh_cache_size == 2 * one  # the two latest boxes
+    parsed = _parses(monkeypatch)
+    load_mesh(tmp_path / "b4.glb")
+    load_mesh(tmp_path / "b0.glb")
+    assert parsed == ["b0.glb"]

@@ -271,10 +271,23 @@ def load_mesh(path: Path):
     import io as _bytes_io
 
     m = _parse_mesh(path, _bytes_io.BytesIO(raw), suffix[1:])  # the bytes hashed, not a later state of the file
+    global _mesh_cache_size
     _MESH_CACHE[key] = m.copy()
-    while len(_MESH_CACHE) > 1 and sum(_mesh_bytes(x) for x in _MESH_CACHE.values()) > _MESH_CACHE_BYTES:
-        _MESH_CACHE.popitem(last=False)
+    _mesh_cache_size += _mesh_bytes(m)
+    while len(_MESH_CACHE) > 1 and _mesh_cache_size > _MESH_CACHE_BYTES:
+        _mesh_cache_size -= _mesh_bytes(_MESH_CACHE.popitem(last=False)[1])
     return m
+
+
+_mesh_cache_size = 0
+
+
+def forget_loaded() -> None:
+    """Forget every scene and mesh this process loaded (their memory goes; the next load parses again)."""
+    global _mesh_cache_size
+    _SCENES.clear()
+    _MESH_CACHE.clear()
+    _mesh_cache_size = 0
 
 
 def _mesh_bytes(m) -> int:
@@ -285,7 +298,9 @@ def _parse_mesh(path: Path, source, file_type: str | None = None):
     import trimesh
 
     try:
-        m = trimesh.load(source, file_type=file_type, force="mesh", process=False)
+        # from bytes, side files (a GLB's external image) still resolve beside the file
+        extra = {"resolver": trimesh.resolvers.FilePathResolver(str(path))} if file_type is not None else {}
+        m = trimesh.load(source, file_type=file_type, force="mesh", process=False, **extra)
     except Exception as e:  # trimesh raises many kinds for a corrupt file
         raise BadInput(f"{path}: mesh does not load ({' '.join(str(e).split())[:120]}) — re-export it as GLB, OBJ or PLY") from None
     if not isinstance(m, trimesh.Trimesh) or len(m.faces) == 0:
