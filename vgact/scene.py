@@ -207,7 +207,7 @@ class Scene:
 
                     store[obj.id] = object_mesh(obj)
                 else:
-                    store[obj.id] = load_mesh(obj.mesh)
+                    store[obj.id] = _shared_mesh(obj.mesh)
             cache[obj.id] = store[obj.id].copy()
         return cache[obj.id]
 
@@ -219,7 +219,7 @@ class Scene:
         if s.mesh not in cache:
             store = _store_of(self).structure
             if s.mesh not in store:
-                store[s.mesh] = load_mesh(s.mesh)
+                store[s.mesh] = _shared_mesh(s.mesh)
             cache[s.mesh] = store[s.mesh].copy()
         return cache[s.mesh]
 
@@ -256,6 +256,11 @@ _MESH_CACHE_BYTES = 256 << 20
 def load_mesh(path: Path):
     """Load a mesh file as one trimesh (scenes are concatenated in world coordinates); the caller's
     own object (a file whose bytes were parsed before in this process is not parsed again)."""
+    return _shared_mesh(path).copy()
+
+
+def _shared_mesh(path: Path):
+    """The mesh of ``path`` as this process keeps it: never to be changed, nor handed out uncopied."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in _SELF_CONTAINED:
@@ -267,12 +272,12 @@ def load_mesh(path: Path):
     key = (hashlib.sha256(raw).digest(), suffix)
     if key in _MESH_CACHE:
         _MESH_CACHE.move_to_end(key)
-        return _MESH_CACHE[key].copy()
+        return _MESH_CACHE[key]
     import io as _bytes_io
 
     m = _parse_mesh(path, _bytes_io.BytesIO(raw), suffix[1:])  # the bytes hashed, not a later state of the file
     global _mesh_cache_size
-    _MESH_CACHE[key] = m.copy()
+    _MESH_CACHE[key] = m
     _mesh_cache_size += _mesh_bytes(m)
     while len(_MESH_CACHE) > 1 and _mesh_cache_size > _MESH_CACHE_BYTES:
         _mesh_cache_size -= _mesh_bytes(_MESH_CACHE.popitem(last=False)[1])
@@ -391,12 +396,12 @@ def check_scene_data(data: dict, path: Path, check_meshes: bool = True, object_m
     if check_meshes and object_meshes:
         for o in objects:
             if o.mesh is not None:
-                store.objects[o.id] = load_mesh(o.mesh)  # checked here, drawn later from the scene
+                store.objects[o.id] = _shared_mesh(o.mesh)  # checked here, drawn later from the scene
     return scene
 
 
 def _box_of_mesh(mesh_path: Path, store: _MeshStore) -> Box:
-    m = store.structure[mesh_path] = load_mesh(mesh_path)
+    m = store.structure[mesh_path] = _shared_mesh(mesh_path)
     lo, hi = m.bounds
     return Box(tuple((lo + hi) / 2), tuple(np.maximum(hi - lo, 1e-3)), 0.0)
 
