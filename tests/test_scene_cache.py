@@ -197,3 +197,25 @@ def test_mesh_cache_keeps_its_byte_budget(tmp_path, monkeypatch):
     load_mesh(tmp_path / "b4.glb")
     load_mesh(tmp_path / "b0.glb")
     assert parsed == ["b0.glb"]
+
+
+def test_same_size_rewrite_within_a_clock_tick_is_seen(tmp_path):
+    """A mesh rewritten in place with other bytes of the same size and the same mtime still counts as edited."""
+    folder = _scene_with_meshes(tmp_path / "s")
+    mesh = folder / "meshes" / "lamp.glb"
+
+    def lamp(z):
+        return trimesh.creation.cylinder(radius=0.15, height=1.5, transform=trimesh.transformations.translation_matrix(
+            (4.0, 2.0, z))).export(file_type="glb")
+
+    mesh.write_bytes(lamp(0.75))
+    first = load_scene(folder)
+    assert first.object_mesh(first.get("object_8-lamp")).bounds[1][2] == pytest.approx(1.5)
+    before = os.stat(mesh)
+    raw = lamp(1.25)  # exact binary fractions: the header keeps its length
+    assert len(raw) == before.st_size
+    with open(mesh, "r+b") as f:
+        f.write(raw)
+    os.utime(mesh, ns=(before.st_atime_ns, before.st_mtime_ns))
+    again = load_scene(folder)
+    assert again.object_mesh(again.get("object_8-lamp")).bounds[1][2] == pytest.approx(2.0)

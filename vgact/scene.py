@@ -412,7 +412,7 @@ def _polygon_area(poly: np.ndarray) -> float:
 
 
 # Scenes loaded in this process (one `vgact run` loads WORK/scene.json in most of its stages):
-# per path, the scene.json bytes' sha256, its mesh files' (path, size, mtime_ns) and the checked
+# per path, the sha256 of scene.json's bytes and of each of its mesh files, and the checked
 # Scene, per check_meshes. A hit needs the same bytes, the same mesh files and the same [limits];
 # each caller gets a Scene of its own (fresh data, lists, polygons and mesh copies).
 _SCENES: "OrderedDict[tuple, _Loaded]" = OrderedDict()
@@ -430,7 +430,7 @@ def load_scene(path: Path, check_meshes: bool = True) -> Scene:
     """Load SCENE (a folder holding scene.json, or the file), checking schema and meaning.
 
     What this process loaded and checked before is not checked again while the file's bytes and
-    its meshes' sizes and times are unchanged; the Scene returned is the caller's own."""
+    its mesh files' bytes are unchanged; the Scene returned is the caller's own."""
     path = resolve_scene_path(path)
     raw = io.read_bytes(path)
     key = (str(path), os.path.abspath(path), limits.active())
@@ -484,7 +484,8 @@ def _plain_copy(data):
 
 
 def _mesh_stats(checked: dict[bool, Scene]) -> tuple:
-    """(path, size, mtime_ns) of every mesh file the scene names (None for one that is gone)."""
+    """(path, sha256) of every mesh file the scene names (None for one that cannot be read): the
+    bytes, not the times, which a rewrite within a clock tick would leave as they were."""
     scene = next(iter(checked.values()), None)
     if scene is None:
         return ()
@@ -492,10 +493,10 @@ def _mesh_stats(checked: dict[bool, Scene]) -> tuple:
     out = []
     for p in paths:
         try:
-            st = os.stat(p)
-            out.append((p, st.st_size, st.st_mtime_ns))
+            with open(p, "rb") as f:
+                out.append((p, hashlib.file_digest(f, "sha256").digest()))
         except OSError:
-            out.append((p, None, None))
+            out.append((p, None))
     return tuple(out)
 
 
