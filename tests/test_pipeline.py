@@ -31,7 +31,7 @@ def _skipped(stderr: str) -> list[str]:
 
 def test_run_then_rerun_redoes_nothing(cli, tmp_path, fast_config, monkeypatch):
     from vgact import pipeline
-    from vgact.stages import areas
+    from vgact.stages import areas, render_views  # noqa: F401  (render-views binds the real start_early)
     from vgact.stages import names as stage_names
     from vgact.views import candidates
 
@@ -45,7 +45,7 @@ def test_run_then_rerun_redoes_nothing(cli, tmp_path, fast_config, monkeypatch):
     r = cli("run", FIXTURES / "tiny", "-o", work, "--config", fast_config)
     assert r.exit_code == 0, r.output
     assert _ran(r.stderr) == stage_names()
-    assert events[:2] == [("start_early", 2), ("areas", None)]  # (render-views asks again: already running)
+    assert events == [("start_early", 2), ("areas", None)]
     events.clear()
     r = cli("run", FIXTURES / "tiny", "-o", work, "--config", fast_config)
     assert r.exit_code == 0, r.output
