@@ -10,12 +10,14 @@ import tempfile
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import jsonschema
 import numpy as np
 
 from .errors import BadInput
+
+if TYPE_CHECKING:
+    import jsonschema
 
 
 @lru_cache(maxsize=None)
@@ -27,6 +29,8 @@ def schema(name: str) -> dict:
 
 @lru_cache(maxsize=None)
 def _validator(name: str) -> jsonschema.Draft202012Validator:
+    import jsonschema  # only to word the errors of an invalid document: a valid one never needs it
+
     return jsonschema.Draft202012Validator(schema(name))
 
 
@@ -99,6 +103,16 @@ def _parse(path: Path, raw: bytes) -> Any:
         raise BadInput(f"{path}: invalid JSON ({_one_line(e)}) — fix the syntax") from None
 
 
+def read_bytes(path: Path) -> bytes:
+    """A file's bytes; a missing file or a folder is a one-line BadInput."""
+    return _read_bytes(Path(path))
+
+
+def parse_json(path: Path, raw: bytes) -> Any:
+    """Parse the JSON bytes ``raw`` read from ``path`` as :func:`load_json` does."""
+    return _parse(Path(path), raw)
+
+
 def load_json(path: Path) -> Any:
     """Parse a JSON file strictly (NaN and Infinity are refused); errors are one line."""
     path = Path(path)
@@ -166,8 +180,12 @@ def dumps(data: Any) -> str:
 
     Lists of scalars (coordinates, name lists) stay on one line so files read and diff well.
     """
-    plain = json.loads(json.dumps(data, default=_default, allow_nan=False))
-    return _fmt(plain, 0) + "\n"
+    return _fmt(_plain(data), 0) + "\n"
+
+
+def _plain(data: Any) -> Any:
+    """``data`` as plain JSON values (what :func:`dumps`' text reads back as, value for value)."""
+    return json.loads(json.dumps(data, default=_default, allow_nan=False))
 
 
 _encode_str = json.encoder.encode_basestring  # json.dumps(s, ensure_ascii=False) of a str
@@ -368,9 +386,10 @@ def glob(folder: Path, pattern: str) -> list[Path]:
 def write_json(path: Path, data: Any, name: str | None = None, checked: bool = False) -> Path:
     """Validate ``data`` against schema ``name`` (if given; ``checked``: the caller just did) and
     write it atomically."""
-    text = dumps(data)
+    plain = _plain(data)
+    text = _fmt(plain, 0) + "\n"
     if name is not None and not checked:
-        errors = validation_errors(json.loads(text), name)
+        errors = validation_errors(plain, name)  # what the text reads back as, without parsing it again
         if errors:
             # An invalid artifact from our own code is a bug, not bad user input.
             raise RuntimeError(f"refusing to write invalid {path}: {errors[0]}")
@@ -421,5 +440,7 @@ def sha256_file(path: Path) -> str:
 
 
 def json_roundtrip(data: Any) -> Any:
-    """``data`` as it reads back from JSON (tuples become lists, numpy scalars plain numbers)."""
-    return json.loads(dumps(data))
+    """``data`` as it reads back from JSON (tuples become lists, numpy scalars plain numbers).
+
+    Equal to ``json.loads(dumps(data))`` without laying out the text: the layout changes no value."""
+    return _plain(data)

@@ -76,6 +76,7 @@ def run(scene: Path, work_dir: Path, options: Options, from_stage: str | None = 
     start = names.index(from_stage) if from_stage else len(names)
     written: list[Path] = []
     with txn.locked(work.root):  # the whole run holds the lock; each stage commits on its own
+        _warm_up(work, scene, options, start)
         for k, stage in enumerate(stages.STAGES):
             forced = k >= start
             cfg, ctx = prepare(stage, scene, options, forced, log)
@@ -91,6 +92,28 @@ def run(scene: Path, work_dir: Path, options: Options, from_stage: str | None = 
             written = stage.run(work.root, cfg, stages.restarted(ctx))
             log(f"{stage.name}: done in {time.perf_counter() - t0:.1f} s")
     return written
+
+
+def _warm_up(work: Workdir, scene: Path, options: Options, start: int) -> None:
+    """Start render-views' worker fork server now when this run will render views, so that it
+    imports vgact on another core while this process imports and runs the stages before it.
+
+    Only render-views' own config is loaded first (for its --jobs): on a work dir where it has
+    not run, or with --from at or before it, that decides; else the stages up to it are asked
+    the ledger, as the run will ask them."""
+    names = stages.names()
+    views = names.index("render-views")
+    cfg, _ = prepare(stages.STAGES[views], scene, options)
+    if start > views and work.ledger.entry("render-views") is not None:
+        for stage in stages.STAGES[:views + 1]:
+            stage_cfg, ctx = prepare(stage, scene, options)
+            if not work.ledger.status(stage.name, intent(stage.name, stage_cfg, ctx)).fresh:
+                break
+        else:
+            return  # render-views and every stage before it are up to date: nothing will render
+    from .views.candidates import start_early
+
+    start_early(cfg.jobs)
 
 
 def status(work_dir: Path) -> list[str]:
