@@ -589,10 +589,11 @@ def _tree_pss_kb(pid: int) -> int:
     return total
 
 
-def run_in_child(scene: Path, work: Path) -> dict:
+def run_in_child(scene: Path, work: Path, sample: bool = True) -> dict:
     """`vgact run` in a fresh interpreter: its wall time, its own peak RSS (VmHWM, which an exec'd
-    child does not inherit, unlike ru_maxrss), its workers' peak, and the whole process tree's
-    peak PSS sampled every 50 ms."""
+    child does not inherit, unlike ru_maxrss), its workers' peak, and (``sample``) the whole process
+    tree's peak PSS sampled every 50 ms. A sample reads every process's smaps_rollup, about 30 ms
+    of CPU: a third of a core taken from the run, so a run that is timed is not sampled."""
     import subprocess
     import threading
 
@@ -600,26 +601,29 @@ def run_in_child(scene: Path, work: Path) -> dict:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     peak = [0]
 
-    def sample():
+    def sampler():
         while proc.poll() is None:
             peak[0] = max(peak[0], _tree_pss_kb(proc.pid))
             time.sleep(0.05)
 
-    th = threading.Thread(target=sample, daemon=True)
-    th.start()
+    th = threading.Thread(target=sampler, daemon=True)
+    if sample:
+        th.start()
     out, err = proc.communicate()
-    th.join()
+    if sample:
+        th.join()
     if proc.returncode != 0:
         return {"error": err.strip().splitlines()[-1:]}
     res = json.loads(out.strip().splitlines()[-1])
-    res["tree_pss_peak_kb"] = peak[0]
+    res["tree_pss_peak_kb"] = peak[0] if sample else None
     return res
 
 
 def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
     """`vgact run` end to end per fixture (built-in reasoner), each in its own process: wall time,
     each stage's share, peak memory (the run's process, its render workers, the whole tree), and
-    the share of schema validation."""
+    the share of schema validation. Each fixture runs twice: timed, and again with the whole
+    tree's memory sampled (``sampled_wall_s``: that run's wall time)."""
     out = {}
     for name in fixtures:
         scene = root / "fixtures" / name
@@ -627,11 +631,13 @@ def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
             continue
         work = tmp / f"run-{name}"
         load0 = load_avg()
-        res = run_in_child(scene, work)
+        res = run_in_child(scene, work, sample=False)
         res["load_avg"] = {"before": load0, "after": load_avg()}
         if "error" in res:
             out[name] = res
             continue
+        mem = run_in_child(scene, tmp / f"run-{name}-memory", sample=True)
+        res["tree_pss_peak_kb"] = mem.get("tree_pss_peak_kb") or 0
         timings = {s: e["wall_s"] for s, e in Workdir(work).ledger.entries().items()}
         total = sum(timings.values())
         act = io.read_json(work / "activity.json")
@@ -641,6 +647,7 @@ def bench_run(root: Path, fixtures: list[str], tmp: Path) -> dict:
             "peak_rss_mb": round(res["hwm_kb"] / 1024, 1),
             "workers_peak_rss_mb": round(res["children_maxrss_kb"] / 1024, 1),
             "tree_peak_pss_mb": round(res["tree_pss_peak_kb"] / 1024, 1),
+            "sampled_wall_s": round(mem["wall"], 2) if "wall" in mem else None,
             "validation_s": round(res["validation_s"], 3),
             "validations": res["validations"],
             "validation_share": round(res["validation_s"] / max(res["wall"], 1e-9), 4),
