@@ -177,7 +177,7 @@ def _depth_in_walls(data) -> dict[int, float]:
                 continue
             along = np.array([math.cos(wb["yaw"]), math.sin(wb["yaw"])])
             across = np.array([-along[1], along[0]])
-            rel = procthor._box_corners_xy(b) - np.asarray(wb["center"][:2])
+            rel = Box.from_json(b).footprint() - np.asarray(wb["center"][:2])
             u, v = rel @ along, rel @ across
             if u.max() <= -wb["size"][0] / 2 or u.min() >= wb["size"][0] / 2:
                 continue

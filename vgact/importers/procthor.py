@@ -448,23 +448,18 @@ def _objects(house: dict, src: Path, assets: dict, assets_path: Path, rooms: lis
     return objects
 
 
-def _box_corners_xy(box: dict) -> np.ndarray:
-    c, s = math.cos(box["yaw"]), math.sin(box["yaw"])
-    hx, hy = box["size"][0] / 2, box["size"][1] / 2
-    local = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
-    return local @ np.array([[c, s], [-s, c]]) + np.asarray(box["center"][:2])
-
-
 def _buried_shift(obj: dict, wall: dict, rooms: list[dict]) -> np.ndarray | None:
     """The xy shift that brings ``obj`` out of ``wall`` to its room's side, when more than half of
     its depth across the wall lies inside it (else None)."""
+    from ..scene import Box
+
     b, w = obj["box"], wall["box"]
     z0, z1 = b["center"][2] - b["size"][2] / 2, b["center"][2] + b["size"][2] / 2
     if z1 <= w["center"][2] - w["size"][2] / 2 or z0 >= w["center"][2] + w["size"][2] / 2:
         return None
     along = np.array([math.cos(w["yaw"]), math.sin(w["yaw"])])
     across = np.array([-along[1], along[0]])
-    rel = _box_corners_xy(b) - np.asarray(w["center"][:2])
+    rel = Box.from_json(b).footprint() - np.asarray(w["center"][:2])
     u, v = rel @ along, rel @ across
     half_len, half_t = w["size"][0] / 2, w["size"][1] / 2
     if abs(u.mean()) >= half_len:
