@@ -30,22 +30,22 @@ def _skipped(stderr: str) -> list[str]:
 
 
 def test_run_then_rerun_redoes_nothing(cli, tmp_path, fast_config, monkeypatch):
-    from vgact import pipeline
-    from vgact.stages import areas, render_views  # noqa: F401  (render-views binds the real start_early)
+    from vgact import pipeline, workers
+    from vgact.stages import areas
     from vgact.stages import names as stage_names
-    from vgact.views import candidates
 
-    # render-views' fork server is started before the first stage runs, only when views will render
+    # the worker fork server is started before the first stage runs, only when views will render
     events = []
-    real_start, real_areas = candidates.start_early, areas.run
-    monkeypatch.setattr(candidates, "start_early", lambda jobs: events.append(("start_early", jobs)) or real_start(jobs))
+    real_start, real_areas = workers.start_server, areas.run
+    monkeypatch.setattr(workers, "cores", lambda: 2)
+    monkeypatch.setattr(workers, "start_server", lambda: events.append(("start_server", None)) or real_start())
     monkeypatch.setattr(areas, "run", lambda *a: events.append(("areas", None)) or real_areas(*a))
     work = tmp_path / "w"
     fast_config.write_text(fast_config.read_text() + "jobs = 2\n")
     r = cli("run", FIXTURES / "tiny", "-o", work, "--config", fast_config)
     assert r.exit_code == 0, r.output
     assert _ran(r.stderr) == stage_names()
-    assert events == [("start_early", 2), ("areas", None)]
+    assert events[:2] == [("start_server", None), ("areas", None)]  # (animate's painters ask again later)
     events.clear()
     r = cli("run", FIXTURES / "tiny", "-o", work, "--config", fast_config)
     assert r.exit_code == 0, r.output
@@ -53,7 +53,24 @@ def test_run_then_rerun_redoes_nothing(cli, tmp_path, fast_config, monkeypatch):
     assert r.stdout == "" and events == []
     options = pipeline.Options(config=fast_config)
     pipeline._warm_up(pipeline.Workdir(work), FIXTURES / "tiny", options, stage_names().index("render-views"))
-    assert events == [("start_early", 2)]  # --from render-views renders again
+    assert events == [("start_server", None)]  # --from render-views renders again
+
+
+def test_warm_up_on_one_core_asks_the_config(tmp_path, fast_config, monkeypatch):
+    """On one core the fork server starts only where render-views' jobs ask for workers."""
+    from vgact import pipeline, workers
+    from vgact.stages import names as stage_names
+
+    events = []
+    monkeypatch.setattr(workers, "cores", lambda: 1)
+    monkeypatch.setattr(workers, "start_server", lambda: events.append("start_server"))
+    views = stage_names().index("render-views")
+    for jobs, expect in ((0, []), (1, [])):
+        events.clear()
+        fast_config.write_text(f"[render_views]\ncandidates = 30\njobs = {jobs}\n")
+        pipeline._warm_up(pipeline.Workdir(tmp_path / f"w{jobs}"), FIXTURES / "tiny",
+                          pipeline.Options(config=fast_config), views)
+        assert events == expect, jobs
 
 
 def test_changed_input_redoes_the_stages_after_it(cli, tmp_path, fast_config):

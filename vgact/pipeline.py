@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-from . import stages, txn
+from . import stages, txn, workers
 from .errors import BadInput
 from .stages import DEFAULT_SEED, Stage
 from .workdir import Workdir, intent
@@ -90,6 +90,7 @@ def run(scene: Path, work_dir: Path, options: Options, from_stage: str | None = 
             log(f"{stage.name}: running")
             t0 = time.perf_counter()
             written = stage.run(work.root, cfg, stages.restarted(ctx))
+            workers.release_heap()  # what the stage freed, before the next one runs
             log(f"{stage.name}: done in {time.perf_counter() - t0:.1f} s")
     return written
 
@@ -103,6 +104,11 @@ def _warm_up(work: Workdir, scene: Path, options: Options, start: int) -> None:
     the ledger, as the run will ask them."""
     names = stages.names()
     views = names.index("render-views")
+    if (start <= views or work.ledger.entry("render-views") is None) and workers.cores() > 1:
+        # render-views runs: the server starts before this process imports the stage's modules,
+        # which take as long as the server's own imports (its config decides only on one core)
+        workers.start_server()
+        return
     cfg, _ = prepare(stages.STAGES[views], scene, options)
     if start > views and work.ledger.entry("render-views") is not None:
         for stage in stages.STAGES[:views + 1]:

@@ -70,3 +70,16 @@ def this():
     if _failed is not None:
         raise _failed
     return _obj
+
+
+def release_heap() -> None:
+    """Hand the heap this process has freed back to the system (glibc keeps it otherwise), so that
+    the memory a phase used (a GL context's buffers) stops counting while later phases run."""
+    import ctypes
+
+    try:
+        trim = ctypes.CDLL(None).malloc_trim  # the C library this interpreter runs on
+    except (OSError, AttributeError):  # not glibc: nothing to hand back this way
+        return
+    trim(0)
+

@@ -123,6 +123,62 @@ def test_a_video_stopped_early_lets_its_workers_go(job):
     assert frames.pool is None and _blocks() <= before
 
 
+def test_a_video_cancelled_from_another_thread_stops_and_lets_its_workers_go(job):
+    import threading
+    import time
+
+    times, job, _, _ = job
+    before, got = _blocks(), threading.Event()
+    frames = Frames(job, times[:60], 2)
+
+    def slow_encoder():  # an encoder far slower than the painters: every result is ready when asked
+        n = 0
+        for _ in frames.paint():
+            n += 1
+            got.set()
+            time.sleep(0.05)
+        return n
+
+    run = video.Background(slow_encoder, frames.cancel)
+    assert got.wait(60)
+    run.cancel()
+    with pytest.raises(video.Cancelled):
+        run.result()
+    frames.close(ok=False)
+    assert frames.pool is None and _blocks() <= before
+
+
+def test_background_gives_the_value_or_the_error():
+    assert video.Background(lambda: 7).result() == 7
+    assert video.Background.done(8).result() == 8
+    with pytest.raises(ZeroDivisionError):
+        video.Background(lambda: 1 / 0).result()
+
+
+def test_a_failure_while_the_preview_encodes_fails_the_stage_and_leaves_nothing(tmp_path, cli, monkeypatch):
+    from vgact.animation import gltf
+
+    work = handmade_work(tmp_path, "tiny")
+    (tmp_path / "c.toml").write_text("[animate]\nvideo_width = 160\nvideo_height = 120\nvideo_fps = 4.0\n"
+                                     "frame_width = 160\nframe_height = 120\n")
+    seen = {}
+
+    def broken(*a, **k):  # the glTF fails while the encoder thread runs
+        import threading
+
+        seen["threads"] = [t.name for t in threading.enumerate()]
+        raise MemoryError("no room for the glTF")
+
+    monkeypatch.setattr(gltf, "write_glb", broken)
+    before = _blocks()
+    res = cli("animate", str(work), "--config", str(tmp_path / "c.toml"), "--jobs", "2")
+    assert res.exit_code != 0
+    assert "vgact-video-encoder" in seen["threads"]  # the preview was encoding meanwhile
+    assert not (work / "preview.mp4").exists() and not (work / "animation.json").exists()
+    assert not list(work.glob(".preview*")) and not list(work.glob(".frames*"))
+    assert _blocks() <= before
+
+
 def test_video_workers_never_fork_this_process():
     from vgact import workers
 

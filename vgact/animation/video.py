@@ -29,7 +29,7 @@ from .canvas import Canvas, joint_texture
 from .frames import Labels, label_marks
 
 MIN_FRAMES_PER_WORKER = 400  # frames below which a worker process costs more to start than it saves
-CHUNK = 24  # frames per task handed to a worker
+CHUNK = 12  # frames per task handed to a worker (its slot of shared memory: 12 x W x H x 3 bytes)
 
 
 @dataclass
@@ -161,6 +161,53 @@ def _paint_into(block: str, shape: tuple, slot: int, times: list[float]) -> None
     worker_objects.this().frames(times, _slots[block][1][slot])
 
 
+class Cancelled(Exception):
+    """The preview was stopped from another thread (the stage failed elsewhere)."""
+
+
+class Background:
+    """A call on a thread of its own (the preview's encoder, while the stills and the glTF are
+    made): :meth:`result` waits for it and returns its value or raises its error."""
+
+    def __init__(self, fn, on_cancel=None):
+        import threading
+
+        self._value, self._error, self._on_cancel = None, None, on_cancel
+        self._thread = threading.Thread(target=self._run, args=(fn,), name="vgact-video-encoder", daemon=True)
+        self._thread.start()
+
+    @classmethod
+    def done(cls, value) -> "Background":
+        """A call already made, with its value."""
+        out = cls.__new__(cls)
+        out._value, out._error, out._on_cancel, out._thread = value, None, None, None
+        return out
+
+    def _run(self, fn) -> None:
+        try:
+            self._value = fn()
+        except BaseException as e:  # raised from result(), on the caller's thread
+            self._error = e
+
+    def wait(self) -> None:
+        """Wait for the call to end, whatever it gave."""
+        if self._thread is not None:
+            self._thread.join()
+
+    def cancel(self) -> None:
+        """Ask the call to stop, and wait for it (its error, if any, is dropped)."""
+        if self._on_cancel is not None:
+            self._on_cancel()
+        self.wait()
+
+    def result(self):
+        """The call's value, once it has ended (its error raised here)."""
+        self.wait()
+        if self._error is not None:
+            raise self._error
+        return self._value
+
+
 class Frames:
     """The video's frames in order, painted here (one worker) or by worker processes.
 
@@ -172,7 +219,7 @@ class Frames:
 
     def __init__(self, job: VideoJob, times: np.ndarray, workers: int):
         self.job, self.times, self.workers = job, [float(t) for t in times], workers
-        self.pool, self._failed, self._starting = None, None, None
+        self.pool, self._failed, self._starting, self._cancelled = None, None, None, False
         if workers > 1:
             import threading
 
@@ -213,10 +260,28 @@ class Frames:
         if int(np.prod(shape)) * 2 > shared_room():
             # a small /dev/shm (a container's 64 MB): a worker writing past it would be killed
             # (SIGBUS), so the frames come pickled through the pool's pipes instead
-            for imgs in pool.imap(_paint, chunks):
-                yield from imgs
+            it = pool.imap(_paint, chunks)
+            for _ in chunks:
+                yield from self._wait(lambda: it.next(0.1))
             return
         yield from self._pooled(pool, chunks, shape)
+
+    def cancel(self) -> None:
+        """Stop :meth:`paint` (on another thread) at its next wait for a worker: it raises Cancelled."""
+        self._cancelled = True
+
+    def _wait(self, get):
+        """``get()`` (a worker's result, with a timeout) retried while it times out, until
+        :meth:`cancel` is called."""
+        from multiprocessing import TimeoutError as NotYet
+
+        while True:
+            if self._cancelled:
+                raise Cancelled("the preview was cancelled")
+            try:
+                return get()
+            except NotYet:
+                continue
 
     def _pooled(self, pool, chunks: list[list[float]], shape: tuple):
         """The workers' frames in order. A worker paints a chunk straight into a slot of shared
@@ -232,7 +297,8 @@ class Frames:
             buf = np.ndarray(shape, np.uint8, shm.buf)
             pending = deque(pool.apply_async(_paint_into, (shm.name, shape, i, chunks[i])) for i in range(slots))
             for i, chunk in enumerate(chunks):
-                pending.popleft().get()
+                done = pending.popleft()
+                self._wait(lambda: done.get(0.1))
                 imgs = buf[i % slots, :len(chunk)].copy()  # the caller may keep frames; the slot is reused
                 if i + slots < len(chunks):
                     pending.append(pool.apply_async(_paint_into, (shm.name, shape, i % slots, chunks[i + slots])))

@@ -342,15 +342,18 @@ def _swap_in(work: Workdir, tmp_dir: Path, frame_paths: list[Path], video: Path 
 
 
 def pictures(scene: Scene, timelines, mannequins, keyframes, duration: float, cfg: AnimateConfig, tmp_dir: Path,
-             tmp_video: Path, log) -> tuple[list[Path], list, dict | None, float]:
+             tmp_video: Path, log) -> tuple[list[Path], list, object, float]:
     """The keyframe stills and the preview: the preview's workers start first, so that they open
-    their GL contexts while the stills render here. Returns the stills, their cameras, the video's
-    entry (None without one) and the clock time the stills were done."""
+    their GL contexts while the stills render here. Where workers paint the preview, it is encoded
+    on a thread of its own (OpenCV's encoder lets go of the GIL), so that the stills and the glTF
+    are made here meanwhile. Returns the stills, their cameras, the video (a :class:`Background`
+    whose ``result()`` is its entry, None without one) and the clock time the stills were done."""
     from ..animation.frames import ActivityRenderer
-    from ..animation.video import Frames, workers_for
+    from ..animation.video import Background, Frames, workers_for
     from ..views.render import Intrinsics
+    from ..workers import release_heap
 
-    frames = None
+    frames = video = None
     if cfg.video and workers_for(cfg.jobs, len(video_times(duration, cfg.video_fps, cfg.video_max_frames,
                                                            cfg.video_speed))) > 1:
         from ..workers import start_server
@@ -361,19 +364,34 @@ def pictures(scene: Scene, timelines, mannequins, keyframes, duration: float, cf
             if cfg.video:
                 times, job = video_job(r, timelines, keyframes, duration, cfg, log, mannequins)
                 frames = Frames(job, times, workers_for(cfg.jobs, len(times)))
+                if frames.workers > 1:
+                    video = Background(lambda: _encode(frames, times, job, cfg, tmp_video), frames.cancel)
             frame_paths, shots = render_keyframes(r, timelines, mannequins, keyframes, cfg, tmp_dir)
+        release_heap()  # the stills' buffers, while the preview and the glTF are still to come
         t2 = time.perf_counter()
-        video = None
-        if frames is not None:
-            with _progress() as prog:
-                task = prog.add_task("animate: preview.mp4", total=len(times))
-                video = write_video(frames.paint(), times, job, cfg, tmp_video, lambda: prog.advance(task))
-            frames.close()
-            frames = None
-    finally:
-        if frames is not None:
+        if frames is not None and video is None:  # painted here, after the stills
+            video = Background.done(_encode(frames, times, job, cfg, tmp_video))
+    except BaseException:
+        if video is not None:
+            video.cancel()  # the encoder stops its workers
+        elif frames is not None:
             frames.close(ok=False)
+        raise
     return frame_paths, shots, video, t2
+
+
+def _encode(frames, times, job, cfg: AnimateConfig, tmp_video: Path) -> dict:
+    """Paint and encode the whole preview (its entry in animation.json); its workers exit after
+    (they are stopped where it fails)."""
+    ok = False
+    try:
+        with _progress() as prog:
+            task = prog.add_task("animate: preview.mp4", total=len(times))
+            video = write_video(frames.paint(), times, job, cfg, tmp_video, lambda: prog.advance(task))
+        ok = True
+        return video
+    finally:
+        frames.close(ok=ok)
 
 
 def _start_painters_early(per: dict, cfg: AnimateConfig) -> None:
@@ -422,14 +440,20 @@ def run(work_dir: Path, cfg: AnimateConfig, ctx: Context) -> list[Path]:
     tmp_video = io.make_temp_dir(work.root, ".preview.tmp.") / "preview.mp4"  # OpenCV picks the container by the extension
     try:
         t1 = time.perf_counter()
-        frame_paths, shots, video, t2 = pictures(scene, timelines, mannequins, keyframes, duration, cfg, tmp_dir,
-                                                 tmp_video, ctx.log)
-        t3 = time.perf_counter()
-        glb = None
-        if cfg.glb:
-            from ..animation.gltf import write_glb
+        frame_paths, shots, pending, t2 = pictures(scene, timelines, mannequins, keyframes, duration, cfg, tmp_dir,
+                                                   tmp_video, ctx.log)
+        try:
+            glb = None
+            if cfg.glb:
+                from ..animation.gltf import write_glb
 
-            glb = write_glb(scene, timelines, mannequins, duration, cfg.glb_fps, cfg.glb_rig)
+                glb = write_glb(scene, timelines, mannequins, duration, cfg.glb_fps, cfg.glb_rig)
+            t3 = time.perf_counter()
+        except BaseException:
+            if pending is not None:
+                pending.cancel()
+            raise
+        video = pending.result() if pending is not None else None  # waits for the encoder, raises its error
         t4 = time.perf_counter()
         doc = animation_json(timelines, keyframes, duration, cfg, table, mannequins, video)
         doc["frames"] = shots
@@ -442,8 +466,9 @@ def run(work_dir: Path, cfg: AnimateConfig, ctx: Context) -> list[Path]:
         shutil.rmtree(tmp_video.parent, ignore_errors=True)
     written = [work.animation_json] + frame_paths + ([work.preview_mp4] if video is not None else []) + (
         [work.animation_glb] if glb is not None else [])
-    phases = {"paths": round(t_paths, 3), "frames": round(t2 - t1, 3), "video": round(t3 - t2, 3),
-              "glb": round(t4 - t3, 3)}
+    # the preview is encoded while the stills and the glTF are made: "video" is the wait after them
+    phases = {"paths": round(t_paths, 3), "frames": round(t2 - t1, 3), "glb": round(t3 - t2, 3),
+              "video": round(t4 - t3, 3)}
     work.ledger.record(STAGE, cfg, ctx, [work.scene_json, work.activity_json, work.placement_json], written,
                        details={"phases": phases})
     n_walks = sum(1 for tl in timelines for s in tl.segments if s.move == "walk")

@@ -42,8 +42,7 @@ class Job:
 
 def workers_for(jobs: int, candidates: int) -> int:
     """How many worker processes to use: ``jobs`` (0: one per core), at most one per MIN_PER_WORKER candidates."""
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    want = jobs if jobs > 0 else cores
+    want = jobs if jobs > 0 else worker_objects.cores()
     return max(1, min(want, math.ceil(candidates / MIN_PER_WORKER)))
 
 
