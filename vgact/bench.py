@@ -787,6 +787,26 @@ def targets(results: dict) -> dict:
             for k, v in got.items()}
 
 
+def reference_s() -> float:
+    """Seconds of one core on a fixed workload (an integer loop and small matrix products), the
+    best of three: how fast this machine runs now, so that runs on a machine whose speed drifts
+    (a shared virtual machine) can be compared by their ratio to it."""
+    import numpy as np
+
+    best = float("inf")
+    for _ in range(3):
+        t = time.process_time()
+        s = 0
+        for i in range(1_000_000):
+            s += i * i
+        a = np.random.default_rng(0).random((300, 300))
+        for _ in range(10):
+            a = a @ a
+            a /= a.max()
+        best = min(best, time.process_time() - t)
+    return round(best, 4)
+
+
 def _history_line(results: dict, root: Path) -> dict:
     """One line of bench/history.jsonl: when, which commit, and the headline figures."""
     import datetime
@@ -798,11 +818,13 @@ def _history_line(results: dict, root: Path) -> dict:
     except (OSError, subprocess.SubprocessError):
         commit = None
     line = {"time": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"), "commit": commit,
-            "vgact_version": results["vgact_version"], "targets": {k: v["measured"] for k, v in results["targets"].items()}}
+            "vgact_version": results["vgact_version"], "targets": {k: v["measured"] for k, v in results["targets"].items()},
+            "machine.reference_s": results["machine"].get("reference_s")}
     for name, r in results.get("run", {}).items():
         if "wall_s" in r:
             line[f"run.{name}.wall_s"] = r["wall_s"]
             line[f"run.{name}.peak_rss_mb"] = r["peak_rss_mb"]
+            line[f"run.{name}.tree_peak_pss_mb"] = r.get("tree_peak_pss_mb")
             line[f"run.{name}.load_avg"] = r["load_avg"]["before"]
     for name, r in results.get("schedule", {}).items():
         line[f"schedule.{name}.speedup"] = r["speedup"]
@@ -832,12 +854,14 @@ def main(argv=None) -> int:
     results = {"vgact_version": __version__, "machine": {"python": platform.python_version(),
                "cpu": platform.processor() or platform.machine(), "cores": os.cpu_count()}}
     results["load_avg"] = {}
+    before = reference_s()
     with tempfile.TemporaryDirectory(prefix="vgact-bench-") as tmp:
         for name, section in SECTIONS.items():
             if not only or name in only:
                 load0 = load_avg()
                 results[name] = section(root, fixtures, Path(tmp))
                 results["load_avg"][name] = {"before": load0, "after": load_avg()}
+    results["machine"]["reference_s"] = {"before": before, "after": reference_s()}
     results["targets"] = targets(results)
     io.write_json(args.out, results)
     history = args.history or args.out.parent / "history.jsonl"
