@@ -56,21 +56,24 @@ def test_run_then_rerun_redoes_nothing(cli, tmp_path, fast_config, monkeypatch):
     assert events == [("start_server", None)]  # --from render-views renders again
 
 
-def test_warm_up_on_one_core_asks_the_config(tmp_path, fast_config, monkeypatch):
-    """On one core the fork server starts only where render-views' jobs ask for workers."""
+def test_warm_up_starts_the_server_only_where_views_use_workers(tmp_path, fast_config, monkeypatch):
+    """render-views' jobs (the config file's, or the option's) decide, as the stage will: one job
+    on any machine, or the default on one core, starts no fork server."""
     from vgact import pipeline, workers
     from vgact.stages import names as stage_names
 
     events = []
-    monkeypatch.setattr(workers, "cores", lambda: 1)
     monkeypatch.setattr(workers, "start_server", lambda: events.append("start_server"))
     views = stage_names().index("render-views")
-    for jobs, expect in ((0, []), (1, [])):
+    cases = [(1, 0, None, []), (1, 1, None, []), (1, 2, None, ["start_server"]), (2, 0, None, ["start_server"]),
+             (2, 1, None, []), (2, 0, 1, []), (2, 1, 2, ["start_server"])]
+    for cores, jobs, option, expect in cases:
         events.clear()
+        monkeypatch.setattr(workers, "cores", lambda: cores)
         fast_config.write_text(f"[render_views]\ncandidates = 30\njobs = {jobs}\n")
-        pipeline._warm_up(pipeline.Workdir(tmp_path / f"w{jobs}"), FIXTURES / "tiny",
-                          pipeline.Options(config=fast_config), views)
-        assert events == expect, jobs
+        options = pipeline.Options(config=fast_config, overrides={"render-views": {"jobs": option}})
+        pipeline._warm_up(pipeline.Workdir(tmp_path / "w"), FIXTURES / "tiny", options, views)
+        assert events == expect, (cores, jobs, option)
 
 
 def test_changed_input_redoes_the_stages_after_it(cli, tmp_path, fast_config):

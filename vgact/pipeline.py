@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-from . import stages, txn, workers
+from . import config, stages, txn, workers
 from .errors import BadInput
 from .stages import DEFAULT_SEED, Stage
 from .workdir import Workdir, intent
@@ -104,10 +104,12 @@ def _warm_up(work: Workdir, scene: Path, options: Options, start: int) -> None:
     the ledger, as the run will ask them."""
     names = stages.names()
     views = names.index("render-views")
-    if (start <= views or work.ledger.entry("render-views") is None) and workers.cores() > 1:
+    if start <= views or work.ledger.entry("render-views") is None:
         # render-views runs: the server starts before this process imports the stage's modules,
-        # which take as long as the server's own imports (its config decides only on one core)
-        workers.start_server()
+        # which take as long as the server's own imports
+        jobs = _views_jobs(options)
+        if jobs > 1 or (jobs == 0 and workers.cores() > 1):
+            workers.start_server()
         return
     cfg, _ = prepare(stages.STAGES[views], scene, options)
     if start > views and work.ledger.entry("render-views") is not None:
@@ -120,6 +122,20 @@ def _warm_up(work: Workdir, scene: Path, options: Options, start: int) -> None:
     from .views.candidates import start_early
 
     start_early(cfg.jobs)
+
+
+def _views_jobs(options: Options) -> int:
+    """render-views' ``jobs`` as the run will set it (the option, else the config file's, else 0),
+    read without importing the stage; 0 where the file cannot tell (the stage reports why)."""
+    stage = stages.STAGES[stages.names().index("render-views")]
+    value = (options.overrides.get(stage.name) or {}).get("jobs")
+    if value is None:
+        try:
+            section = config.read_toml(options.config, renamed=stages.renamed_sections()).get(stage.section, {})
+        except BadInput:
+            return 0
+        value = section.get("jobs", 0) if isinstance(section, dict) else 0
+    return value if isinstance(value, int) and not isinstance(value, bool) and value > 0 else 0
 
 
 def status(work_dir: Path) -> list[str]:
