@@ -383,21 +383,30 @@ def glob(folder: Path, pattern: str) -> list[Path]:
     return sorted(folder / n for n in names if exists(folder / n))
 
 
-def write_json(path: Path, data: Any, name: str | None = None, checked: bool = False) -> Path:
-    """Validate ``data`` against schema ``name`` (if given; ``checked``: the caller just did) and
-    write it atomically."""
+def json_payload(data: Any, name: str | None = None, where: str | Path = "") -> bytes:
+    """The bytes :func:`write_json` writes for ``data``, checked against schema ``name`` (if given)
+    first: laid out ahead, while other work runs, and written later with :func:`write_payload`."""
     plain = _plain(data)
-    text = _fmt(plain, 0) + "\n"
-    if name is not None and not checked:
+    if name is not None:
         errors = validation_errors(plain, name)  # what the text reads back as, without parsing it again
         if errors:
             # An invalid artifact from our own code is a bug, not bad user input.
-            raise RuntimeError(f"refusing to write invalid {path}: {errors[0]}")
-    payload = text.encode("utf-8")
+            raise RuntimeError(f"refusing to write invalid {where}: {errors[0]}")
+    return (_fmt(plain, 0) + "\n").encode("utf-8")
+
+
+def write_payload(path: Path, payload: bytes, name: str | None = None) -> Path:
+    """Write what :func:`json_payload` laid out, atomically (``name``: its schema, checked there)."""
     atomic_write_bytes(path, payload)
     if name is not None:
         trust(path, hashlib.sha256(payload).hexdigest())
     return Path(path)
+
+
+def write_json(path: Path, data: Any, name: str | None = None, checked: bool = False) -> Path:
+    """Validate ``data`` against schema ``name`` (if given; ``checked``: the caller just did) and
+    write it atomically."""
+    return write_payload(path, json_payload(data, None if checked else name, path), name)
 
 
 def write_png(path: Path, image: np.ndarray) -> Path:

@@ -269,9 +269,10 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
         views, chosen = _select(work, scene, cfg, intr, list(zip(poses, headings, pitches)), rendered, pairs)
         ahead.stop()
         clock.lap("select")
-        # views.json is checked while the workers write the images it names
+        # views.json is checked and laid out while the workers write the images it names
+        payload = []
         written = _write_images(views, chosen, poses, rendered, pool, ahead, cfg, tmp,
-                                lambda: io.check(io.json_roundtrip(views), "views", work.views_json))
+                                lambda: payload.append(io.json_payload(views, "views", work.views_json)))
         pool.close()
         pool = None
         clock.lap("images")
@@ -283,7 +284,7 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
         for d in (tmp, scratch):
             if d.exists():
                 shutil.rmtree(d, ignore_errors=True)
-    io.write_json(work.views_json, views, "views", checked=True)  # checked before the images went in place
+    io.write_payload(work.views_json, payload[0], "views")  # checked before the images went in place
     outputs = [work.views_json] + io.glob(work.views_dir, "*.png")
     clock.lap("write")
     work.ledger.record("render-views", cfg, ctx, [work.scene_json, work.areas_json], outputs,
