@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -74,6 +75,29 @@ def test_warm_up_starts_the_server_only_where_views_use_workers(tmp_path, fast_c
         options = pipeline.Options(config=fast_config, overrides={"render-views": {"jobs": option}})
         pipeline._warm_up(pipeline.Workdir(tmp_path / "w"), FIXTURES / "tiny", options, views)
         assert events == expect, (cores, jobs, option)
+
+
+def test_a_failed_run_leaves_no_fork_server_behind(tmp_path, monkeypatch):
+    """A scene a stage refuses fails the run; the fork server started for it (still importing
+    vgact) is stopped and reaped, not left to outlive the run."""
+    from multiprocessing import forkserver
+
+    from vgact import pipeline, workers
+    from vgact.errors import BadInput
+
+    monkeypatch.setattr(workers, "cores", lambda: 2)
+    scene = tmp_path / "empty"
+    scene.mkdir()
+    (scene / "scene.json").write_text('{"schema": "vgact.scene/1", "objects": [], "structure": "none"}')
+    started = []
+    real = workers.start_server
+    monkeypatch.setattr(workers, "start_server", lambda: real() or started.append(forkserver._forkserver._forkserver_pid))
+    with pytest.raises(BadInput, match="structure"):
+        pipeline.run(scene, tmp_path / "w", pipeline.Options(), log=lambda m: None)
+    assert started and started[0] is not None
+    assert forkserver._forkserver._forkserver_pid is None
+    with pytest.raises(ProcessLookupError):
+        os.kill(started[0], 0)
 
 
 def test_changed_input_redoes_the_stages_after_it(cli, tmp_path, fast_config):

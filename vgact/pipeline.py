@@ -74,30 +74,41 @@ def run(scene: Path, work_dir: Path, options: Options, from_stage: str | None = 
     log = log or (lambda msg: print(msg, file=sys.stderr))
     work = Workdir(work_dir)
     start = names.index(from_stage) if from_stage else len(names)
-    written: list[Path] = []
     with txn.locked(work.root):  # the whole run holds the lock; each stage commits on its own
-        _warm_up(work, scene, options, start)
-        for k, stage in enumerate(stages.STAGES):
-            forced = k >= start
-            cfg, ctx = prepare(stage, scene, options, forced, log)
-            if not forced:
-                status = work.ledger.status(stage.name, intent(stage.name, cfg, ctx))
-                if status.fresh:
-                    log(f"{stage.name}: up to date, skipped")
-                    continue
-                if status.state != "not run":
-                    log(f"{stage.name}: {status.state} ({'; '.join(status.reasons)})")
-            log(f"{stage.name}: running")
-            t0 = time.perf_counter()
-            written = stage.run(work.root, cfg, stages.restarted(ctx))
-            workers.release_heap()  # what the stage freed, before the next one runs
-            log(f"{stage.name}: done in {time.perf_counter() - t0:.1f} s")
+        try:
+            written = _run_stages(work, scene, options, start, log)
+        except BaseException:
+            workers.stop_server()  # a failed run leaves no worker server behind
+            raise
+    return written
+
+
+def _run_stages(work: Workdir, scene: Path, options: Options, start: int, log: Callable[[str], None]) -> list[Path]:
+    """Each stage in turn, those up to date skipped (``start``: the first stage forced)."""
+    written: list[Path] = []
+    _warm_up(work, scene, options, start)
+    for k, stage in enumerate(stages.STAGES):
+        forced = k >= start
+        cfg, ctx = prepare(stage, scene, options, forced, log)
+        if not forced:
+            status = work.ledger.status(stage.name, intent(stage.name, cfg, ctx))
+            if status.fresh:
+                log(f"{stage.name}: up to date, skipped")
+                continue
+            if status.state != "not run":
+                log(f"{stage.name}: {status.state} ({'; '.join(status.reasons)})")
+        log(f"{stage.name}: running")
+        t0 = time.perf_counter()
+        written = stage.run(work.root, cfg, stages.restarted(ctx))
+        workers.release_heap()  # what the stage freed, before the next one runs
+        log(f"{stage.name}: done in {time.perf_counter() - t0:.1f} s")
     return written
 
 
 def _warm_up(work: Workdir, scene: Path, options: Options, start: int) -> None:
     """Start render-views' worker fork server now when this run will render views, so that it
-    imports vgact on another core while this process imports and runs the stages before it.
+    imports vgact on another core while this process imports and runs the stages before it
+    (a run that fails stops it: :func:`run`).
 
     Only render-views' own config is loaded first (for its --jobs): on a work dir where it has
     not run, or with --from at or before it, that decides; else the stages up to it are asked

@@ -21,6 +21,7 @@ PRELOAD = ["vgact.views.candidates", "vgact.animation.video"]
 
 _obj = None
 _failed: BaseException | None = None
+_stop_at_exit: list = []  # whether stop_server runs at this process's exit (registered once)
 
 
 def cores() -> int:
@@ -51,9 +52,46 @@ def start_server() -> None:
     nothing where it runs already or where the platform has none."""
     ctx = context(fork=False)
     if ctx.get_start_method() == "forkserver":
+        import atexit
         from multiprocessing import forkserver
 
         forkserver.ensure_running()
+        if not _stop_at_exit:
+            # reaped here before this process ends: else the server and its resource tracker
+            # outlive it for a moment, orphans for init to reap
+            atexit.register(stop_server)
+            _stop_at_exit.append(True)
+
+
+def stop_server() -> None:
+    """Stop this process's fork server and its resource tracker, if it started them: after a
+    failed run, so that no server still importing vgact outlives the run by seconds, and at exit.
+    (multiprocessing has no public call for it: its own ``_stop``, which its tests use, closes the
+    pipe to the process and reaps it; the server reads that pipe only once its imports are done,
+    so it is sent SIGTERM first.)"""
+    import signal
+    from multiprocessing import forkserver
+
+    server = getattr(forkserver, "_forkserver", None)
+    pid = getattr(server, "_forkserver_pid", None)
+    if pid is None or not hasattr(server, "_stop"):
+        return
+    try:
+        os.kill(pid, signal.SIGTERM)
+    except ProcessLookupError:
+        pass
+    try:
+        server._stop()
+    except OSError:  # reaped or unlinked already
+        pass
+    from multiprocessing import resource_tracker  # started with the server; it would exit after this process
+
+    tracker = getattr(resource_tracker, "_resource_tracker", None)
+    if getattr(tracker, "_pid", None) is not None and hasattr(tracker, "_stop"):
+        try:
+            tracker._stop()
+        except OSError:
+            pass
 
 
 def init(factory, *args) -> None:

@@ -241,7 +241,7 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
     job = Job(work.scene_json, intr, cfg.filters, scratch, cfg.som_outline, cfg.bridge_min_share)
     for o in scene.objects:  # built here while the fork server still imports, handed to the workers
         scene.object_mesh(o)
-    pool = None
+    pool, payload = None, []  # payload: views.json's bytes, laid out while the images render
     try:
         pool = Pool(job, workers_for(cfg.jobs, len(poses)), scene)  # before the progress bar's thread starts
         # images written ahead on the cores the main process leaves idle (none with one worker)
@@ -270,7 +270,6 @@ def run(work_dir: Path, cfg: RenderConfig, ctx: Context) -> list[Path]:
         ahead.stop()
         clock.lap("select")
         # views.json is checked and laid out while the workers write the images it names
-        payload = []
         written = _write_images(views, chosen, poses, rendered, pool, ahead, cfg, tmp,
                                 lambda: payload.append(io.json_payload(views, "views", work.views_json)))
         pool.close()
