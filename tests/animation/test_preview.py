@@ -150,7 +150,12 @@ def test_a_video_cancelled_from_another_thread_stops_and_lets_its_workers_go(job
 
 def test_background_gives_the_value_or_the_error():
     assert video.Background(lambda: 7).result() == 7
-    assert video.Background.done(8).result() == 8
+    made = []
+    later = video.Background.later(lambda: made.append(1) or 8)
+    assert not made and later.result() == 8 and made == [1]  # made when asked for, on this thread
+    dropped = video.Background.later(lambda: made.append(2), lambda: made.append("cancelled"))
+    dropped.cancel()
+    assert made == [1, "cancelled"]  # a call cancelled before it was asked for is never made
     with pytest.raises(ZeroDivisionError):
         video.Background(lambda: 1 / 0).result()
 

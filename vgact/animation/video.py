@@ -172,15 +172,16 @@ class Background:
     def __init__(self, fn, on_cancel=None):
         import threading
 
-        self._value, self._error, self._on_cancel = None, None, on_cancel
+        self._value, self._error, self._on_cancel, self._later = None, None, on_cancel, None
         self._thread = threading.Thread(target=self._run, args=(fn,), name="vgact-video-encoder", daemon=True)
         self._thread.start()
 
     @classmethod
-    def done(cls, value) -> "Background":
-        """A call already made, with its value."""
+    def later(cls, fn, on_cancel=None) -> "Background":
+        """``fn()`` made on the caller's thread when :meth:`result` is first asked for (where
+        no thread may make it: the frames are painted in this process, by its GL context)."""
         out = cls.__new__(cls)
-        out._value, out._error, out._on_cancel, out._thread = value, None, None, None
+        out._value, out._error, out._on_cancel, out._thread, out._later = None, None, on_cancel, None, fn
         return out
 
     def _run(self, fn) -> None:
@@ -195,13 +196,18 @@ class Background:
             self._thread.join()
 
     def cancel(self) -> None:
-        """Ask the call to stop, and wait for it (its error, if any, is dropped)."""
+        """Ask the call to stop, and wait for it (its error, if any, is dropped); one not made
+        yet is not made."""
+        self._later = None
         if self._on_cancel is not None:
             self._on_cancel()
         self.wait()
 
     def result(self):
         """The call's value, once it has ended (its error raised here)."""
+        if self._later is not None:
+            fn, self._later = self._later, None
+            self._value = fn()
         self.wait()
         if self._error is not None:
             raise self._error

@@ -369,8 +369,8 @@ def pictures(scene: Scene, timelines, mannequins, keyframes, duration: float, cf
             frame_paths, shots = render_keyframes(r, timelines, mannequins, keyframes, cfg, tmp_dir)
         release_heap()  # the stills' buffers, while the preview and the glTF are still to come
         t2 = time.perf_counter()
-        if frames is not None and video is None:  # painted here, after the stills
-            video = Background.done(_encode(frames, times, job, cfg, tmp_video))
+        if frames is not None and video is None:  # painted here, after the stills and the glTF
+            video = Background.later(lambda: _encode(frames, times, job, cfg, tmp_video), lambda: frames.close(ok=False))
     except BaseException:
         if video is not None:
             video.cancel()  # the encoder stops its workers
@@ -466,7 +466,8 @@ def run(work_dir: Path, cfg: AnimateConfig, ctx: Context) -> list[Path]:
         shutil.rmtree(tmp_video.parent, ignore_errors=True)
     written = [work.animation_json] + frame_paths + ([work.preview_mp4] if video is not None else []) + (
         [work.animation_glb] if glb is not None else [])
-    # the preview is encoded while the stills and the glTF are made: "video" is the wait after them
+    # with workers the preview is encoded while the stills and the glTF are made: "video" is the
+    # wait after them (without, the whole preview, painted here after them)
     phases = {"paths": round(t_paths, 3), "frames": round(t2 - t1, 3), "glb": round(t3 - t2, 3),
               "video": round(t4 - t3, 3)}
     work.ledger.record(STAGE, cfg, ctx, [work.scene_json, work.activity_json, work.placement_json], written,
