@@ -110,29 +110,20 @@ def _warm_up(work: Workdir, scene: Path, options: Options, start: int) -> None:
     imports vgact on another core while this process imports and runs the stages before it
     (a run that fails stops it: :func:`run`).
 
-    Only render-views' own config is loaded first (for its --jobs): on a work dir where it has
-    not run, or with --from at or before it, that decides; else the stages up to it are asked
-    the ledger, as the run will ask them."""
-    names = stages.names()
-    views = names.index("render-views")
-    if start <= views or work.ledger.entry("render-views") is None:
-        # render-views runs: the server starts before this process imports the stage's modules,
-        # which take as long as the server's own imports
-        jobs = _views_jobs(options)
-        if jobs > 1 or (jobs == 0 and workers.cores() > 1):
-            workers.start_server()
-        return
-    cfg, _ = prepare(stages.STAGES[views], scene, options)
+    render-views' jobs are read from the option or the config file, without importing the stage.
+    On a work dir where render-views ran before, and without --from at or before it, the stages
+    up to it are asked the ledger first, as the run will ask them."""
+    views = stages.names().index("render-views")
     if start > views and work.ledger.entry("render-views") is not None:
         for stage in stages.STAGES[:views + 1]:
-            stage_cfg, ctx = prepare(stage, scene, options)
-            if not work.ledger.status(stage.name, intent(stage.name, stage_cfg, ctx)).fresh:
+            cfg, ctx = prepare(stage, scene, options)
+            if not work.ledger.status(stage.name, intent(stage.name, cfg, ctx)).fresh:
                 break
         else:
             return  # render-views and every stage before it are up to date: nothing will render
-    from .views.candidates import start_early
-
-    start_early(cfg.jobs)
+    jobs = _views_jobs(options)
+    if jobs > 1 or (jobs == 0 and workers.cores() > 1):
+        workers.start_server()
 
 
 def _views_jobs(options: Options) -> int:

@@ -251,6 +251,7 @@ def _store_of(scene: Scene) -> _MeshStore:
 _SELF_CONTAINED = (".glb", ".ply", ".stl", ".off")
 _MESH_CACHE: "OrderedDict[tuple[bytes, str], object]" = OrderedDict()
 _MESH_CACHE_BYTES = 256 << 20
+_mesh_cache_size = 0  # bytes of vertices and faces in _MESH_CACHE
 
 
 def load_mesh(path: Path):
@@ -282,9 +283,6 @@ def _shared_mesh(path: Path):
     while len(_MESH_CACHE) > 1 and _mesh_cache_size > _MESH_CACHE_BYTES:
         _mesh_cache_size -= _mesh_bytes(_MESH_CACHE.popitem(last=False)[1])
     return m
-
-
-_mesh_cache_size = 0
 
 
 def forget_loaded() -> None:

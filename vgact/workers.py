@@ -21,7 +21,7 @@ PRELOAD = ["vgact.views.candidates", "vgact.animation.video"]
 
 _obj = None
 _failed: BaseException | None = None
-_stop_at_exit: list = []  # whether stop_server runs at this process's exit (registered once)
+_stop_at_exit = False  # whether stop_server is registered to run at this process's exit
 
 
 def cores() -> int:
@@ -55,12 +55,13 @@ def start_server() -> None:
         import atexit
         from multiprocessing import forkserver
 
+        global _stop_at_exit
         forkserver.ensure_running()
         if not _stop_at_exit:
             # reaped here before this process ends: else the server and its resource tracker
             # outlive it for a moment, orphans for init to reap
             atexit.register(stop_server)
-            _stop_at_exit.append(True)
+            _stop_at_exit = True
 
 
 def stop_server() -> None:

@@ -169,20 +169,21 @@ class Background:
     """A call on a thread of its own (the preview's encoder, while the stills and the glTF are
     made): :meth:`result` waits for it and returns its value or raises its error."""
 
-    def __init__(self, fn, on_cancel=None):
+    def __init__(self, fn, on_cancel=None, *, here: bool = False):
         import threading
 
-        self._value, self._error, self._on_cancel, self._later = None, None, on_cancel, None
-        self._thread = threading.Thread(target=self._run, args=(fn,), name="vgact-video-encoder", daemon=True)
-        self._thread.start()
+        self._value, self._error, self._on_cancel = None, None, on_cancel
+        self._later = fn if here else None
+        self._thread = None
+        if not here:
+            self._thread = threading.Thread(target=self._run, args=(fn,), name="vgact-video-encoder", daemon=True)
+            self._thread.start()
 
     @classmethod
     def later(cls, fn, on_cancel=None) -> "Background":
         """``fn()`` made on the caller's thread when :meth:`result` is first asked for (where
         no thread may make it: the frames are painted in this process, by its GL context)."""
-        out = cls.__new__(cls)
-        out._value, out._error, out._on_cancel, out._thread, out._later = None, None, on_cancel, None, fn
-        return out
+        return cls(fn, on_cancel, here=True)
 
     def _run(self, fn) -> None:
         try:
