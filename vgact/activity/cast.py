@@ -414,6 +414,11 @@ def _assign_homes(
         )
 
 
+def _free_at(world: World, host: str, places: Seats) -> int:
+    """How many more can sit at ``host`` (a table: its seats' room left)."""
+    return sum(places.room_left(s, "sitting") for s in world.seats_of(host))
+
+
 def _seat_parties(
     world: World, role: Role, group: list[Member], places: Seats, rng: random.Random, start: int, notes: list[str]
 ) -> int:
@@ -425,7 +430,9 @@ def _seat_parties(
     seated_at: list[tuple[str, int]] = []
     while left:
         size = rng.choices(range(1, len(sizes) + 1), weights=sizes)[0]
-        size = min(size, len(left))
+        pairs = world.kb.kinds("pairs_only")
+        most = max((min(_free_at(world, h.name, places), 2 if h.kind in pairs else 99) for h in hosts), default=0)
+        size = min(size, len(left), most or size)  # (no party bigger than any table left: tables of two seat twos)
         party, left = left[:size], left[size:]
         k += 1
         pid = f"party_{k}"

@@ -57,13 +57,20 @@ def explains(t: SceneType, kb: Knowledge, auto: bool = True) -> frozenset[str]:
         out |= set(kind.signs) if kind is not None else set()
     if auto and any(r.auto for r in t.roles.values()):
         out |= {c.name for c in kb.categories.values() if c.uses}
+    seated = False  # whether its roles use something from a seat at it (a café's tables, from their chairs)
     for r in t.roles.values():
         out |= set(r.home_at)
         for a in list(r.activities) + list(r.start) + list(r.after):
             act = kb.activities.get(a)
             if act is not None:
                 out |= set(act.at) | set(act.lead_at) | set(act.client_at)
-    return frozenset(out)
+                seated = seated or any(_from_seat(kb, c, act.verb) for c in act.at)
+    return frozenset(out | (kb.kinds("work_seat") if seated else set()))
+
+
+def _from_seat(kb: Knowledge, category: str, verb: str) -> bool:
+    c = kb.categories.get(category)
+    return c is not None and any(u.from_seat and u.pose == "sitting" and u.verb == verb for u in c.uses)
 
 
 _TABLES: dict[int, tuple] = {}

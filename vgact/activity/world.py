@@ -118,6 +118,9 @@ class World:
     """Room id (or area, in a scene without rooms) -> the room type inferred from its objects."""
     entrances: list = field(default_factory=list)
     """The scene's entrances (vgact.entrances.Entrance), set by the activity stage or from activity.json."""
+    venue: str | None = None
+    """The venue (scene type) the activity is in, set by the activity stage or from activity.json: a
+    need for a kind of scene (the menu needs a place that serves food) is met by the venue itself."""
 
     @classmethod
     def from_artifacts(cls, kb: Knowledge, scene: dict, areas_json: dict, graph: dict, affordances=None) -> "World":
@@ -458,7 +461,7 @@ class World:
             return f"{verb} needs {' or '.join(need.at)}"
         if need.near and not any(self.near(p, need.near, need.within) for p in places):
             return f"{verb} needs {' or '.join(need.near)} in reach"
-        if need.scene and not (set(need.scene) & (self._kinds_present | self.room_types)):
+        if need.scene and not (set(need.scene) & (self._kinds_present | self.room_types | {self.venue})):
             return f"{verb} needs {' or '.join(need.scene[:4])} in the scene"
         rt = self.objects[ref].room_type
         if need.rooms and rt and rt not in need.rooms:
@@ -553,6 +556,7 @@ def plan_world(
 
     kb = kb if kb is not None else knowledge.load(knowledge_file or None, packs)
     world = World.from_artifacts(kb, scene, areas, graph, affordances)
+    world.venue = (activity or {}).get("scene_type")
     if activity is not None and activity.get("entrances"):
         world.entrances = [entrances.Entrance.from_json(e) for e in activity["entrances"]]
     elif scene_path is not None:

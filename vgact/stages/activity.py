@@ -147,6 +147,7 @@ def run(work_dir: Path, cfg: ActivityConfig, ctx: Context) -> list[Path]:
         existing.get("scene_type") if existing and existing.get("scene_type") in kb.scene_types else None
     )
     guess = castmod.infer_scene_type(world, kb, override)
+    world.venue = guess.name
     stype = kb.scene_types[guess.name]
     brief_text = cfg.brief or (existing.get("brief", "") if existing else "")
     brief = castmod.read_brief(brief_text, kb, stype)
