@@ -15,6 +15,9 @@
   entrance / all of them: in animation.json, where animate has run, the walk into the new state
   begins (or the walk out ends) within ``ENTRANCE_TOL`` of the entrance's point; before that,
   the absent state names an entrance of activity.json's ``entrances``.
+* ``service_waits``, ``max_service_wait``, ``slow_service``: how many keyframes each visiting
+  party waits for each step staff do for it (its order taken, its food brought), and the waits
+  longer than two keyframes while staff able to do the step stood idle (evaluation/service.py).
 A user avatar's states are not counted (absent states neither: nobody is there).
 """
 
@@ -24,6 +27,7 @@ import re
 
 import numpy as np
 
+from . import service
 from .activity import _world
 from .context import Run, share
 
@@ -103,6 +107,8 @@ def score(run: Run, cfg) -> dict:
     visits = [v for v in r["visits"] if not chars[v["character"]].get("user")]
     missed = through_entrance(activity, run.maybe("animation.json"), visits)
     checks = coherence(run, kb, activity, role, lambda ref: world.anchor(ref) if ref in world.objects else ref)
+    waits = service.service_waits(kb, activity, role, lambda ref: _kinds(world, ref))
+    checks["slow_service"] = [w for w in waits if w["slow"]]
     return {
         "status": "scored",
         "precondition_violations": len(r["violations"]),
@@ -114,6 +120,8 @@ def score(run: Run, cfg) -> dict:
         "departures": sum(v["kind"] == "departure" for v in visits),
         "through_entrance": share(len(visits) - len(missed), len(visits)),
         **{k: (len(v) if v is not None else "not applicable") for k, v in checks.items()},
+        "service_waits": [{k: w[k] for k in ("party", "step", "wait")} for w in waits][:100],
+        "max_service_wait": max((w["wait"] for w in waits), default=None),
         "details": {
             **{k: v[:50] for k, v in checks.items() if v},
             "violations": r["violations"][:50],
@@ -122,6 +130,13 @@ def score(run: Run, cfg) -> dict:
             "comings_and_goings": visits[:100],
         },
     }
+
+
+def _kinds(world, ref: str | None) -> set[str]:
+    """The categories of seat ``ref`` and of what it serves (a chair and its table)."""
+    if not ref or ref not in world.objects:
+        return set()
+    return {world.objects[ref].kind, world.objects[world.anchor(ref)].kind}
 
 
 # --- coherence checks ------------------------------------------------------------------------------
