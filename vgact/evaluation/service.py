@@ -6,10 +6,10 @@ social verb that ``serves`` (social.toml: "order" answers "take order", "thank" 
 food", "get examined" answers "examine"). A *visiting party* is a party (or a lone character
 without one) of a role with ``visits`` (roles.toml). For each party and service step:
 
-* it **waits** in a keyframe where one of its members is in the scene and not standing (seated at
-  its table, on the bench of the waiting room), has done every step the service comes after in
-  an earlier keyframe (for the first state: what that state implies), and nobody of the party has
-  begun the step yet;
+* it **waits** in a keyframe where one of its members is in the scene, not standing and where
+  staff of the scene are able to serve it (seated at its table, on the bench of the waiting room;
+  not on the toilet), has done every step the service comes after in an earlier keyframe (for
+  the first state: what that state implies), and nobody of the party has begun the step yet;
 * ``wait`` is the number of such keyframes before one of the party begins the step (``served``:
   that keyframe; None when the activity ends first);
 * the wait is **slow** when it is longer than ``SLOW_AFTER`` keyframes and, in one of its
@@ -95,7 +95,9 @@ def _idle(st: dict | None, clients: set[str]) -> bool:
     return (st.get("interaction") or {}).get("target") not in clients
 
 
-def _wait(activity: dict, members: list[str], step, before: list[set[str]], staff: list[str], clients, able) -> dict | None:
+def _wait(
+    activity: dict, members: list[str], step, before: list[set[str]], staff: list[str], clients, able
+) -> dict | None:
     """One party's wait at ``step`` (see :func:`service_waits`), or None where it never waits."""
     ready = served = None
     wait, idle = 0, []
@@ -105,7 +107,11 @@ def _wait(activity: dict, members: list[str], step, before: list[set[str]], staf
             break
         by = {s["character"]: s for s in kf["states"]}
         mine = [by[c] for c in members if c in by and by[c].get("pose") != "absent"]
-        waiting = [s for s in mine if s.get("pose") != "standing" and all(a in done for a in step.after)]
+        waiting = [
+            s
+            for s in mine
+            if s.get("pose") != "standing" and all(a in done for a in step.after) and any(able(c, s) for c in staff)
+        ]
         if waiting and ready is None:
             ready = kf["index"]
         if any((s.get("interaction") or {}).get("verb") in step.verbs for s in mine):
@@ -119,7 +125,13 @@ def _wait(activity: dict, members: list[str], step, before: list[set[str]], staf
                 idle.append({"keyframe": kf["index"], "staff": c, "verb": (by[c].get("interaction") or {}).get("verb")})
     if ready is None:
         return None
-    return {"ready": ready, "served": served, "wait": wait, "idle_staff": idle[:20], "slow": wait > SLOW_AFTER and bool(idle)}
+    return {
+        "ready": ready,
+        "served": served,
+        "wait": wait,
+        "idle_staff": idle[:20],
+        "slow": wait > SLOW_AFTER and bool(idle),
+    }
 
 
 def service_waits(kb, activity: dict, role, kinds_of) -> list[dict]:
