@@ -4,14 +4,15 @@ for the staff at each step of its script that staff do for it, and the waits tha
 A *service step* is a step of a client's script (scripts.toml) whose verbs hold the answer to a
 social verb that ``serves`` (social.toml: "order" answers "take order", "thank" answers "serve
 food", "get examined" answers "examine"). A *visiting party* is a party (or a lone character
-without one) of a role with ``visits`` (roles.toml). For each party and service step:
+without one) of a role with ``visits`` (roles.toml). For each member of a party and service step:
 
-* it **waits** in a keyframe where one of its members is in the scene, not standing and where
-  staff of the scene are able to serve it (seated at its table, on the bench of the waiting room;
-  not on the toilet), has done every step the service comes after in an earlier keyframe (for
-  the first state: what that state implies), and nobody of the party has begun the step yet;
-* ``wait`` is the number of such keyframes before one of the party begins the step (``served``:
-  that keyframe; None when the activity ends first);
+* it **waits** in a keyframe where it is in the scene, not standing and where staff of the scene
+  are able to serve it (seated at its table, on the bench of the waiting room; not on the
+  toilet), has done every step the service comes after in an earlier keyframe (for the first
+  state: what that state implies; a party step, one pays for the table, counts for all), and
+  has not begun the step yet;
+* ``wait`` is the number of such keyframes before it begins the step (``served``: that keyframe;
+  None when the activity ends first); a party waits as long as the member that waits longest;
 * the wait is **slow** when it is longer than ``SLOW_AFTER`` keyframes and, in one of its
   keyframes, a member of the staff able to do the step was idle: in the scene, its state aimed
   at no client (standing by, clearing a table, nothing aimed at a party). A staff member is able
@@ -22,11 +23,8 @@ without one) of a role with ``visits`` (roles.toml). For each party and service 
 
 from __future__ import annotations
 
-import re
-
 SLOW_AFTER = 2  # keyframes a party may wait for a step however free the staff are
 STAFFED = ("serve", "station")  # the activity kinds by which staff serve a client (activities.toml)
-CHAR = re.compile(r"^character_[0-9]+$")
 
 
 def service_steps(kb, script) -> dict[str, set[str]]:
@@ -67,24 +65,28 @@ def _parties(activity: dict, role) -> dict[str, list[str]]:
     return out
 
 
-def _done_before(kb, activity: dict, script_of, members: list[str]) -> list[set[str]]:
-    """For each keyframe, the script steps the party has done in an earlier keyframe (a first
-    state implies what its step comes after; a step begun counts from the keyframe after)."""
-    out, done, seen, prev = [], set(), set(), {}
+def _done_before(activity: dict, script_of, members: list[str]) -> dict[str, list[set[str]]]:
+    """Member -> for each keyframe, the script steps it has done in an earlier keyframe (a first
+    state implies what its step comes after; a party step one of the party did counts for all)."""
+    out: dict[str, list[set[str]]] = {c: [] for c in members}
+    done: dict[str, set[str]] = {c: set() for c in members}
+    shared: set[str] = set()
+    prev: dict[str, tuple] = {}
     for kf in activity["keyframes"]:
-        out.append(set(done))
+        for c in members:
+            out[c].append(done[c] | shared)
         for s in kf["states"]:
             c = s["character"]
-            if c not in members or s.get("pose") == "absent":
+            if c not in done or s.get("pose") == "absent":
                 continue
             it = s.get("interaction") or {}
             key = (s.get("reference"), it.get("verb"), it.get("target"))
             sc = script_of(c)
             step = sc.step_of(it.get("verb") or "") if sc else None
             if step is not None and prev.get(c) != key:
-                done |= sc.implied(step) if c not in seen else {step.name}
+                done[c] |= sc.implied(step) if c not in prev else {step.name}
+                shared |= {step.name} if step.party else set()
             prev[c] = key
-            seen.add(c)
     return out
 
 
@@ -95,10 +97,8 @@ def _idle(st: dict | None, clients: set[str]) -> bool:
     return (st.get("interaction") or {}).get("target") not in clients
 
 
-def _wait(
-    activity: dict, members: list[str], step, before: list[set[str]], staff: list[str], clients, able
-) -> dict | None:
-    """One party's wait at ``step`` (see :func:`service_waits`), or None where it never waits."""
+def _wait(activity: dict, c: str, step, before: list[set[str]], staff: list[str], clients, able) -> dict | None:
+    """Member ``c``'s wait at ``step`` (see :func:`service_waits`), or None where it never waits."""
     ready = served = None
     wait, idle = 0, []
     for k, kf in enumerate(activity["keyframes"]):
@@ -106,26 +106,25 @@ def _wait(
         if step.name in done:
             break
         by = {s["character"]: s for s in kf["states"]}
-        mine = [by[c] for c in members if c in by and by[c].get("pose") != "absent"]
-        waiting = [
-            s
-            for s in mine
-            if s.get("pose") != "standing" and all(a in done for a in step.after) and any(able(c, s) for c in staff)
-        ]
-        if waiting and ready is None:
+        s = by.get(c)
+        if s is None or s.get("pose") == "absent":
+            continue
+        waits = s.get("pose") != "standing" and all(a in done for a in step.after) and any(able(x, s) for x in staff)
+        if waits and ready is None:
             ready = kf["index"]
-        if any((s.get("interaction") or {}).get("verb") in step.verbs for s in mine):
+        if (s.get("interaction") or {}).get("verb") in step.verbs:
             served = kf["index"] if ready is not None else None
             break
-        if not waiting:
+        if not waits:
             continue
         wait += 1
-        for c in staff:
-            if _idle(by.get(c), clients) and any(able(c, s) for s in waiting):
-                idle.append({"keyframe": kf["index"], "staff": c, "verb": (by[c].get("interaction") or {}).get("verb")})
+        for x in staff:
+            if _idle(by.get(x), clients) and able(x, s):
+                idle.append({"keyframe": kf["index"], "staff": x, "verb": (by[x].get("interaction") or {}).get("verb")})
     if ready is None:
         return None
     return {
+        "member": c,
         "ready": ready,
         "served": served,
         "wait": wait,
@@ -136,8 +135,9 @@ def _wait(
 
 def service_waits(kb, activity: dict, role, kinds_of) -> list[dict]:
     """Every visiting party's wait at each of its service steps (see the module docstring):
-    {party, members, step, ready (its first waiting keyframe), served (None: not by the end),
-    wait, idle_staff (staff able and idle in a waiting keyframe, with the keyframe), slow}.
+    {party, members, step, and of the member that waits longest: member, ready (its first
+    waiting keyframe), served (None: not by the end), wait, idle_staff (staff able and idle in a
+    waiting keyframe, with the keyframe), slow}.
     ``role(cid)``: a character's resolved role; ``kinds_of(ref)``: the categories of a seat and
     of what it serves."""
     chars = {c["id"]: c for c in activity["characters"]}
@@ -153,7 +153,7 @@ def service_waits(kb, activity: dict, role, kinds_of) -> list[dict]:
         sc = script_of(members[0])
         if sc is None:
             continue
-        before = _done_before(kb, activity, script_of, members)
+        before = _done_before(activity, script_of, members)
         served_by = service_steps(kb, sc)
         for step in (st for st in sc.steps if st.name in served_by):
             verbs = served_by[step.name]
@@ -161,7 +161,8 @@ def service_waits(kb, activity: dict, role, kinds_of) -> list[dict]:
             def able(s, st, verbs=verbs):
                 return _able(kb, role(s), role(st["character"]), verbs, kinds_of(st.get("reference")))
 
-            w = _wait(activity, members, step, before, staff, clients, able)
-            if w is not None:
+            each = [w for c in members if (w := _wait(activity, c, step, before[c], staff, clients, able))]
+            if each:  # (the party waits as long as the member that waits longest)
+                w = max(each, key=lambda w: (w["slow"], w["wait"]))
                 out.append({"party": party, "members": sorted(members), "step": step.name, **w})
     return out
