@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
-from . import coverage, groups
+from . import coverage, groups, service
 from .cast import Member
 from .check import CHAR_RE
 from .knowledge import KINDS, Activity
@@ -226,8 +226,8 @@ def serve(r: Planner, step: Step) -> bool:
     if not clients:
         return False
     fresh = [x for x in clients if not x[0]] or clients
-    pick = r.pick([x[2] for x in fresh])
-    _, _, who, anchor = next(x for x in fresh if x[2] == pick)
+    pick = service.called(r, c, [x[2] for x in clients]) or r.pick([x[2] for x in fresh])
+    _, _, who, anchor = next(x for x in clients if x[2] == pick)
     if not led.free(anchor, "standing", c, soft=True):
         return False
     led.put(anchor, "standing", c)
@@ -292,12 +292,12 @@ def station(r: Planner, step: Step) -> bool:
         if not r.answer_allowed(o.id, a.verb):
             continue  # (examined once, after checking in)
         cost = r.cost(station, st.ref)
-        if math.isfinite(cost):
-            waiting.append((-r.s.dwell.get(o.id, 1), cost, o.id))
-    if not waiting or not led.free(station, "sitting", waiting[0][2]):
-        return False
+        if math.isfinite(cost):  # (first come, first served: activity/service.py)
+            waiting.append((o.id != service.called(r, c, [o.id]), service.since(r, o.id), cost, o.id))
     waiting.sort()
-    who = waiting[0][2]
+    if not waiting or not (_let_go(r, step, station) and led.free(station, "sitting", waiting[0][-1])):
+        return False
+    who = waiting[0][-1]
     before = new.get(who) if start else r.s.cur.get(who)
     led.drop(before.ref, before.pose, who)
     led.put(station, "sitting", who)
@@ -316,6 +316,22 @@ def station(r: Planner, step: Step) -> bool:
     )
     r.s.had_service.add(who)
     return True
+
+
+def _let_go(r: Planner, step: Step, station: str) -> bool:
+    """The client just served at ``station`` gets up now for what follows its service (the
+    mirror after a haircut), so that the next one may sit down; True when the chair is left (or
+    nobody was in it), False when that client has nowhere to go."""
+    c, a, led, new, t = step.member.id, step.activity, step.seats, step.new, step.t
+    last = None if step.start else r.s.cur[c].target
+    if not last or r.s.lead.get(last) != c or last in new or r.s.cur[last].ref != station:
+        return True
+    then = r.activity(a.client_then)
+    led.drop(station, r.s.cur[last].pose, last)
+    if then is not None and realize(r, r.members[last], then, station, led, new, t):
+        return True
+    led.put(station, r.s.cur[last].pose, last)
+    return False
 
 
 def group(r: Planner, step: Step) -> bool:

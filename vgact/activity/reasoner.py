@@ -41,7 +41,7 @@ import random
 from dataclasses import replace
 from typing import Iterable
 
-from . import behaviours, company, groups, story, thoughts, visits
+from . import behaviours, company, groups, service, story, thoughts, visits
 from .cast import Cast, Member, TypeGuess, sharing_rule
 from .check import CHAR_RE, state_key
 from .knowledge import Activity
@@ -276,7 +276,7 @@ class Reasoner(Planner):
         trips = [c for c in trips if c not in self.s.calls]
         due = self.s.calls + trips + [c for c in due if c not in trips and c not in self.s.calls]
         maybe = [c for c in maybe if c not in self.s.calls]
-        wants = bumped + (due + maybe)[: max(cap, len(trips) + len(self.s.calls))]
+        wants = bumped + service.staff_first(self, (due + maybe)[: max(cap, len(trips) + len(self.s.calls))])
         if not wants and not user_moved and free:
             longest = max(self.s.dwell.get(c, 1) for c in free)
             wants = [self.s.rng.choice([c for c in free if self.s.dwell.get(c, 1) == longest])]
@@ -382,10 +382,7 @@ class Reasoner(Planner):
             tries.append(self.fetched_for[a.name])  # (back with the book: to read it)
         if st.verb in self.answers:
             tries += self.script_next(m)
-        if c in self.s.calls:
-            tries += self._services(
-                m
-            )  # a guest waits: the waiter goes to them  # (served, one eats: the meal, not the phone call before it)
+        tries += service.on_change(self, m, t)  # a guest waits: the waiter goes to them, the longest-waiting first
         tries += groups.to_the_meal(self, m, new)  # (the household eats: one who missed the start comes)
         resume = self.s.resume.get(c)
         if resume is not None and c in self.s.had_service and m.role.after and resume.act not in m.role.after:
@@ -434,49 +431,13 @@ class Reasoner(Planner):
         new[c] = self.fallback(m, led, new)
 
     def _services(self, m: Member) -> list[str]:
-        """``m``'s serve activities, the likeliest first."""
-        rep = self.repertoire(m)
-        return sorted((n for n in rep if self.activity(n).kind == SERVE), key=lambda n: (-rep[n], n))
-
-    def _waiting(self, o: Member, a: Activity, t: int) -> bool:
-        """Whether client ``o`` sits waiting for serve activity ``a``: its answer is the next step of
-        the client's script (to order once the menu is read, to be brought the dishes once ordered)."""
-        st = self.s.cur.get(o.id)
-        if st is None or st.absent or st.pose == "standing" or o.id in self.s.lead or o.id in self.s.had_service:
-            return False
-        soc, p = self.kb.answer_of(a.verb), self.s.progress.get(o.id)
-        if soc is None or not soc.answer or p is None or p.script is None:
-            return False  # (unscripted guests, at a bar, are served as the staff see fit)
-        step = p.script.step_of(soc.answer)
-        if (
-            step is None
-            or step.name in p.done
-            or self.s.served.get(o.id, -99) >= t - 1
-            or not self.answer_allowed(o.id, a.verb)
-        ):
-            return False
-        roles = set(a.partner_roles())
-        if roles and o.role.key not in roles:
-            return False
-        kinds = {self.world.objects[self.world.anchor(st.ref)].kind, self.world.objects[st.ref].kind}
-        return not a.client_at or bool(kinds & set(a.client_at))
+        """``m``'s serve and station activities, the likeliest first (activity/service.py)."""
+        return service.services(self, m)
 
     def _called(self, t: int, free: list[str]) -> list[str]:
-        """Staff free to change who are not serving anyone while a client waits for one of their
-        serve activities: one per waiting client, nearest first (a waiter standing by goes to a
-        guest who has read the menu; a bartender to a guest at the bar)."""
-        clients = [o for o in self.cast.members if o.role.client and not o.user]
-        out, taken = [], set()
-        for c in free:
-            m = self.members[c]
-            if m.role.client:
-                continue
-            acts = [self.activity(n) for n in self._services(m)]
-            waiting = [o.id for o in clients if o.id not in taken and any(self._waiting(o, a, t) for a in acts)]
-            if waiting:
-                out.append(c)
-                taken.add(min(waiting, key=lambda x: (self.cost(self.s.cur[c].ref, self.s.cur[x].ref), x)))
-        return out
+        """Staff free to change called to the clients waiting for them, first come, first served
+        (activity/service.py)."""
+        return service.calls(self, t, free)
 
     def go_back(self, m: Member, back: St, led: Seats, new: dict[str, St]) -> bool:
         """Send ``m`` back to ``back`` (the seat or task it left for a short trip or a word); True when it went."""

@@ -85,6 +85,8 @@ class PlanState:
     kept until the next keyframe's replace them, as thoughts of a user's state read them first."""
     calls: list[str] = field(default_factory=list)
     """The staff called to a waiting client in this keyframe."""
+    called_to: dict[str, str] = field(default_factory=dict)
+    """A called staff member -> the client it is called to (activity/service.py)."""
     rng: random.Random = field(default_factory=lambda: random.Random(0))
     """The chunk's random draws (seeded by the reasoner per chunk)."""
     starting: bool = False
