@@ -276,7 +276,7 @@ class Reasoner(Planner):
         trips = [c for c in trips if c not in self.s.calls]
         due = self.s.calls + trips + [c for c in due if c not in trips and c not in self.s.calls]
         maybe = [c for c in maybe if c not in self.s.calls]
-        wants = bumped + service.staff_first(self, (due + maybe)[: max(cap, len(trips) + len(self.s.calls))])
+        wants = bumped + service.staff_first(self, (due + maybe)[: max(cap, len(trips) + len(self.s.calls))], t)
         if not wants and not user_moved and free:
             longest = max(self.s.dwell.get(c, 1) for c in free)
             wants = [self.s.rng.choice([c for c in free if self.s.dwell.get(c, 1) == longest])]

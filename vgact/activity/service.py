@@ -135,13 +135,15 @@ def on_change(r: Planner, m: Member, t: int) -> list[str]:
     return tries(r, m, t) if m.id in r.s.called_to else []
 
 
-def staff_first(r: Planner, wants: list[str]) -> list[str]:
-    """``wants`` (who changes now, in order) with the staff who serve clients first, where a
-    client waits: one done with a haircut calls the next customer before that one turns to a
-    magazine."""
-    if not any(o.role.client and not o.user and r.s.cur.get(o.id) is not None for o in r.cast.members):
-        return wants
-    staff = [c for c in wants if not r.members[c].role.client and not r.members[c].user and services(r, r.members[c])]
+def staff_first(r: Planner, wants: list[str], t: int) -> list[str]:
+    """``wants`` (who changes now, in order) with the staff for whom a client waits first: one
+    done with a haircut calls the next customer before that one turns to a magazine."""
+    staff = []
+    for c in wants:
+        m = r.members[c]
+        acts = {c: [r.activity(n) for n in services(r, m)]} if not m.role.client and not m.user else {}
+        if acts and acts[c] and _queue(r, t, [c], acts):
+            staff.append(c)
     return staff + [c for c in wants if c not in staff]
 
 
