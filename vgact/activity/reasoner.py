@@ -430,10 +430,6 @@ class Reasoner(Planner):
                 return
         new[c] = self.fallback(m, led, new)
 
-    def _services(self, m: Member) -> list[str]:
-        """``m``'s serve and station activities, the likeliest first (activity/service.py)."""
-        return service.services(self, m)
-
     def _called(self, t: int, free: list[str]) -> list[str]:
         """Staff free to change called to the clients waiting for them, first come, first served
         (activity/service.py)."""

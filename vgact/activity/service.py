@@ -24,10 +24,10 @@ from __future__ import annotations
 
 from .cast import Member
 from .check import CHAR_RE
-from .kbtypes import SERVE
+from .kbtypes import KINDS, SERVE
 from .planner import Planner
 
-STATION = "station"  # the activity kind of staff who serve a client at their own station (a barber)
+STATION = KINDS[4]  # the activity kind of staff who serve a client at their own station (a barber)
 
 
 def services(r: Planner, m: Member) -> list[str]:

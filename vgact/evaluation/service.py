@@ -23,8 +23,10 @@ without one) of a role with ``visits`` (roles.toml). For each member of a party 
 
 from __future__ import annotations
 
+from ..activity.kbtypes import KINDS, SERVE
+
 SLOW_AFTER = 2  # keyframes a party may wait for a step however free the staff are
-STAFFED = ("serve", "station")  # the activity kinds by which staff serve a client (activities.toml)
+STAFFED = (SERVE, KINDS[4])  # the activity kinds by which staff serve a client (activities.toml)
 
 
 def service_steps(kb, script) -> dict[str, set[str]]:
@@ -49,7 +51,7 @@ def _able(kb, staff_role, client_role, verbs: set[str], kinds: set[str]) -> bool
         roles = a.partner_roles()
         if roles and client_role.key not in roles:
             continue
-        if a.kind == "serve" and a.client_at and not kinds & set(a.client_at):
+        if a.kind == SERVE and a.client_at and not kinds & set(a.client_at):
             continue
         return True
     return False
