@@ -47,6 +47,8 @@ SUMMARY: tuple[tuple[str, str], ...] = (
     ("story.split_groups", "low"),
     ("story.sleep_against_clock", "low"),
     ("story.services_out_of_order", "low"),
+    ("story.slow_service", "low"),
+    ("story.max_service_wait", "low"),
     ("placement.satisfied", "high"),
     ("placement.character_overlaps", "low"),
     ("placement.furniture_overlaps", "low"),
