@@ -12,11 +12,11 @@ from vgact.animation.crowd import unseen_waits
 from vgact.animation.paths import WalkGrid
 from vgact.animation.plan import Move, Planner, Timing, build
 from vgact.animation.timeline import KeyState
-from vgact.evaluation.walking import still_distances
+from vgact.evaluation.walking import still_distances, walker_distances
 from vgact.scene import check_scene_data
 
 from test_crowd import _as_json
-from test_paths import two_rooms
+from test_paths import _box, two_rooms
 
 
 def _key(k, xy, pose="standing", yaw=0.0):
@@ -93,3 +93,38 @@ def test_waits_at_the_entrance_are_out_of_sight():
     assert still_distances(doc, 0.3)["close_passes"] == 0
     hidden.pop("unseen")
     assert still_distances(doc, 0.3)["close_passes"] == 1
+
+
+def _lane(tmp_path):
+    """A kitchen: counters along the top wall (y 3.0..4.0, x 0.5..7.5) and an island (x 2..6, y 1.5..2.4)
+    below them, so the lane between is 0.6 m wide: nobody passes one who stands in it."""
+    data = two_rooms(None)
+    data["structure"] = [s for s in data["structure"] if s["box"]["center"][0] != 4]  # one room, x 0..8
+    data["rooms"] = [{"id": "a", "type": "kitchen", "polygon": [[0, 0], [8, 0], [8, 4], [0, 4]]}]
+    data["objects"] = [
+        {"id": 0, "category": "counter", "box": _box(4.0, 3.5, 7.0, 1.0, 0.9), "room": "a"},
+        {"id": 1, "category": "counter", "box": _box(4.0, 1.95, 4.0, 0.9, 0.9), "room": "a"},
+    ]
+    return check_scene_data(data, tmp_path / "scene.json")
+
+
+def test_a_walker_takes_another_lane_round_one_who_arrives_in_its_way(tmp_path):
+    # character_0 moves along the lane from its east end to its west end; character_1 comes from the
+    # south-west to the spot character_0 leaves: the short way up the west side and along the lane
+    # meets character_0 standing at its goal (or walking towards it), the long way round the island's
+    # east end passes the spot beside its goal that character_2 comes to from the east (before it
+    # is there): with everyone's spots as obstacles no way is left, and only timing kept them apart
+    planner = Planner(WalkGrid(_lane(tmp_path)), clipmod.load(), Timing())
+    keys = {
+        "character_0": [_key(0, (4.6, 2.7), yaw=np.pi / 2), _key(1, (2.4, 2.7), yaw=np.pi / 2)],
+        "character_1": [_key(0, (1.0, 0.6)), _key(1, (4.6, 2.7), yaw=np.pi / 2)],
+        "character_2": [_key(0, (7.5, 0.6)), _key(1, (5.2, 2.7), yaw=np.pi / 2)],
+    }
+    tls, _, total = build([(f"character_{i}", "cook") for i in range(3)], keys, planner)
+    doc = json.loads(json.dumps(_as_json(tls, total / 1000)))
+    got = still_distances(doc, 0.3)
+    assert got["close_passes"] == 0, got["closest"][:2]
+    walk = next(e for e in doc["characters"][1]["timeline"] if e.get("move") == "walk")
+    assert max(p[0] for p in walk["waypoints"]) > 6.0  # round the island's east end
+    near = walker_distances(doc, 0.4)["min_distance"]
+    assert near is None or near >= 0.4

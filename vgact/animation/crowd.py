@@ -37,6 +37,8 @@ SCAN = np.round(np.arange(0.1, 16.0, 0.15), 3)  # seconds gone first tried one b
 # (strictness, which still bodies beside a walk's ends are let be, metres of reach given up) tried in turn:
 # see Scheduler._conflict
 LEVELS = ((2, "rests", 0.0), (1, "rests", 0.0), (1, "rests", 0.08), (1, "ends", 0.08), (0, "ends", 0.0))
+CLOSE_GIVE = 0.1  # metres of the still reach given up where only evaluate's still_close (0.3 m) is counted
+REROUTES = 3  # times a walker no timing keeps clear is sent round the still bodies it meets (see Scheduler._reroute)
 
 
 def speed_factor(character: str, spread: float) -> float:
@@ -211,11 +213,14 @@ def _split(route: Route, s: float) -> tuple[Route, Route, np.ndarray, float]:
 class Scheduler:
     """Prioritised planning of one transition's moves: see the module's docstring."""
 
-    def __init__(self, separation: float, move_class, walk_time, still: float = 0.0):
+    def __init__(self, separation: float, move_class, walk_time, still: float = 0.0, reroute=None):
         self.sep = separation
         self.still = still  # metres a walker keeps from one standing or seated still (0: not kept)
         self.move = move_class  # plan.Move: (move, duration, begin, finish, src, dst, route)
         self.walk_time = walk_time  # (character, length) -> seconds
+        # (character, moves, footprints) -> the moves with their walk sent round those still bodies, each way
+        # there is (plan.Planner.reroute)
+        self.reroute = reroute
         self._loose: set[str] = set()  # walkers kept clear only at a loose level (see _resolve)
         self._order = 0  # how many orders the walkers were planned in (the cached stacks are the last's)
 
@@ -250,6 +255,8 @@ class Scheduler:
         out = dict(plans)
         for c in walkers:
             best = self._resolve(c, tracks[c])
+            if c in self._loose and self.reroute is not None and self.still > 0:
+                best = self._reroute(c, tracks, best)
             out[c] = best.moves
             self._reserved.append((c, best))
         return out, self._loose
@@ -309,11 +316,8 @@ class Scheduler:
         bad[k[near]] = True
         if strict >= 1 and self.still > 0:
             # this walker past a reserved one's still body, and a reserved walker past this one's
-            r, k = np.nonzero(walking & ohere & ~ow)
-            close = _to_segment(xy[k], ofa[r, k], ofb[r, k]) < self.still - give
-            r, k = r[close], k[close]
-            ok = self._unavoidable(track, ofa[r, k], ofb[r, k], ostart[r], oend[r], None, beside)
-            bad[k[~ok]] = True
+            r, k = self._past_still(track, xy, walking, beside, give)
+            bad[k] = True
             r, k = np.nonzero(here & ~walking & ow)
             close = _to_segment(oxy[r, k], fa[k], fb[k]) < self.still - give
             r, k = r[close], k[close]
@@ -326,6 +330,73 @@ class Scheduler:
             return None
         i = int(np.argmax(bad))
         return i, float(walked[i])
+
+    def _past_still(self, track: Track, xy, walking, beside: str, give: float) -> tuple[np.ndarray, np.ndarray]:
+        """(reserved walker, sample) where ``track`` walks within ``still`` less ``give`` of that one's
+        still body, those ``beside`` lets be left out (see :meth:`_conflict`)."""
+        _, ow, _, ohere, ofa, ofb, ostart, oend, _ = self._stack()
+        r, k = np.nonzero(walking & ohere & ~ow)
+        close = _to_segment(xy[k], ofa[r, k], ofb[r, k]) < self.still - give
+        r, k = r[close], k[close]
+        ok = self._unavoidable(track, ofa[r, k], ofb[r, k], ostart[r], oend[r], None, beside)
+        return r[~ok], k[~ok]
+
+    def _blockers(self, track: Track) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The still bodies (footprints a-b, each once) that ``track``'s walks pass within ``still`` of."""
+        if not self._reserved:
+            return []
+        self._grid(track.total + 1.0)
+        xy, walking = track.sample(self._t)[:2]
+        r, k = self._past_still(track, xy, walking, "rests", 0.0)
+        ofa, ofb = self._stack()[4:6]
+        seen = np.unique(np.round(np.c_[ofa[r, k], ofb[r, k]], 4), axis=0)
+        return [(f[:2], f[2:]) for f in seen]
+
+    def _in_way(self, track: Track) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Where the reserved walkers rest before and after their moves (footprints a-b), those that
+        ``track``'s walks pass within ``still`` of at any time: bodies a lane may hold when it passes."""
+        if not self._reserved or not track.walks():
+            return []
+        self._grid(track.total + 1.0)
+        xy, walking = track.sample(self._t)[:2]
+        p = xy[walking][:: max(1, int(0.1 / DT))]
+        out = []
+        for _, o in self._reserved:
+            for a, b in o.rests if o.walks() else ():
+                if float(_to_segment(p, np.broadcast_to(a, p.shape), np.broadcast_to(b, p.shape)).min()) < self.still:
+                    out.append((np.round(a, 4), np.round(b, 4)))
+        return out
+
+    def _reroute(self, c: str, tracks: dict[str, Track], best: Track) -> Track:
+        """For a walker no timing keeps clear (``_loose``), its walk sent round the still bodies it
+        passes too near or whose rests lie in its way (by another lane, or further off beside them:
+        ``reroute``'s ways, each timed again), up to REROUTES times adding the bodies the last way
+        tried meets; the new moves replace the walker's in ``tracks`` where they are kept clear,
+        else where they come near fewer still bodies than any before."""
+        avoid: list = []
+        base, last, close = tracks[c], best, self._close(best)
+        for _ in range(REROUTES):
+            known = {np.r_[a, b].tobytes() for a, b in avoid}
+            met = {np.r_[a, b].tobytes(): (a, b) for a, b in self._blockers(last) + self._in_way(last)}
+            new = [f for k, f in met.items() if k not in known]
+            if not new:
+                break
+            avoid += new
+            for moves in self.reroute(c, base.moves, avoid):
+                track = Track(moves, *base.ends)
+                self._loose.discard(c)
+                last = self._resolve(c, track)
+                n = self._close(last)
+                if c not in self._loose or n < close:
+                    tracks[c], best, close = track, last, n
+                if c not in self._loose:
+                    return best
+        self._loose.add(c)
+        return best
+
+    def _close(self, track: Track) -> int:
+        """How many samples of ``track`` come within ``vgact evaluate``'s reach of a still body (or a walker)."""
+        return self._conflict(track, 1, "rests", CLOSE_GIVE, count=True)
 
     def _unavoidable(self, track, a, b, start, end, zones, beside: str, walker=None) -> np.ndarray:
         """Which still bodies (segments a-b, (N, 2) each) near a walk no timing keeps clear of (see

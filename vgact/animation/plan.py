@@ -289,6 +289,7 @@ class Planner:
         self._around = None  # (the still bodies, the walk grid with them as obstacles) of the last transition
         self.taken: dict[tuple, np.ndarray] = {}  # the seats' exit points in the transition being planned
         self.bodies: list = []  # the others' bodies (footprints) in the transition being planned
+        self._bodies: dict[str, list] = {}  # per character, its ``bodies`` in the transition being planned
 
     def speed_of(self, character: str) -> float:
         """This character's walking speed (m/s)."""
@@ -423,19 +424,73 @@ class Planner:
         for group in ([(a, b) for a, b, _ in block], [(a, b) for a, b, st in block if st]):
             if not group or not near(route.waypoints, group):
                 continue
-            key = tuple(np.asarray(v, float).tobytes() for f in group for v in f)
-            if self._around is None or self._around[0] != key:
-                self._around = (key, self.grid.around(group, radius))
-            other = self._around[1].route(start, goal)
+            other = self._grid_round(start, goal, group)
             if other is not None and other.length <= longest:
                 return other
         return route
+
+    def _grid_round(self, start, goal, group: list):
+        """A walk from ``start`` to ``goal`` on the walk grid with the footprints ``group`` as
+        obstacles (the last such grid kept: a transition asks for the same bodies again), or None."""
+        radius = STILL_REACH + self.grid.resolution * 0.8
+        key = tuple(np.asarray(v, float).tobytes() for f in group for v in f)
+        if self._around is None or self._around[0] != key:
+            self._around = (key, self.grid.around(group, radius))
+        return self._around[1].route(start, goal)
+
+    def reroute(self, character: str, moves: list[Move], avoid: list) -> list[list[Move]]:
+        """``moves`` with their walk sent round the still bodies ``avoid`` (footprints a-b) that the
+        crowd's timing cannot keep it clear of (one standing in a narrow lane all the while), each
+        way tried in turn: the walk with a waypoint beside each; another way on the grid with them
+        and the bodies that stay put through the transition as obstacles; another with them alone
+        (by another lane), beside the bodies that stay put where it passes them. Only ways that
+        keep ``STILL_REACH`` from ``avoid`` and from those that stay put (the crowd's timing looks at
+        walkers alone) and are not far longer; none where none does."""
+        i = next((i for i, m in enumerate(moves) if m.move == "walk"), None)
+        if i is None:
+            return []
+        m = moves[i]
+        pts = np.asarray(m.route.waypoints, float)
+        ends = np.array([pts[0], pts[-1]])
+        radius = STILL_REACH + self.grid.resolution * 0.8
+        gap = _to_segments(ends, avoid).min(axis=0)
+        fps = [f for f, d in zip(avoid, gap) if d >= STILL_REACH]
+        if not fps:
+            return []
+        block = [f for f, d in zip(avoid, gap) if d >= radius]
+        stay = [(a, b) for a, b, st in self._bodies.get(character, ()) if st]
+        near = _to_segments(ends, stay).min(axis=0) if stay else np.zeros(0)
+        beside = [f for f, d in zip(stay, near) if d >= STILL_REACH]
+        stay = [f for f, d in zip(stay, near) if d >= radius]
+        longest = 1.6 * m.route.length + 2.0
+        found = [detour(self.grid, m.route, fps, STILL_REACH)]
+        for group in (block + stay, block):
+            other = self._grid_round(ends[0], ends[1], group) if group else None
+            if other is not None:
+                found.append(other.waypoints)
+                if beside and passes_near(other.waypoints, beside, STILL_REACH):
+                    found.append(detour(self.grid, other, fps + beside, STILL_REACH))
+        out, seen = [], set()
+        for w in found:
+            if (
+                w is None
+                or w.tobytes() in seen
+                or polyline_length(w) > longest
+                or passes_near(w, fps + beside, STILL_REACH)
+            ):
+                continue
+            seen.add(w.tobytes())
+            route = Route(np.asarray(w, float), polyline_length(w), m.route.clearance)
+            walk = replace(m, duration=self.walk_time(character, route.length), route=route)
+            out.append(moves[:i] + [walk] + moves[i + 1 :])
+        return out
 
     def moves(self, character: str, a: KeyState, b: KeyState, bodies=None) -> list[Move]:
         """The moves from keyframe state ``a`` to ``b``; a walk goes round ``bodies`` (others'
         footprints, see :meth:`around`) where it can."""
         t = self.timing
         self.bodies = list(bodies or ())
+        self._bodies[character] = self.bodies
         pa, pb = a.mannequin(), b.mannequin()
         dist = float(np.linalg.norm(b.position[:2] - a.position[:2]))
         here = self._in_place(character, a, b, pa, pb, dist)
@@ -575,11 +630,12 @@ def build(
     if t.still_reach:
         absent.spread(keys, planner.grid)
     plans: dict[str, list[list[Move]]] = {c: [] for c in ids}
-    crowd = Scheduler(t.separation, Move, planner.walk_time, STILL_REACH + 0.1 if t.still_reach else 0.0)
+    still = STILL_REACH + 0.1 if t.still_reach else 0.0
+    crowd = Scheduler(t.separation, Move, planner.walk_time, still, planner.reroute if t.still_reach else None)
     for k in range(n_key - 1):
         step = {}
         bodies = bodies_for(keys, k, t.min_move) if t.still_reach else {}
-        planner.taken = {}
+        planner.taken, planner._bodies = {}, {}
         for c in ids:
             step[c] = planner.moves(c, keys[c][k], keys[c][k + 1], bodies.get(c))
             if progress:
