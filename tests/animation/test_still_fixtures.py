@@ -80,8 +80,4 @@ def test_walkers_keep_off_still_characters_and_each_other(viewed, tmp_path, name
     near = walker_distances(doc, 0.4)
     assert near["min_distance"] is None or near["min_distance"] >= 0.4, near["closest"][:3]
     still = still_distances(doc, 0.3)
-    if still["close_passes"]:  # (the walker distance above must hold; the passes are a known gap)
-        pytest.xfail(
-            f"issue 28 part 5 open: {still['close_passes']} still-close passes (the restaurant's kitchen counter "
-            f"lane, one arriving at a spot another leaves): {still['closest'][:3]}"
-        )
+    assert still["close_passes"] == 0, still["closest"][:3]

@@ -14,7 +14,10 @@ never closer than ``separation``:
 
 trying waits of growing length and keeping the one whose conflicts come latest until none is
 left. A walker that still meets others after a few rounds goes entirely before every reserved
-walk (and waits at its destination), so a schedule always exists. Waits are ``wait`` moves; a
+walk (and waits at its destination), so a schedule always exists. One that no timing keeps
+clear of the still bodies it meets (a narrow lane that someone stands in all the while, or comes
+to before it passes) is sent round them, by another lane where one is, and timed again
+(``reroute``, the planner's). Waits are ``wait`` moves; a
 waiting, standing or seated character is no walker (it has stepped aside), but among schedules
 the first kept is one where waiting characters are clear of the walkers too.
 """
