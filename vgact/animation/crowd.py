@@ -40,7 +40,6 @@ SCAN = np.round(np.arange(0.1, 16.0, 0.15), 3)  # seconds gone first tried one b
 # (strictness, which still bodies beside a walk's ends are let be, metres of reach given up) tried in turn:
 # see Scheduler._conflict
 LEVELS = ((2, "rests", 0.0), (1, "rests", 0.0), (1, "rests", 0.08), (1, "ends", 0.08), (0, "ends", 0.0))
-CLOSE_GIVE = 0.1  # metres of the still reach given up where only evaluate's still_close (0.3 m) is counted
 REROUTES = 3  # times a walker no timing keeps clear is sent round the still bodies it meets (see Scheduler._reroute)
 
 
@@ -373,11 +372,11 @@ class Scheduler:
     def _reroute(self, c: str, tracks: dict[str, Track], best: Track) -> Track:
         """For a walker no timing keeps clear (``_loose``), its walk sent round the still bodies it
         passes too near or whose rests lie in its way (by another lane, or further off beside them:
-        ``reroute``'s ways, each timed again), up to REROUTES times adding the bodies the last way
-        tried meets; the new moves replace the walker's in ``tracks`` where they are kept clear,
-        else where they come near fewer still bodies than any before."""
+        ``reroute``'s ways), the first way that timing keeps clear at a strict level (see
+        :meth:`_clear`), up to REROUTES times adding the bodies the last way tried meets; its moves
+        replace the walker's in ``tracks``. ``best`` (and the walker loose) where none does."""
         avoid: list = []
-        base, last, close = tracks[c], best, self._close(best)
+        base, last = tracks[c], best
         for _ in range(REROUTES):
             known = {np.r_[a, b].tobytes() for a, b in avoid}
             met = {np.r_[a, b].tobytes(): (a, b) for a, b in self._blockers(last) + self._in_way(last)}
@@ -387,19 +386,23 @@ class Scheduler:
             avoid += new
             for moves in self.reroute(c, base.moves, avoid):
                 track = Track(moves, *base.ends)
-                self._loose.discard(c)
-                last = self._resolve(c, track)
-                n = self._close(last)
-                if c not in self._loose or n < close:
-                    tracks[c], best, close = track, last, n
-                if c not in self._loose:
-                    return best
-        self._loose.add(c)
+                got = self._clear(c, track)
+                if got is not None:
+                    tracks[c] = track
+                    self._loose.discard(c)
+                    return got
+                last = track
         return best
 
-    def _close(self, track: Track) -> int:
-        """How many samples of ``track`` come within ``vgact evaluate``'s reach of a still body (or a walker)."""
-        return self._conflict(track, 1, "rests", CLOSE_GIVE, count=True)
+    def _clear(self, c: str, track: Track) -> Track | None:
+        """``track`` with the waits of the first strict level of LEVELS (still bodies looked at, none
+        let be but those resting beside its ends) that keeps it clear, or None."""
+        for strict, beside, give in LEVELS:
+            if strict >= 1 and beside == "rests":
+                got = self._search(c, track, strict, beside, give)
+                if got is not None:
+                    return got
+        return None
 
     def _unavoidable(self, track, a, b, start, end, zones, beside: str, walker=None) -> np.ndarray:
         """Which still bodies (segments a-b, (N, 2) each) near a walk no timing keeps clear of (see
