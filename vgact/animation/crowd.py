@@ -14,7 +14,10 @@ never closer than ``separation``:
 
 trying waits of growing length and keeping the one whose conflicts come latest until none is
 left. A walker that still meets others after a few rounds goes entirely before every reserved
-walk (and waits at its destination), so a schedule always exists. Waits are ``wait`` moves; a
+walk (and waits at its destination), so a schedule always exists. One that no timing keeps
+clear of the still bodies it meets (a narrow lane that someone stands in all the while, or comes
+to before it passes) is sent round them, by another lane where one is, and timed again
+(``reroute``, the planner's). Waits are ``wait`` moves; a
 waiting, standing or seated character is no walker (it has stepped aside), but among schedules
 the first kept is one where waiting characters are clear of the walkers too.
 """
@@ -37,6 +40,7 @@ SCAN = np.round(np.arange(0.1, 16.0, 0.15), 3)  # seconds gone first tried one b
 # (strictness, which still bodies beside a walk's ends are let be, metres of reach given up) tried in turn:
 # see Scheduler._conflict
 LEVELS = ((2, "rests", 0.0), (1, "rests", 0.0), (1, "rests", 0.08), (1, "ends", 0.08), (0, "ends", 0.0))
+REROUTES = 3  # times a walker no timing keeps clear is sent round the still bodies it meets (see Scheduler._reroute)
 
 
 def speed_factor(character: str, spread: float) -> float:
@@ -211,11 +215,14 @@ def _split(route: Route, s: float) -> tuple[Route, Route, np.ndarray, float]:
 class Scheduler:
     """Prioritised planning of one transition's moves: see the module's docstring."""
 
-    def __init__(self, separation: float, move_class, walk_time, still: float = 0.0):
+    def __init__(self, separation: float, move_class, walk_time, still: float = 0.0, reroute=None):
         self.sep = separation
         self.still = still  # metres a walker keeps from one standing or seated still (0: not kept)
         self.move = move_class  # plan.Move: (move, duration, begin, finish, src, dst, route)
         self.walk_time = walk_time  # (character, length) -> seconds
+        # (character, moves, footprints) -> the moves with their walk sent round those still bodies, each way
+        # there is (plan.Planner.reroute)
+        self.reroute = reroute
         self._loose: set[str] = set()  # walkers kept clear only at a loose level (see _resolve)
         self._order = 0  # how many orders the walkers were planned in (the cached stacks are the last's)
 
@@ -250,6 +257,8 @@ class Scheduler:
         out = dict(plans)
         for c in walkers:
             best = self._resolve(c, tracks[c])
+            if c in self._loose and self.reroute is not None and self.still > 0:
+                best = self._reroute(c, tracks, best)
             out[c] = best.moves
             self._reserved.append((c, best))
         return out, self._loose
@@ -309,11 +318,8 @@ class Scheduler:
         bad[k[near]] = True
         if strict >= 1 and self.still > 0:
             # this walker past a reserved one's still body, and a reserved walker past this one's
-            r, k = np.nonzero(walking & ohere & ~ow)
-            close = _to_segment(xy[k], ofa[r, k], ofb[r, k]) < self.still - give
-            r, k = r[close], k[close]
-            ok = self._unavoidable(track, ofa[r, k], ofb[r, k], ostart[r], oend[r], None, beside)
-            bad[k[~ok]] = True
+            r, k = self._past_still(track, xy, walking, beside, give)
+            bad[k] = True
             r, k = np.nonzero(here & ~walking & ow)
             close = _to_segment(oxy[r, k], fa[k], fb[k]) < self.still - give
             r, k = r[close], k[close]
@@ -326,6 +332,77 @@ class Scheduler:
             return None
         i = int(np.argmax(bad))
         return i, float(walked[i])
+
+    def _past_still(self, track: Track, xy, walking, beside: str, give: float) -> tuple[np.ndarray, np.ndarray]:
+        """(reserved walker, sample) where ``track`` walks within ``still`` less ``give`` of that one's
+        still body, those ``beside`` lets be left out (see :meth:`_conflict`)."""
+        _, ow, _, ohere, ofa, ofb, ostart, oend, _ = self._stack()
+        r, k = np.nonzero(walking & ohere & ~ow)
+        close = _to_segment(xy[k], ofa[r, k], ofb[r, k]) < self.still - give
+        r, k = r[close], k[close]
+        ok = self._unavoidable(track, ofa[r, k], ofb[r, k], ostart[r], oend[r], None, beside)
+        return r[~ok], k[~ok]
+
+    def _blockers(self, track: Track) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The still bodies (footprints a-b, each once) that ``track``'s walks pass within ``still`` of."""
+        if not self._reserved:
+            return []
+        self._grid(track.total + 1.0)
+        xy, walking = track.sample(self._t)[:2]
+        r, k = self._past_still(track, xy, walking, "rests", 0.0)
+        ofa, ofb = self._stack()[4:6]
+        seen = np.unique(np.round(np.c_[ofa[r, k], ofb[r, k]], 4), axis=0)
+        return [(f[:2], f[2:]) for f in seen]
+
+    def _in_way(self, track: Track) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Where the reserved walkers rest before and after their moves (footprints a-b), those that
+        ``track``'s walks pass within ``still`` of at any time: bodies a lane may hold when it passes."""
+        if not self._reserved or not track.walks():
+            return []
+        self._grid(track.total + 1.0)
+        xy, walking = track.sample(self._t)[:2]
+        p = xy[walking][:: max(1, int(0.1 / DT))]
+        out = []
+        for _, o in self._reserved:
+            for a, b in o.rests if o.walks() else ():
+                if float(_to_segment(p, np.broadcast_to(a, p.shape), np.broadcast_to(b, p.shape)).min()) < self.still:
+                    out.append((np.round(a, 4), np.round(b, 4)))
+        return out
+
+    def _reroute(self, c: str, tracks: dict[str, Track], best: Track) -> Track:
+        """For a walker no timing keeps clear (``_loose``), its walk sent round the still bodies it
+        passes too near or whose rests lie in its way (by another lane, or further off beside them:
+        ``reroute``'s ways), the first way that timing keeps clear at a strict level (see
+        :meth:`_clear`), up to REROUTES times adding the bodies the last way tried meets; its moves
+        replace the walker's in ``tracks``. ``best`` (and the walker loose) where none does."""
+        avoid: list = []
+        base, last = tracks[c], best
+        for _ in range(REROUTES):
+            known = {np.r_[a, b].tobytes() for a, b in avoid}
+            met = {np.r_[a, b].tobytes(): (a, b) for a, b in self._blockers(last) + self._in_way(last)}
+            new = [f for k, f in met.items() if k not in known]
+            if not new:
+                break
+            avoid += new
+            for moves in self.reroute(c, base.moves, avoid):
+                track = Track(moves, *base.ends)
+                got = self._clear(c, track)
+                if got is not None:
+                    tracks[c] = track
+                    self._loose.discard(c)
+                    return got
+                last = track
+        return best
+
+    def _clear(self, c: str, track: Track) -> Track | None:
+        """``track`` with the waits of the first strict level of LEVELS (still bodies looked at, none
+        let be but those resting beside its ends) that keeps it clear, or None."""
+        for strict, beside, give in LEVELS:
+            if strict >= 1 and beside == "rests":
+                got = self._search(c, track, strict, beside, give)
+                if got is not None:
+                    return got
+        return None
 
     def _unavoidable(self, track, a, b, start, end, zones, beside: str, walker=None) -> np.ndarray:
         """Which still bodies (segments a-b, (N, 2) each) near a walk no timing keeps clear of (see
