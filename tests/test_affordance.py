@@ -185,3 +185,29 @@ def test_long_sofa_box_turned_sideways():
     hips = affordance._one_per_hip(spots)
     assert len(hips) == 3 and len(spots) == 6
     assert sorted(round(s.position[1], 2) for s in hips) == [-0.55, 0.0, 0.55]
+
+
+def test_a_step_out_into_a_pocket_is_no_way_out(tmp_path):
+    """The corridor's first bed: a chair cuts its west side off the rest of the floor (a 0.9 m²
+    pocket of the walk grid). affordances.json keeps none of the bed's spots that step out into
+    the pocket, and every spot it keeps steps out onto the walk grid's main component, the one
+    animate walks on."""
+    from vgact.placement.site import main_labels, step_out, walk_components
+
+    folder = tmp_path / "corridor"
+    folder.mkdir()
+    io.write_json(folder / "scene.json", room_scenes.corridor(), "scene")
+    work = _work(tmp_path, folder)
+    make_activity(work)
+    site = _site(work)
+    walk = site.walk_grid()
+    labels, area = walk_components(walk)
+    main = main_labels(walk)
+    assert len(main) == 1 and sorted(area[1:])[0] < 1.0  # the room's main floor and the pocket
+    bed = affordance.read(work / "affordances.json").objects["object_1-bed"]
+    assert bed["sit"]["points"] and bed["lie"]["points"]
+    for key, pose in (("sit", "sitting"), ("lie", "lying")):
+        for s in site.affordances.spots("object_1-bed", pose):
+            p = step_out(walk, s.position[:2], s.yaw if key == "sit" else None, "object_1-bed", frozenset(range(1, 99)))
+            assert p is not None and int(labels[walk.cell(p)]) in main, (pose, s.position)
+            assert p[0] > 1.0  # (the pocket is the bed's west side, x < 0.8)

@@ -94,16 +94,8 @@ def test_no_stage_refuses_fast(name, tmp_path):
     assert _refusals(name, tmp_path, (0, 3), iterations=200) == []
 
 
-POCKET = pytest.mark.xfail(
-    strict=True,
-    reason="issue 27 open: the corridor's first room has a bed whose free side is a pocket (a chair across its "
-    "only way in); place's and the affordances' step-out test finds floor there without asking whether it "
-    "joins the rest, so animate finds no path to it (seed 2)",
-)
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("name", [pytest.param(n, marks=POCKET) if n == "room:corridor" else n for n in SCENES])
+@pytest.mark.parametrize("name", SCENES)
 def test_no_stage_refuses(name, tmp_path):
     """Every scene, seeds 0-9: activity, validate, place and animate accept what came before."""
     assert _refusals(name, tmp_path, SEEDS) == []

@@ -16,6 +16,7 @@ lies in it.
 
 from __future__ import annotations
 
+import weakref
 from functools import cached_property
 
 import numpy as np
@@ -34,16 +35,42 @@ BED_SIDE = 1.0  # metres from a bed's (sofa's) footprint to reachable floor, at 
 WALK_RESOLUTION, WALK_CLEARANCE = 0.1, 0.25  # animate's [animate] grid_resolution and clearance defaults
 
 
-def step_out(walk, xy, facing: float | None, reference: str | None):
+_COMPONENTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # walk grid -> its components
+
+
+def walk_components(walk) -> tuple[np.ndarray, np.ndarray]:
+    """The walk grid's components at its tightest clearance (the last of ``walk.levels()``, where
+    animate's path search goes when all else fails; a looser level's components lie inside
+    these), 8-connected as its search moves: the labels per cell and the area of each label (m²)."""
+    if walk not in _COMPONENTS:
+        labels, _ = ndimage.label(walk.walkable(walk.levels()[-1]), structure=np.ones((3, 3), bool))
+        _COMPONENTS[walk] = (labels, np.bincount(labels.ravel()) * walk.resolution**2)
+    return _COMPONENTS[walk]
+
+
+def main_labels(walk) -> frozenset[int]:
+    """The walk grid's components that are not pockets (as the site's free floor: at least
+    ``MIN_REGION_M2``, or the largest where none is, and a tenth of the largest)."""
+    _, area = walk_components(walk)
+    if len(area) < 2:
+        return frozenset()
+    largest = area[1:].max()
+    return frozenset(int(k) for k in np.flatnonzero(area >= max(min(MIN_REGION_M2, largest), 0.1 * largest)) if k)
+
+
+def step_out(walk, xy, facing: float | None, reference: str | None, main: frozenset[int] | None = None):
     """Where animate's walk grid lets a character seated at ``xy`` on ``reference`` (``facing``
     its yaw; None: lying) step out to, trying its tighter clearances in turn as animate's planner
-    does; None where there is none (animate's "no free floor to step out to"). Place keeps only
-    the seat and bed spots this finds a step for."""
+    does; None where there is none (animate's "no free floor to step out to") or where that point
+    lies off the walk grid's components ``main`` (None: :func:`main_labels`): a pocket no walk
+    leaves (a bed's free side a chair cuts off). Place keeps only the seat and bed spots this
+    finds a step for."""
     own = walk.seat_objects(xy, reference)
     for level in walk.levels():
         p = walk.step_out(xy, facing=facing, own=own, clearance=level)
-        if p is not None:
-            return p
+        if p is not None:  # (animate takes the first it finds: that one must join the rest)
+            labels, _ = walk_components(walk)
+            return p if int(labels[walk.cell(p)]) in (main_labels(walk) if main is None else main) else None
     return None
 
 
@@ -115,6 +142,7 @@ class Site:
         self.home = int(label)
         self._fields()
         self.__dict__.pop("region_xy", None)
+        self.__dict__.pop("_walk_home", None)
         self._spots.clear()
         self._cells.clear()
 
@@ -214,13 +242,14 @@ class Site:
                     sit = [s for s, ok in zip(sit, clear) if ok]
                 lie = self.predictor.lying(obj)
             if self.home is not None:  # only seats one can walk up to from the region, and step out of
+                main = self.walk_home()
                 if sit:
                     hips = np.array([s.position[:2] for s in sit])
                     sit = [s for s, d in zip(sit, self.floor_penalty(hips)) if d <= APPROACH]
-                    sit = [s for s in sit if step_out(self.walk_grid(), s.position[:2], s.yaw, name) is not None]
+                    sit = [s for s in sit if step_out(self.walk_grid(), s.position[:2], s.yaw, name, main) is not None]
                 if lie and not len(self.cells_near(name, BED_SIDE)):
                     lie = []
-                lie = [s for s in lie if step_out(self.walk_grid(), s.position[:2], None, name) is not None]
+                lie = [s for s in lie if step_out(self.walk_grid(), s.position[:2], None, name, main) is not None]
             self._spots[name] = {"sitting": sit, "lying": lie}
         return self._spots[name]
 
@@ -231,6 +260,16 @@ class Site:
 
             self.__dict__["_walk"] = WalkGrid(self.scene, WALK_RESOLUTION, WALK_CLEARANCE)
         return self.__dict__["_walk"]
+
+    def walk_home(self) -> frozenset[int]:
+        """The walk grid's components (:func:`walk_components`) that hold the site's home region:
+        a step out of a seat must land there to walk to the others."""
+        if "_walk_home" not in self.__dict__:
+            walk = self.walk_grid()
+            labels, _ = walk_components(walk)
+            rc = walk.grid.to_cell(self.region_xy) if len(self.region_xy) else np.zeros((0, 2), int)
+            self.__dict__["_walk_home"] = frozenset(int(k) for k in np.unique(labels[rc[:, 0], rc[:, 1]]) if k)
+        return self.__dict__["_walk_home"]
 
     def sitting(self, name: str) -> list[Spot]:
         return self.spots(name)["sitting"] if name in self.scene.by_name else []
