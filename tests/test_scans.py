@@ -291,13 +291,7 @@ def test_home_scan_runs_on_every_seed(home, seed, tmp_path, cli):
     assert len(act["characters"]) >= 2
     assert s["placement.character_overlaps"] == 0 and s["placement.furniture_overlaps"] == 0, s
     assert s["animation.collision_free"] in (1.0, None), s  # None: nobody walks
-    assert s["placement.satisfied"] >= 0.85, s
-    if s["placement.satisfied"] < 0.95:  # (a known gap; the floor above must hold)
-        pytest.xfail(
-            f"issue 27 open: placement satisfied {s['placement.satisfied']} < 0.95 on seed {seed} (on seed 3 the plan "
-            "seats two on the couch to eat at a table out of its reach: the activity's seats of a table and "
-            "place's reach disagree; affordances.json has no use points for tables yet)"
-        )
+    assert s["placement.satisfied"] >= 0.95, s
 
 
 def test_partners_too_far_apart_for_their_talk_stand_up(home):

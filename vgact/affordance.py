@@ -7,7 +7,11 @@ walking, and for each pose how many people take it at once and where: sitting an
 have floor and free floor is within a step; standing points on free floor beside it. The
 capacity of a pose is the number of its points, capped by a fixed number in the knowledge base
 (a chair holds 1, a bed seats 2); a category the seat estimator does not know (a trash can, a
-box nobody named) has no seat. The activity stage writes it (it is the first stage that reads
+box nobody named) has no seat. An object used from a seat (a table, a desk, a bar counter) has
+its reach: the distance place holds a seated user to (its verbs' D), and per seat the sitting
+points from which it is in that reach, facing it; the activity seats people to use it only
+there (vgact/activity/world.py), and place moves a seated user it cannot serve
+(vgact/placement/reach.py). The activity stage writes it (it is the first stage that reads
 the knowledge), and its reasoner and checks, `vgact validate`, place and evaluate read their
 seats and capacities from it, so a plan one stage accepts no later stage refuses. A hand edit
 (a capacity lowered, a point moved) is honoured by all of them and makes the later stages stale.
@@ -19,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .placement.config import PlaceConfig
+
 SCHEMA = "vgact.affordances/1"
 POSE_KEYS = {"sitting": "sit", "lying": "lie", "standing": "stand"}
 """Pose -> its key in an object's entry."""
@@ -27,6 +33,8 @@ BED_SIDE = 1.0  # metres from a bed's (sofa's) footprint to free floor at most, 
 STAND_REACH = 0.6  # metres from a footprint to where one stands to use it
 STAND_SPACING = 0.5  # metres between standing points
 MAX_STAND_POINTS = 4
+SEATED_RADIUS = PlaceConfig.seated_radius  # metres: place's seated body disc, whose gap to a target counts
+HEAD_TURN = PlaceConfig.head_yaw_max  # radians a seated head turns from the seat's facing at most
 
 
 def _points(spots) -> list[dict]:
@@ -112,6 +120,48 @@ def _entry(site, obj, entry, blocks: bool) -> dict:
     return out
 
 
+def use_reach(entry, place_kb) -> float:
+    """How near a seated user's body comes to an object used from a seat (a table, a desk, a
+    counter): the least of place's distances (D_seated, else D) over the verbs its knowledge-base
+    entry uses from a seat at it with it as the target, else its ``reach``."""
+    ds = []
+    for u in entry.uses:
+        if u.from_seat and u.target == "object":
+            cs = place_kb.lookup(u.verb, "object").set
+            d = cs.D_seated if cs.D_seated is not None else cs.D
+            ds.append(entry.reach if d is None else d)
+    return min(ds) if ds else entry.reach
+
+
+def _reach_from(site, obj, D: float, objects: dict) -> dict:
+    """Per seat of ``objects`` (affordances.json's entries so far), the indices of its sitting
+    points from which ``obj`` is in place's reach: the seated body (``SEATED_RADIUS``) within
+    ``D`` of its footprint, the head turned to it by no more than ``HEAD_TURN``."""
+    k = site.index[obj.name]
+    out = {}
+    for name, e in objects.items():
+        pts = e["sit"]["points"]
+        if name == obj.name or not pts:
+            continue
+        xy = np.array([p["position"][:2] for p in pts], float)
+        gap = site.box_distance(xy, np.full(len(xy), k)) - SEATED_RADIUS
+        near = _nearest_on(site, xy, k) - xy
+        yaw = np.array([p["yaw"] for p in pts], float)
+        off = np.abs((np.arctan2(near[:, 1], near[:, 0]) - yaw + np.pi) % (2 * np.pi) - np.pi)
+        ok = (gap <= D) & ((np.hypot(near[:, 0], near[:, 1]) < 1e-6) | (off <= HEAD_TURN))
+        if ok.any():
+            out[name] = [int(i) for i in np.flatnonzero(ok)]
+    return out
+
+
+def _nearest_on(site, xy: np.ndarray, k: int) -> np.ndarray:
+    """The nearest point of object ``k``'s footprint to each point (N, 2)."""
+    d = xy - site.center[k]
+    lx = np.clip(d @ site.right[k], -site.half[k, 0], site.half[k, 0])
+    ly = np.clip(d @ site.front[k], -site.half[k, 1], site.half[k, 1])
+    return site.center[k] + lx[:, None] * site.right[k] + ly[:, None] * site.front[k]
+
+
 def compute(scene, activity_kb, place_kb, body_radius: float = 0.22, resolution: float = 0.05) -> dict:
     """affordances.json for a loaded scene, from the activity knowledge base (uses, fixed
     capacities) and the interaction table's seat specs (where people sit and lie)."""
@@ -121,10 +171,15 @@ def compute(scene, activity_kb, place_kb, body_radius: float = 0.22, resolution:
     from .placement.sitting import GeometricSeats
 
     site = Site(scene, GeometricSeats(place_kb), body_radius, resolution)
-    objects = {}
+    objects, entries = {}, {}
     for o in sorted(scene.objects, key=lambda o: o.id):
-        entry = activity_kb.category(o.category) or shape_entry(activity_kb, o.box)
+        entry = entries[o.name] = activity_kb.category(o.category) or shape_entry(activity_kb, o.box)
         objects[o.name] = _entry(site, o, entry, bool(o.box.bottom < OVERHEAD_CLEARANCE))
+    for o in sorted(scene.objects, key=lambda o: o.id):  # (every seat's points first: then who reaches what)
+        e = entries[o.name]
+        if e is not None and e.reach > 0 and not e.watch and not objects[o.name]["sit"]["capacity"]:
+            D = use_reach(e, place_kb)
+            objects[o.name]["reach"] = {"D": D, "from": _reach_from(site, o, D, objects)}
     return {"schema": SCHEMA, "objects": objects}
 
 
@@ -155,6 +210,13 @@ class Affordances:
 
         e = self.objects.get(name)
         return [Spot.from_json(p) for p in e[POSE_KEYS[pose]]["points"]] if e else []
+
+    def reach_from(self, name: str) -> dict[str, list[int]] | None:
+        """For an object used from a seat (a table, a desk): seat -> the indices of its sitting
+        points from which it is in place's reach; None where affordances.json says nothing of it."""
+        e = self.objects.get(name)
+        r = e.get("reach") if e else None
+        return None if r is None else {s: list(ix) for s, ix in r["from"].items()}
 
     def blocks(self, name: str) -> bool:
         """Whether ``name`` blocks walking."""

@@ -118,6 +118,8 @@ class World:
     """Room id (or area, in a scene without rooms) -> the room type inferred from its objects."""
     entrances: list = field(default_factory=list)
     """The scene's entrances (vgact.entrances.Entrance), set by the activity stage or from activity.json."""
+    reach_from: dict[str, set[str]] = field(default_factory=dict)
+    """Object used from a seat -> the seats with a sitting point in its reach (affordances.json's)."""
 
     @classmethod
     def from_artifacts(cls, kb: Knowledge, scene: dict, areas_json: dict, graph: dict, affordances=None) -> "World":
@@ -170,6 +172,10 @@ class World:
             else:
                 area_xy[a] = np.mean([objects[n].xy for n in names], axis=0)
         world = cls(kb, objects, areas, adjacent, area_xy, rooms)
+        for n in objects if affordances is not None else ():
+            r = affordances.reach_from(n)
+            if r is not None:
+                world.reach_from[n] = {s for s, ix in r.items() if ix}
         world._infer_rooms()
         return world
 
@@ -243,6 +249,7 @@ class World:
         sub = World(
             self.kb, objs, {a: v for a, v in areas.items() if v}, self.adjacent, self.area_xy, self.rooms, self.inferred
         )
+        sub.reach_from = self.reach_from
         return sub
 
     def zone_of(self, name: str) -> str:
@@ -385,6 +392,8 @@ class World:
                 if n > 1e-6 and s.box.front @ (to / n) < 0.5:
                     continue  # the seat does not face it (a neighbour's chair, a chair turned away)
                 found.append((gap, float(d[k]), s.name))
+            if o.name in self.reach_from:  # (only seats with a point in place's reach: affordances.json)
+                found = [f for f in found if f[2] in self.reach_from[o.name]]
             out[o.name] = [n for _, _, n in sorted(found)]
         return out
 
