@@ -318,3 +318,42 @@ def test_partners_too_far_apart_for_their_talk_stand_up(home):
     assert (moved["pose"], moved["reference"], moved["interaction"]["target"]) == ("standing", "object_6-bed", None)
     assert len(notes) == 1 and "character_1 lying at object_2-couch is unreachable from character_0" in notes[0]
     assert activity["keyframes"][0]["states"][1]["pose"] == "lying"  # the given activity is left as it was
+
+
+def test_a_table_is_used_only_from_seats_in_its_reach(home, tmp_path):
+    """affordances.json gives the home scan's table its reach: its two chairs, not the corner
+    couch whose box comes near it (issue 27: seed 3 seated two there to eat, out of place's
+    reach). The activity's seats of the table are those; place moves two eaters a hand-made plan
+    puts on the couch to the chairs, and one more stands at the table."""
+    from vgact import affordance
+    from vgact.activity import knowledge as activity_kb
+    from vgact.placement.reach import keep_users_in_reach
+
+    scene = load_scene(home)
+    aff = affordance.Affordances(affordance.compute(scene, activity_kb.load(), knowledge.load()))
+    table = "object_17-table"
+    assert aff.reach_from(table) == {"object_18-chair": [0], "object_19-chair": [0]}
+    assert aff.objects[table]["reach"]["D"] == 0.45  # (write's D: the least of the table's verbs')
+    sys.path.insert(0, str(Path(__file__).resolve().parent / "activity"))
+    from activity_worlds import graph_only_work, make_activity
+
+    work = graph_only_work(tmp_path / "work", str(home.parent))
+    make_activity(work)
+    from vgact.activity.world import plan_world
+
+    world = plan_world(
+        *(io.read_json(work / n) for n in ("scene.json", "areas.json", "scene_graph.json")),
+        affordances=affordance.read(work / "affordances.json"),
+    )
+    assert sorted(world.seats_of(table)) == ["object_18-chair", "object_19-chair"]
+    eat = {"verb": "eat", "target": table}
+    states = [
+        {"character": f"character_{i}", "pose": "sitting", "reference": "object_2-couch", "interaction": dict(eat)}
+        for i in range(3)
+    ]
+    activity = {"keyframes": [{"index": 0, "states": states}]}
+    site = Site(scene, GeometricSeats(knowledge.load()), affordances=aff)
+    notes = keep_users_in_reach(activity, site)
+    got = sorted((st["pose"], st["reference"]) for st in states)
+    assert got == [("sitting", "object_18-chair"), ("sitting", "object_19-chair"), ("standing", table)], got
+    assert len(notes) == 3 and all("object_17-table out of reach" in n for n in notes), notes

@@ -157,6 +157,53 @@ def keep_partners_near(activity: dict, site: Site, head_yaw_max: float = PlaceCo
     return notes
 
 
+def _in_reach_seat(site: Site, target: str, from_: dict, used: dict) -> str | None:
+    """The seat nearest ``target`` with a sitting point in its reach still free in the keyframe
+    (``used``: (seat, target) -> users; the points of ``from_``, affordances.json's), and one
+    the home component reaches."""
+    here = site.center[site.index[target]]
+    for _, seat in sorted((float(np.linalg.norm(site.center[site.index[s]] - here)), s) for s in from_):
+        seated = sum(n for (s, _), n in used.items() if s == seat)
+        if used.get((seat, target), 0) < len(from_[seat]) and seated < site.capacity(seat, "sitting"):
+            return seat
+    return None
+
+
+def keep_users_in_reach(activity: dict, site: Site) -> list[str]:
+    """Where a seated character uses an object from a seat (eats at a table) and its seat has no
+    sitting point left in the object's reach (affordances.json's ``reach``: a couch whose box is
+    near the table but whose seats are not, more users than points in reach), it takes the
+    nearest seat that has one, else stands at the object. Changes ``activity`` in place; one
+    line per change. A plan the activity stage made from the same file changes nothing."""
+    aff = site.affordances
+    if aff is None:
+        return []
+    notes = []
+    for kf in activity["keyframes"]:
+        used: dict = {}  # (seat, target) -> seated users so far (every sitter counts against its seat)
+        for st in kf["states"]:
+            if st["pose"] == "sitting":
+                tgt = (st.get("interaction") or {}).get("target")
+                key = (st["reference"], tgt if tgt in site.index else None)
+                used[key] = used.get(key, 0) + 1
+        for st in kf["states"]:
+            tgt, seat = (st.get("interaction") or {}).get("target"), st["reference"]
+            from_ = aff.reach_from(tgt) if st["pose"] == "sitting" and tgt in site.index and tgt != seat else None
+            if from_ is None or used[(seat, tgt)] <= len(from_.get(seat, ())):
+                continue
+            used[(seat, tgt)] -= 1
+            alt = _in_reach_seat(site, tgt, from_, used)
+            head = f"keyframe {kf['index']}: {st['character']} sitting at {seat} has {tgt} out of reach"
+            if alt is None:
+                st["pose"], st["reference"] = "standing", tgt
+                notes.append(f"{head}; stands at {tgt} instead")
+                continue
+            used[(alt, tgt)] = used.get((alt, tgt), 0) + 1
+            st["reference"] = alt
+            notes.append(f"{head}; takes {alt} instead")
+    return notes
+
+
 def keep_reachable(activity: dict, site: Site, stand_reach: float) -> tuple[dict, list[str]]:
     """Restrict ``site`` to the home component and reroute what it cannot serve.
 
@@ -205,5 +252,6 @@ def keep_reachable(activity: dict, site: Site, stand_reach: float) -> tuple[dict
         if inter.get("target") == ref:
             inter["target"] = alt
         notes.append(f"{head}; {'uses' if pose == 'standing' else 'takes'} {alt} instead")
+    notes += keep_users_in_reach(out, site)
     notes += keep_partners_near(out, site)
     return (out if notes else activity), notes
