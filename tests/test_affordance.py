@@ -211,3 +211,18 @@ def test_a_step_out_into_a_pocket_is_no_way_out(tmp_path):
             p = step_out(walk, s.position[:2], s.yaw if key == "sit" else None, "object_1-bed", frozenset(range(1, 99)))
             assert p is not None and int(labels[walk.cell(p)]) in main, (pose, s.position)
             assert p[0] > 1.0  # (the pocket is the bed's west side, x < 0.8)
+
+
+def test_validate_affordances_reach_names_sit_points(tmp_path):
+    """A hand-edited reach naming a seat point that is not there is one line naming it."""
+    from vgact import validate
+
+    work = _work(tmp_path, afford_scenes.write_townhouse(tmp_path / "scene"))
+    make_activity(work)
+    data = json.loads((work / "affordances.json").read_text())
+    name, e = next((n, e) for n, e in data["objects"].items() if e.get("reach", {}).get("from"))
+    seat = next(iter(e["reach"]["from"]))
+    e["reach"]["from"][seat] = [99]
+    (work / "affordances.json").write_text(json.dumps(data))
+    with pytest.raises(BadInput, match=f"reach.from.{seat}: {seat} has"):
+        validate.run(work / "affordances.json")

@@ -179,6 +179,14 @@ def _affordances(data: dict, path: Path) -> None:
     stray = sorted(set(data["objects"]) - names)
     if stray:
         raise BadInput(f"{path}: $.objects: {stray[0]} is not in scene.json — drop it, or rerun 'vgact activity'")
+    for name, e in data["objects"].items():  # a reach's seats: listed objects, indices of their sit points
+        for seat, ix in (e.get("reach") or {}).get("from", {}).items():
+            n = len(data["objects"].get(seat, {}).get("sit", {}).get("points", []))
+            if any(i >= n for i in ix):
+                raise BadInput(
+                    f"{path}: $.objects.{name}.reach.from.{seat}: {seat} has {n} sit points, not {max(ix) + 1}"
+                    " — name its points by index, or rerun 'vgact activity --force'"
+                )
 
 
 def _constraints(data: dict, path: Path) -> None:

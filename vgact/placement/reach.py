@@ -162,7 +162,8 @@ def _in_reach_seat(site: Site, target: str, from_: dict, used: dict) -> str | No
     (``used``: (seat, target) -> users; the points of ``from_``, affordances.json's), and one
     the home component reaches."""
     here = site.center[site.index[target]]
-    for _, seat in sorted((float(np.linalg.norm(site.center[site.index[s]] - here)), s) for s in from_):
+    near = sorted((float(np.linalg.norm(site.center[site.index[s]] - here)), s) for s in from_ if s in site.index)
+    for _, seat in near:
         seated = sum(n for (s, _), n in used.items() if s == seat)
         if used.get((seat, target), 0) < len(from_[seat]) and seated < site.capacity(seat, "sitting"):
             return seat
