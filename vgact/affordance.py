@@ -35,6 +35,7 @@ STAND_SPACING = 0.5  # metres between standing points
 MAX_STAND_POINTS = 4
 SEATED_RADIUS = PlaceConfig.seated_radius  # metres: place's seated body disc, whose gap to a target counts
 HEAD_TURN = PlaceConfig.head_yaw_max  # radians a seated head turns from the seat's facing at most
+FRONT_COS = 0.9  # place's front row is met (C < 0.05) within about 25 degrees of the object's front
 
 
 def _points(spots) -> list[dict]:
@@ -102,12 +103,33 @@ def _seat_spots(site, name: str) -> tuple[list, list]:
     return sit, lie  # (only spots animate can step out of, as place keeps: the same step_out)
 
 
-def _entry(site, obj, entry, blocks: bool) -> dict:
+def _use(site, obj, u, place_kb) -> dict:
+    """One use of affordances.json's object entry; a use done standing at the object that place
+    cannot serve anywhere on the free floor (no cell within its verb's D, on its front side where
+    the verb wants the front: a coffee machine facing a wall) says ``"in_reach": false``."""
+    out = {"verb": u.verb, "pose": u.pose}
+    if u.pose != "standing" or u.target != "object" or place_kb is None:
+        return out
+    cs = place_kb.lookup(u.verb, "object").set
+    if cs.D is None and not cs.front:
+        return out
+    k = site.index[obj.name]
+    cells = site.cells_near(obj.name, (cs.D if cs.D is not None else STAND_REACH) + site.body_radius + 0.05)
+    ok = np.ones(len(cells), bool)
+    if cs.front and len(cells):
+        v = cells - _nearest_on(site, cells, k)
+        ok = (v @ site.front[k]) > FRONT_COS * np.hypot(v[:, 0], v[:, 1])
+    if not ok.any():
+        out["in_reach"] = False
+    return out
+
+
+def _entry(site, obj, entry, blocks: bool, place_kb=None) -> dict:
     """One object's entry of affordances.json."""
     seat = entry is not None and bool(entry.sit or entry.sit_width or entry.lie or entry.lie_width)
     sit, lie = _seat_spots(site, obj.name) if seat else ([], [])  # (the seat estimator only where one sits or lies)
     out: dict = {"category": obj.category, "kind": entry.name if entry else None, "blocks": blocks}
-    out["uses"] = [{"verb": u.verb, "pose": u.pose} for u in entry.uses] if entry else []
+    out["uses"] = [_use(site, obj, u, place_kb) for u in entry.uses] if entry else []
     if entry is not None:
         n_sit = _capacity(entry.sit, entry.sit_width, len(sit))
         n_lie = _capacity(entry.lie, entry.lie_width, len(lie))
@@ -174,7 +196,7 @@ def compute(scene, activity_kb, place_kb, body_radius: float = 0.22, resolution:
     objects, entries = {}, {}
     for o in sorted(scene.objects, key=lambda o: o.id):
         entry = entries[o.name] = activity_kb.category(o.category) or shape_entry(activity_kb, o.box)
-        objects[o.name] = _entry(site, o, entry, bool(o.box.bottom < OVERHEAD_CLEARANCE))
+        objects[o.name] = _entry(site, o, entry, bool(o.box.bottom < OVERHEAD_CLEARANCE), place_kb)
     for o in sorted(scene.objects, key=lambda o: o.id):  # (every seat's points first: then who reaches what)
         e = entries[o.name]
         if e is not None and e.reach > 0 and not e.watch and not objects[o.name]["sit"]["capacity"]:
@@ -217,6 +239,11 @@ class Affordances:
         e = self.objects.get(name)
         r = e.get("reach") if e else None
         return None if r is None else {s: list(ix) for s, ix in r["from"].items()}
+
+    def out_of_reach(self, name: str) -> set[str]:
+        """The verbs done standing at ``name`` that place cannot serve on this floor (``in_reach`` false)."""
+        e = self.objects.get(name)
+        return {u["verb"] for u in e.get("uses", []) if u.get("in_reach") is False} if e else set()
 
     def blocks(self, name: str) -> bool:
         """Whether ``name`` blocks walking."""

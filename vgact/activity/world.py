@@ -120,6 +120,8 @@ class World:
     """The scene's entrances (vgact.entrances.Entrance), set by the activity stage or from activity.json."""
     reach_from: dict[str, set[str]] = field(default_factory=dict)
     """Object used from a seat -> the seats with a sitting point in its reach (affordances.json's)."""
+    out_of_reach: set[tuple[str, str]] = field(default_factory=set)
+    """(object, verb) done standing at it that place can serve nowhere (affordances.json's ``in_reach``)."""
 
     @classmethod
     def from_artifacts(cls, kb: Knowledge, scene: dict, areas_json: dict, graph: dict, affordances=None) -> "World":
@@ -176,6 +178,7 @@ class World:
             r = affordances.reach_from(n)
             if r is not None:
                 world.reach_from[n] = {s for s, ix in r.items() if ix}
+            world.out_of_reach |= {(n, v) for v in affordances.out_of_reach(n)}
         world._infer_rooms()
         return world
 
@@ -249,7 +252,7 @@ class World:
         sub = World(
             self.kb, objs, {a: v for a, v in areas.items() if v}, self.adjacent, self.area_xy, self.rooms, self.inferred
         )
-        sub.reach_from = self.reach_from
+        sub.reach_from, sub.out_of_reach = self.reach_from, self.out_of_reach
         return sub
 
     def zone_of(self, name: str) -> str:
@@ -458,7 +461,9 @@ class World:
 
     def unmet(self, verb: str, ref: str, target: str | None = None) -> str | None:
         """Why ``verb`` cannot be done at ``ref`` (and ``target``) here (affordances.toml's
-        ``[needs]``), or None when nothing is missing."""
+        ``[needs]``; affordances.json's ``in_reach``), or None when nothing is missing."""
+        if (ref, verb) in self.out_of_reach:
+            return f"{verb} at {ref} has no floor in reach (affordances.json)"
         need = self.kb.needs.get(verb)
         if need is None or ref not in self.objects:
             return None
