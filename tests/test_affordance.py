@@ -226,3 +226,18 @@ def test_validate_affordances_reach_names_sit_points(tmp_path):
     (work / "affordances.json").write_text(json.dumps(data))
     with pytest.raises(BadInput, match=f"reach.from.{seat}: {seat} has"):
         validate.run(work / "affordances.json")
+
+
+def test_a_standing_use_place_cannot_serve_is_not_planned(tmp_path):
+    """The clinic's coffee machine and counter face the wall: no free floor lies within make
+    coffee's D on their front side. affordances.json says so (``in_reach`` false) and the
+    activity world refuses the verb there, so the reasoner never plans a coffee place must miss."""
+    work = _work(tmp_path, HERE.parent / "fixtures" / "clinic")
+    data = make_activity(work)
+    aff = affordance.read(work / "affordances.json")
+    assert aff.out_of_reach("object_29-coffee_machine") == {"make coffee"}
+    assert "clean" not in aff.out_of_reach("object_28-counter")  # (no front wanted: the counter's side will do)
+    world = _world(work)
+    assert world.unmet("make coffee", "object_29-coffee_machine") is not None
+    states = [s for kf in data["keyframes"] for s in kf["states"]]
+    assert not [s for s in states if s["reference"] == "object_29-coffee_machine"]
