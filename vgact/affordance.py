@@ -11,7 +11,8 @@ box nobody named) has no seat. An object used from a seat (a table, a desk, a ba
 its reach: the distance place holds a seated user to (its verbs' D), and per seat the sitting
 points from which it is in that reach, facing it; the activity seats people to use it only
 there (vgact/activity/world.py), and place moves a seated user it cannot serve
-(vgact/placement/reach.py). The activity stage writes it (it is the first stage that reads
+(vgact/placement/reach.py). A use done standing that place can meet nowhere on the floor (a
+coffee machine facing a wall) says ``in_reach`` false, and the activity does not plan it. The activity stage writes it (it is the first stage that reads
 the knowledge), and its reasoner and checks, `vgact validate`, place and evaluate read their
 seats and capacities from it, so a plan one stage accepts no later stage refuses. A hand edit
 (a capacity lowered, a point moved) is honoured by all of them and makes the later stages stale.
