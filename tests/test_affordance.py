@@ -185,3 +185,59 @@ def test_long_sofa_box_turned_sideways():
     hips = affordance._one_per_hip(spots)
     assert len(hips) == 3 and len(spots) == 6
     assert sorted(round(s.position[1], 2) for s in hips) == [-0.55, 0.0, 0.55]
+
+
+def test_a_step_out_into_a_pocket_is_no_way_out(tmp_path):
+    """The corridor's first bed: a chair cuts its west side off the rest of the floor (a 0.9 m²
+    pocket of the walk grid). affordances.json keeps none of the bed's spots that step out into
+    the pocket, and every spot it keeps steps out onto the walk grid's main component, the one
+    animate walks on."""
+    from vgact.placement.site import main_labels, step_out, walk_components
+
+    folder = tmp_path / "corridor"
+    folder.mkdir()
+    io.write_json(folder / "scene.json", room_scenes.corridor(), "scene")
+    work = _work(tmp_path, folder)
+    make_activity(work)
+    site = _site(work)
+    walk = site.walk_grid()
+    labels, area = walk_components(walk)
+    main = main_labels(walk)
+    assert len(main) == 1 and sorted(area[1:])[0] < 1.0  # the room's main floor and the pocket
+    bed = affordance.read(work / "affordances.json").objects["object_1-bed"]
+    assert bed["sit"]["points"] and bed["lie"]["points"]
+    for key, pose in (("sit", "sitting"), ("lie", "lying")):
+        for s in site.affordances.spots("object_1-bed", pose):
+            p = step_out(walk, s.position[:2], s.yaw if key == "sit" else None, "object_1-bed", frozenset(range(1, 99)))
+            assert p is not None and int(labels[walk.cell(p)]) in main, (pose, s.position)
+            assert p[0] > 1.0  # (the pocket is the bed's west side, x < 0.8)
+
+
+def test_validate_affordances_reach_names_sit_points(tmp_path):
+    """A hand-edited reach naming a seat point that is not there is one line naming it."""
+    from vgact import validate
+
+    work = _work(tmp_path, afford_scenes.write_townhouse(tmp_path / "scene"))
+    make_activity(work)
+    data = json.loads((work / "affordances.json").read_text())
+    name, e = next((n, e) for n, e in data["objects"].items() if e.get("reach", {}).get("from"))
+    seat = next(iter(e["reach"]["from"]))
+    e["reach"]["from"][seat] = [99]
+    (work / "affordances.json").write_text(json.dumps(data))
+    with pytest.raises(BadInput, match=f"reach.from.{seat}: {seat} has"):
+        validate.run(work / "affordances.json")
+
+
+def test_a_standing_use_place_cannot_serve_is_not_planned(tmp_path):
+    """The clinic's coffee machine and counter face the wall: no free floor lies within make
+    coffee's D on their front side. affordances.json says so (``in_reach`` false) and the
+    activity world refuses the verb there, so the reasoner never plans a coffee place must miss."""
+    work = _work(tmp_path, HERE.parent / "fixtures" / "clinic")
+    data = make_activity(work)
+    aff = affordance.read(work / "affordances.json")
+    assert aff.out_of_reach("object_29-coffee_machine") == {"make coffee"}
+    assert "clean" not in aff.out_of_reach("object_28-counter")  # (no front wanted: the counter's side will do)
+    world = _world(work)
+    assert world.unmet("make coffee", "object_29-coffee_machine") is not None
+    states = [s for kf in data["keyframes"] for s in kf["states"]]
+    assert not [s for s in states if s["reference"] == "object_29-coffee_machine"]

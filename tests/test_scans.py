@@ -291,13 +291,7 @@ def test_home_scan_runs_on_every_seed(home, seed, tmp_path, cli):
     assert len(act["characters"]) >= 2
     assert s["placement.character_overlaps"] == 0 and s["placement.furniture_overlaps"] == 0, s
     assert s["animation.collision_free"] in (1.0, None), s  # None: nobody walks
-    assert s["placement.satisfied"] >= 0.85, s
-    if s["placement.satisfied"] < 0.95:  # (a known gap; the floor above must hold)
-        pytest.xfail(
-            f"issue 27 open: placement satisfied {s['placement.satisfied']} < 0.95 on seed {seed} (on seed 3 the plan "
-            "seats two on the couch to eat at a table out of its reach: the activity's seats of a table and "
-            "place's reach disagree; affordances.json has no use points for tables yet)"
-        )
+    assert s["placement.satisfied"] >= 0.95, s
 
 
 def test_partners_too_far_apart_for_their_talk_stand_up(home):
@@ -324,3 +318,42 @@ def test_partners_too_far_apart_for_their_talk_stand_up(home):
     assert (moved["pose"], moved["reference"], moved["interaction"]["target"]) == ("standing", "object_6-bed", None)
     assert len(notes) == 1 and "character_1 lying at object_2-couch is unreachable from character_0" in notes[0]
     assert activity["keyframes"][0]["states"][1]["pose"] == "lying"  # the given activity is left as it was
+
+
+def test_a_table_is_used_only_from_seats_in_its_reach(home, tmp_path):
+    """affordances.json gives the home scan's table its reach: its two chairs, not the corner
+    couch whose box comes near it (issue 27: seed 3 seated two there to eat, out of place's
+    reach). The activity's seats of the table are those; place moves two eaters a hand-made plan
+    puts on the couch to the chairs, and one more stands at the table."""
+    from vgact import affordance
+    from vgact.activity import knowledge as activity_kb
+    from vgact.placement.reach import keep_users_in_reach
+
+    scene = load_scene(home)
+    aff = affordance.Affordances(affordance.compute(scene, activity_kb.load(), knowledge.load()))
+    table = "object_17-table"
+    assert aff.reach_from(table) == {"object_18-chair": [0], "object_19-chair": [0]}
+    assert aff.objects[table]["reach"]["D"] == 0.45  # (write's D: the least of the table's verbs')
+    sys.path.insert(0, str(Path(__file__).resolve().parent / "activity"))
+    from activity_worlds import graph_only_work, make_activity
+
+    work = graph_only_work(tmp_path / "work", str(home.parent))
+    make_activity(work)
+    from vgact.activity.world import plan_world
+
+    world = plan_world(
+        *(io.read_json(work / n) for n in ("scene.json", "areas.json", "scene_graph.json")),
+        affordances=affordance.read(work / "affordances.json"),
+    )
+    assert sorted(world.seats_of(table)) == ["object_18-chair", "object_19-chair"]
+    eat = {"verb": "eat", "target": table}
+    states = [
+        {"character": f"character_{i}", "pose": "sitting", "reference": "object_2-couch", "interaction": dict(eat)}
+        for i in range(3)
+    ]
+    activity = {"keyframes": [{"index": 0, "states": states}]}
+    site = Site(scene, GeometricSeats(knowledge.load()), affordances=aff)
+    notes = keep_users_in_reach(activity, site)
+    got = sorted((st["pose"], st["reference"]) for st in states)
+    assert got == [("sitting", "object_18-chair"), ("sitting", "object_19-chair"), ("standing", table)], got
+    assert len(notes) == 3 and all("object_17-table out of reach" in n for n in notes), notes

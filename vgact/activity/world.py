@@ -121,6 +121,10 @@ class World:
     venue: str | None = None
     """The venue (scene type) the activity is in, set by the activity stage or from activity.json: a
     need for a kind of scene (the menu needs a place that serves food) is met by the venue itself."""
+    reach_from: dict[str, set[str]] = field(default_factory=dict)
+    """Object used from a seat -> the seats with a sitting point in its reach (affordances.json's)."""
+    out_of_reach: set[tuple[str, str]] = field(default_factory=set)
+    """(object, verb) done standing at it that place can serve nowhere (affordances.json's ``in_reach``)."""
 
     @classmethod
     def from_artifacts(cls, kb: Knowledge, scene: dict, areas_json: dict, graph: dict, affordances=None) -> "World":
@@ -173,6 +177,11 @@ class World:
             else:
                 area_xy[a] = np.mean([objects[n].xy for n in names], axis=0)
         world = cls(kb, objects, areas, adjacent, area_xy, rooms)
+        for n in objects if affordances is not None else ():
+            r = affordances.reach_from(n)
+            if r is not None:
+                world.reach_from[n] = {s for s, ix in r.items() if ix}
+            world.out_of_reach |= {(n, v) for v in affordances.out_of_reach(n)}
         world._infer_rooms()
         return world
 
@@ -246,6 +255,7 @@ class World:
         sub = World(
             self.kb, objs, {a: v for a, v in areas.items() if v}, self.adjacent, self.area_xy, self.rooms, self.inferred
         )
+        sub.reach_from, sub.out_of_reach = self.reach_from, self.out_of_reach
         return sub
 
     def zone_of(self, name: str) -> str:
@@ -388,6 +398,8 @@ class World:
                 if n > 1e-6 and s.box.front @ (to / n) < 0.5:
                     continue  # the seat does not face it (a neighbour's chair, a chair turned away)
                 found.append((gap, float(d[k]), s.name))
+            if o.name in self.reach_from:  # (only seats with a point in place's reach: affordances.json)
+                found = [f for f in found if f[2] in self.reach_from[o.name]]
             out[o.name] = [n for _, _, n in sorted(found)]
         return out
 
@@ -452,7 +464,9 @@ class World:
 
     def unmet(self, verb: str, ref: str, target: str | None = None) -> str | None:
         """Why ``verb`` cannot be done at ``ref`` (and ``target``) here (affordances.toml's
-        ``[needs]``), or None when nothing is missing."""
+        ``[needs]``; affordances.json's ``in_reach``), or None when nothing is missing."""
+        if (ref, verb) in self.out_of_reach:
+            return f"{verb} at {ref} has no floor in reach (affordances.json)"
         need = self.kb.needs.get(verb)
         if need is None or ref not in self.objects:
             return None
