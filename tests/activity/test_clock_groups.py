@@ -112,10 +112,19 @@ def test_meals_once_and_dishes_after_one():
     hungry = clock.shape(evening, w, 0, lambda: (False, False))
     assert "wash_dishes" not in hungry and hungry["family_meal"] > 1.0
     fed = clock.shape(evening, w, 0, lambda: (True, True))
-    assert "family_meal" not in fed and fed["eat"] < hungry["eat"] and "wash_dishes" in fed
+    assert "family_meal" not in fed and "eat" not in fed and "wash_dishes" in fed  # (a meal happens once)
     hist = [{"index": 0, "states": [{"character": "character_1", "interaction": {"verb": "eat"}}]}]
-    assert clock.meals(hist, {"eat"}, "character_1") == (True, True)
-    assert clock.meals(hist, {"eat"}, "character_2") == (False, True)
+    assert clock.meals(hist, {"eat"}, "character_1")[:2] == (True, True)
+    assert clock.meals(hist, {"eat"}, "character_2")[:2] == (False, True)
+    assert clock.meals(hist, {"eat"}, "character_1", {"eat": "eat", "cook": "cook"}).done == {"eat"}
+
+
+def test_food_from_the_fridge_once():
+    w = {"get_food": 1.0, "watch_tv": 1.0}
+    noon = clock.Clock(12 * 60, 15)
+    assert "get_food" in clock.shape(noon, w, 0, lambda: clock.Meals(False, False, frozenset()))
+    got = clock.shape(noon, w, 0, lambda: clock.Meals(False, False, frozenset({"get_food"})))
+    assert "get_food" not in got and "watch_tv" in got
 
 
 class _World:

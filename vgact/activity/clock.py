@@ -16,6 +16,7 @@ import tomllib
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
+from typing import NamedTuple
 
 DAY = 24 * 60
 TABLE = Path(__file__).resolve().parent.parent / "knowledge" / "clock.toml"
@@ -54,6 +55,10 @@ class Hours:
     """The factor once the character has had a meal (any meal activity's verb: no second dinner)."""
     after_meal: bool = False
     """Only once someone has had a meal (no washing the dishes before anyone ate)."""
+    once: bool = False
+    """Once per character in an activity (nobody gets food at the fridge twice)."""
+    serves: str = ""
+    """The group meal that one who ends this at its meal time calls the household to (cooking)."""
 
     def factor(self, t: int) -> float:
         """The weight factor at minute ``t``."""
@@ -99,6 +104,8 @@ def table(path: Path = TABLE) -> ClockTable:
             bool(v.get("meal", False)),
             float(v.get("fed", 1.0)),
             bool(v.get("after_meal", False)),
+            bool(v.get("once", False)),
+            str(v.get("serves", "")),
         )
         for name, v in (t.get("activities") or {}).items()
     }
@@ -168,15 +175,18 @@ def make(scene_type: str, brief: str = "", existing: dict | None = None, clients
 
 def factor(clock: Clock | None, activity: str, index: int | None, meals=None) -> float:
     """The clock's weight factor for ``activity`` at keyframe ``index`` (1 without a clock).
-    ``meals()``: (whether this character has had a meal, whether anyone has), asked only when
-    the activity's factor depends on it."""
+    ``meals()``: (whether this character has had a meal, whether anyone has[, the verbs it has
+    done]: :class:`Meals`), asked only when the activity's factor depends on it."""
     if clock is None or index is None:
         return 1.0
     f = clock.factor(activity, index)
     h = table().hours.get(activity)
-    if h is not None and meals is not None and (h.fed != 1.0 or h.after_meal):
-        mine, anyone = meals()
+    if h is not None and meals is not None and (h.fed != 1.0 or h.after_meal or h.once):
+        got = meals()
+        mine, anyone = got[0], got[1]
         f *= (h.fed if mine else 1.0) * (0.0 if h.after_meal and not anyone else 1.0)
+        if h.once and len(got) > 2 and activity in got[2]:
+            f = 0.0
     return f
 
 
@@ -195,16 +205,39 @@ def shape(clock: Clock | None, weights: dict[str, float], index: int | None, mea
     return out or weights
 
 
-def meals(history: list[dict], verbs: set[str], cid: str) -> tuple[bool, bool]:
-    """(whether ``cid`` has had a meal in ``history``, whether anyone has): a state doing one of
-    the meal activities' ``verbs``."""
+class Meals(NamedTuple):
+    """What the clock asks of a character's day so far."""
+
+    mine: bool
+    """Whether it has had a meal."""
+    anyone: bool
+    """Whether anyone has."""
+    done: frozenset[str] = frozenset()
+    """The activities whose verb it has done (for ``once``)."""
+
+
+def meals(history: list[dict], verbs: set[str], cid: str, named: dict[str, str] | None = None) -> Meals:
+    """Whether ``cid`` has had a meal in ``history`` (a state doing one of the meal activities'
+    ``verbs``), whether anyone has, and the activities of ``named`` (activity -> verb) whose verb
+    ``cid`` has done."""
     mine = anyone = False
+    done: set[str] = set()
     for kf in history:
         for st in kf["states"]:
-            if (st.get("interaction") or {}).get("verb") in verbs:
+            v = (st.get("interaction") or {}).get("verb")
+            if st["character"] == cid and v:
+                done.add(v)
+            if v in verbs:
                 anyone = True
                 mine = mine or st["character"] == cid
-    return mine, anyone
+    return Meals(mine, anyone, frozenset(n for n, v in (named or {}).items() if v in done))
+
+
+def serves(activity: str | None) -> str:
+    """The group meal that one who ends ``activity`` at that meal's time calls the household to
+    (clock.toml ``serves``: the cook), or ""."""
+    h = table().hours.get(activity or "")
+    return h.serves if h is not None else ""
 
 
 def meal_activities() -> frozenset[str]:

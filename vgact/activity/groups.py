@@ -10,6 +10,11 @@ they planned whole once the rest of the keyframe is planned:
   now, else the last one), not at another table of the house;
 * :func:`to_the_meal`: one who misses the start of its household's meal and chooses what to do
   next while the household still eats goes to eat with them;
+* :func:`meal_ready`: one who ends the cooking at the meal's time calls the household to it
+  (clock.toml ``serves``), unless the household has eaten;
+* :func:`gather`: when its household's meal is held, each member free to come (not asleep or
+  lying down, not in a private room or on a short trip, not fed already, not the user's avatar)
+  comes to its table, where there is a seat;
 * :func:`leaders`: those whom others joined in this keyframe (a leader whose members sat down to
   its meal carries it out: it is not the one kept at what it did before);
 * :func:`settle`: after the keyframe is planned, members of one party doing a group activity's
@@ -29,7 +34,7 @@ from . import clock as clockmod
 from .check import CHAR_RE
 from .planner import Planner
 from .seats import Seats
-from .state import St
+from .state import St, third
 
 _JOINS = re.compile(r"^joins (character_[0-9]+): ")
 
@@ -111,6 +116,84 @@ def to_the_meal(r: Planner, m, new: dict[str, St]) -> list[str]:
     return sorted(set(out), key=lambda n: (-rep[n], n))
 
 
+def meal_ready(r: Planner, m) -> list[str]:
+    """The group meal ``m`` calls its household to as it ends what it did (the cooking: clock.toml
+    ``serves``) while the meal's time favours it and nobody of the household has eaten; else []."""
+    st = r.s.cur.get(m.id)
+    g = r.activity(clockmod.serves(st.act if st is not None else None))
+    if not m.party or g is None or g.kind != "group" or g.name not in r.repertoire(m, timed=False):
+        return []
+    if clockmod.factor(r.clock, g.name, r.s.index) <= 1.0:
+        return []
+    party = {o.id for o in r.cast.members if o.party == m.party}
+    return [] if any(r.meals_of(c)[0] for c in sorted(party)) else [g.name]
+
+
+def _free_to_come(r: Planner, c: str, a, new: dict[str, St]) -> bool:
+    """Whether ``c`` comes to its household's meal ``a`` now (see :func:`gather`)."""
+    st = new.get(c) or r.s.cur.get(c)
+    if st is None or st.absent or st.verb == a.verb or st.pose == "lying" or r.members[c].user:
+        return False
+    o = r.world.objects.get(st.ref)
+    now = r.activity(st.act)
+    if (o is not None and o.kind in r.kb.kinds("private")) or (now is not None and (now.away or now.then)):
+        return False
+    if st.target and CHAR_RE.match(st.target) and r.members.get(st.target) is None:
+        return False
+    return clockmod.factor(r.clock, a.name, r.s.index, lambda: r.meals_of(c)) > 1.0
+
+
+def gather(r: Planner, new: dict[str, St], led: Seats, fixed: set[str] = frozenset()) -> None:
+    """Each household whose meal of the clock is held now: its members free to come go to its
+    table where it has a free seat (dinner is served: the one watching tv comes too)."""
+    meals, done = clockmod.meal_activities(), set()
+    for c in sorted(new):
+        st, m = new[c], r.members.get(c)
+        a = r.activity(st.act) if m is not None and m.party and not st.absent else None
+        if a is None or a.kind != "group" or a.name not in meals or (m.party, a.name) in done:
+            continue
+        done.add((m.party, a.name))
+        held = _held(r, m.party, a.verb, new, "")
+        if not held:
+            continue
+        main = max(held, key=lambda p: (len(held[p]), p))
+        for o in r.cast.members:
+            if o.party != m.party or o.id in fixed or not _free_to_come(r, o.id, a, new):
+                continue
+            if not any(led.free(x, "sitting", o.id) for x in r.world.seats_of(main)):
+                break
+            talked = [y for y, s in new.items() if y != o.id and s.target == o.id]
+            _move(r, o.id, main, sorted(held[main], key=lambda x: bool(_JOINS.match(new[x].thought or ""))), new, led)
+            for y in talked:  # (one talking to it comes too, else stops talking)
+                if y not in fixed and new[y].verb != a.verb and not r.s.starting:
+                    if _free_to_come(r, y, a, new) and any(led.free(x, "sitting", y) for x in r.world.seats_of(main)):
+                        _move(r, y, main, held[main], new, led)
+                    elif y in r.s.cur:
+                        led.drop(new[y].ref, new[y].pose, y)
+                        new[y] = r.fallback(r.members[y], led, new)
+
+
+def table_talk(r: Planner, free: list[str], led: Seats, new: dict[str, St]) -> bool:
+    """When every one of ``free`` sits at a meal of the clock it has not eaten to its shortest
+    duration, the keyframe's change is a word across the table (one of them talks to a tablemate
+    and goes on eating after), not one getting up from dinner; True when it planned one."""
+    mates: dict[str, list[str]] = {}
+    for c in free:
+        st, a = r.s.cur[c], r.activity(r.s.cur[c].act)
+        if a is None or a.name not in clockmod.meal_activities() or r.s.dwell.get(c, 1) >= a.duration[0]:
+            return False
+        mates[c] = [o for o in free if o != c and place_of(r, r.s.cur[o]) == place_of(r, st)]
+    talkers = sorted(c for c in mates if mates[c])
+    if not talkers:
+        return False
+    c = r.s.rng.choice(talkers)
+    st, o = r.s.cur[c], r.s.rng.choice(mates[c])
+    talk = r.kb.engine.talk
+    new[c] = St(st.pose, st.ref, talk, o, f"{third(talk)} with {o} over the meal", None)
+    led.put(st.ref, st.pose, c)
+    return True
+
+
 def eaten(r: Planner, st: St, n: int) -> bool:
     """Whether ``st``, done for ``n`` keyframes, is a meal of the clock eaten to its end (its
     longest duration): nothing to go back to after a trip."""
@@ -176,6 +259,7 @@ def leaders(new: dict[str, St]) -> set[str]:
 def settle(r: Planner, new: dict[str, St], led: Seats, fixed: set[str] = frozenset()) -> None:
     """Keep each party's group activity at one place and each "joins X" true (see the module
     docstring); ``fixed``: characters whose states stay as they are (the user's avatar)."""
+    gather(r, new, led, fixed)
     verbs = group_verbs(r)
     seen: set[tuple[str, str]] = set()
     for c in sorted(new):

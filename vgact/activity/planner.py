@@ -138,7 +138,7 @@ class Planner:
     def meals_of(self, c: str) -> tuple[bool, bool]:
         """(whether ``c`` has had a meal so far, whether anyone has): the clock's (activity/clock.py)."""
         verbs = {self.kb.activities[a].verb for a in clockmod.meal_activities() if a in self.kb.activities}
-        return clockmod.meals(self.s.history, verbs, c)
+        return clockmod.meals(self.s.history, verbs, c, {n: a.verb for n, a in self.kb.activities.items()})
 
     def reachable(self, m: Member) -> list[str]:
         """The activities ``m`` can be in: its repertoire and what follows from it (``then``,

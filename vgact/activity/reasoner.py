@@ -103,7 +103,7 @@ class Reasoner(Planner):
                 for prev, _ in reversed(runs[c][:-1]):
                     prev.act = self.match(m, prev)
                     if groups.eaten(self, prev, sum(k for x, k in runs[c] if x.key() == prev.key())):
-                        continue  # (a meal eaten to its end, words between counted: nothing to go back to)
+                        break  # (a meal eaten to its end, words between counted: nothing to go back to, nor before it)
                     if groups.put_off(self, prev, lambda c=c: self.meals_of(c)):
                         break  # (what the clock puts off now, after the meal: no cooking once dinner is eaten)
                     if not self._temporary(m, prev) and not (prev.target and CHAR_RE.match(prev.target)):
@@ -277,7 +277,7 @@ class Reasoner(Planner):
         due = self.s.calls + trips + [c for c in due if c not in trips and c not in self.s.calls]
         maybe = [c for c in maybe if c not in self.s.calls]
         wants = bumped + (due + maybe)[: max(cap, len(trips) + len(self.s.calls))]
-        if not wants and not user_moved and free:
+        if not wants and not user_moved and free and not groups.table_talk(self, free, led, new):
             longest = max(self.s.dwell.get(c, 1) for c in free)
             wants = [self.s.rng.choice([c for c in free if self.s.dwell.get(c, 1) == longest])]
         # 2. the user acted: someone answers; a scenario's celebration comes when it is due
@@ -386,7 +386,7 @@ class Reasoner(Planner):
             tries += self._services(
                 m
             )  # a guest waits: the waiter goes to them  # (served, one eats: the meal, not the phone call before it)
-        tries += groups.to_the_meal(self, m, new)  # (the household eats: one who missed the start comes)
+        tries += groups.meal_ready(self, m) + groups.to_the_meal(self, m, new)  # (dinner served; one who missed it)
         resume = self.s.resume.get(c)
         if resume is not None and c in self.s.had_service and m.role.after and resume.act not in m.role.after:
             resume = None  # served and paid: no going back to the meal
