@@ -81,7 +81,8 @@ def where_held(r: Planner, m, a, new: dict[str, St], cands: list) -> list:
 def meal_table(r: Planner, m, a, new: dict[str, St], cands: list) -> list:
     """``cands`` (objects of ``a``, a meal of the clock that a group activity eats too), only the
     table where ``m``'s household eats now, else where it ate last (one who missed the family meal
-    eats at its table, not alone at another), where that is one of them; else all."""
+    eats at its table, not alone at another), where that is one of them; none while the household
+    has not eaten and another of it is here (it eats together first: the group meal); else all."""
     if not m.party or a.name not in clockmod.meal_activities() or a.verb not in group_verbs(r):
         return cands
     held = _held(r, m.party, a.verb, new, m.id)
@@ -94,10 +95,20 @@ def meal_table(r: Planner, m, a, new: dict[str, St], cands: list) -> list:
             p = place_of(r, st) if o is not None and o.party == m.party and st.verb == a.verb else None
             if p is not None:
                 held.setdefault(p, []).append(o.id)
-    if not held:
-        return cands
+    if not held:  # (nobody of the household has eaten yet: it eats together, not one by one)
+        return [] if _household_here(r, m, new) else cands
     main = max(held, key=lambda p: (len(held[p]), p))
     return [o for o in cands if o.name == main] or cands
+
+
+def _household_here(r: Planner, m, new: dict[str, St]) -> bool:
+    """Whether another of ``m``'s household (not a client, not the user's avatar) is in the scene."""
+    for o in r.cast.members:
+        st = new.get(o.id) or (None if r.s.starting else r.s.cur.get(o.id))
+        if o.id != m.id and o.party == m.party and not o.user and not o.role.client:
+            if st is None or not st.absent:
+                return True
+    return False
 
 
 def to_the_meal(r: Planner, m, new: dict[str, St]) -> list[str]:
@@ -204,11 +215,14 @@ def eaten(r: Planner, st: St, n: int) -> bool:
 def put_off(r: Planner, st: St, meals) -> bool:
     """Whether ``st`` is what the clock puts off now that its character has eaten (``meals``: its
     (had a meal, anyone has), as planner.meals_of): no going back to the cooking after dinner (a
-    meal itself is not: see :func:`eaten`)."""
+    meal itself is not: see :func:`eaten`), nor to what one does once (clock.toml ``once``)."""
     a = r.activity(st.act)
     if a is None or a.name in clockmod.meal_activities():
         return False  # (a meal left for a trip is gone back to, unless eaten to its end: eaten)
-    return meals()[0] and clockmod.factor(r.clock, a.name, r.s.index, meals) < 1.0
+    f = clockmod.factor(r.clock, a.name, r.s.index, meals)
+    if f <= 0 and clockmod.table().hours.get(a.name, clockmod.Hours(())).once:
+        return True  # (what one does once is done: no going back to the fridge after a word)
+    return meals()[0] and f < 1.0
 
 
 def willing(r: Planner, a, pool: list[str]) -> list[str]:
