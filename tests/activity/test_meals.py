@@ -34,7 +34,11 @@ class _World:
 
 def _planner(cur: dict, history: list, minute: int = 18 * 60 + 30, fed=()):
     kb = load()
-    members = [SimpleNamespace(id=c, party="family", user=False) for c in ("character_0", "character_1", "character_2")]
+    family = SimpleNamespace(client=False)
+    members = [
+        SimpleNamespace(id=c, party="family", user=False, role=family)
+        for c in ("character_0", "character_1", "character_2")
+    ]
     meals = clock.meal_activities()
     return SimpleNamespace(
         kb=kb,
@@ -86,8 +90,11 @@ def test_one_who_missed_the_meal_eats_at_its_table():
     # held now (planned in this keyframe): that table too
     r = _planner({"character_2": tv}, [])
     assert [o.name for o in groups.meal_table(r, m, alone, {"character_0": held}, tables)] == ["object_1-table"]
-    # nobody of the household has eaten: any table
-    assert groups.meal_table(_planner({}, []), m, alone, {}, tables) == tables
+    # nobody of the household has eaten and others are home: no table (it eats together first)
+    assert groups.meal_table(_planner({}, []), m, alone, {}, tables) == []
+    away = St("absent", None, "away", None, "is out", None)
+    gone = _planner({"character_0": away, "character_1": away}, [])
+    assert groups.meal_table(gone, m, alone, {}, tables) == tables  # (alone at home: any table)
 
 
 def test_one_who_missed_the_start_comes_to_eat_while_the_household_eats():

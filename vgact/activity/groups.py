@@ -205,6 +205,17 @@ def table_talk(r: Planner, free: list[str], led: Seats, new: dict[str, St]) -> b
     return True
 
 
+def meal_dwell(r: Planner, runs: list[tuple[St, int]], dwell: int) -> int:
+    """How long the last of ``runs`` (a character's runs of one state) has lasted: at a meal of
+    the clock, every keyframe of it so far, the words and trips between counted out (one back at
+    dinner after a talk finishes it, not a second one); else ``dwell``."""
+    st = runs[-1][0]
+    a = r.activity(st.act)
+    if a is None or a.name not in clockmod.meal_activities():
+        return dwell
+    return max(dwell, sum(n for x, n in runs if x.key() == st.key()))
+
+
 def eaten(r: Planner, st: St, n: int) -> bool:
     """Whether ``st``, done for ``n`` keyframes, is a meal of the clock eaten to its end (its
     longest duration): nothing to go back to after a trip."""

@@ -95,6 +95,7 @@ class Reasoner(Planner):
                     self.s.stayed.add(c)
                 if len(runs[c]) > 2 and runs[c][-3][0].key() == st.key() and runs[c][-2][1] == 1:
                     self.s.dwell[c] += runs[c][-3][1]  # (back to the meal after a word: it has lasted that long)
+                self.s.dwell[c] = groups.meal_dwell(self, runs[c], self.s.dwell[c])
         self.s.lead: dict[str, str] = self._leads()
         for c, st in self.s.cur.items():
             m = self.members[c]
