@@ -49,7 +49,7 @@ def _planner(cur: dict, history: list, minute: int = 18 * 60 + 30, fed=()):
         clock=clock.Clock(minute, 15),
         activity=lambda n: kb.activities.get(n) if n else None,
         meals_of=lambda c: (c in fed, bool(fed)),
-        repertoire=lambda m: {n: 1.0 for n in meals if n in kb.activities},
+        repertoire=lambda m, **kw: {n: 1.0 for n in meals if n in kb.activities},
     )
 
 
@@ -143,3 +143,101 @@ def test_on_generated_homes_each_eats_once_at_one_table(tmp_path, n, seed):
         seats = {s["reference"] for _, s in eating}
         between = [s["reference"] for i, s in mine if eating[0][0] <= i <= eating[-1][0]]
         assert set(between) <= seats, (c, between)  # one sitting: no leaving the table and coming back to eat
+
+
+def _cook():
+    """An activity that serves the group meal (clock.toml ``serves``: the cooking)."""
+    kb = load()
+    name = next(a for a, h in sorted(clock.table().hours.items()) if h.serves and a in kb.activities)
+    return kb.activities[name], clock.table().hours[name].serves
+
+
+def test_the_cook_serves_the_meal_at_its_time_once():
+    cook, served = _cook()
+    group, _ = _meals()
+    assert served == group.name
+    cooking = {"character_0": St("standing", "object_9-stove", cook.verb, None, "cooks", cook.name)}
+    m = SimpleNamespace(id="character_0", party="family", user=False)
+    assert groups.meal_ready(_planner(cooking, [], minute=19 * 60), m) == [group.name]
+    assert groups.meal_ready(_planner(cooking, [], minute=16 * 60), m) == []  # (not the meal's time)
+    assert groups.meal_ready(_planner(cooking, [], minute=19 * 60, fed={"character_1"}), m) == []  # (eaten)
+    tv = {"character_0": St("sitting", "object_9-sofa", "watch tv", None, "watches", None)}
+    assert groups.meal_ready(_planner(tv, [], minute=19 * 60), m) == []  # (it did not cook)
+
+
+class _Led:
+    """A seat ledger of one seat each: who is where."""
+
+    def __init__(self, taken=()):
+        self.taken = set(taken)
+
+    def free(self, ref, pose, who, soft=False):
+        return ref not in self.taken
+
+    def put(self, ref, pose, who):
+        self.taken.add(ref)
+
+    def drop(self, ref, pose, who):
+        self.taken.discard(ref)
+
+
+def test_a_word_across_the_table_not_getting_up_from_dinner():
+    import random
+
+    group, _ = _meals()
+    cur = {"character_0": _eat("object_3-chair", group.name), "character_1": _eat("object_4-chair", group.name)}
+    r = _planner(cur, [])
+    r.s.dwell, r.s.rng = {"character_0": 1, "character_1": 1}, random.Random(0)
+    new: dict = {}
+    assert groups.table_talk(r, ["character_0", "character_1"], _Led(), new)
+    [(c, st)] = new.items()
+    assert st.ref == cur[c].ref and st.target in cur and st.target != c and "over the meal" in st.thought
+    r.s.dwell = {"character_0": group.duration[0], "character_1": 1}  # (one has eaten its shortest: it may go)
+    assert not groups.table_talk(r, ["character_0", "character_1"], _Led(), {})
+    alone = _planner({"character_0": cur["character_0"]}, [])
+    alone.s.dwell, alone.s.rng = {"character_0": 1}, random.Random(0)
+    assert not groups.table_talk(alone, ["character_0"], _Led(), {})  # (nobody to talk to)
+
+
+def test_what_one_does_once_is_not_gone_back_to():
+    kb = load()
+    name = next(a for a, h in sorted(clock.table().hours.items()) if h.once and a in kb.activities)
+    st = St("standing", "object_9-fridge", kb.activities[name].verb, None, "", name)
+    r = _planner({}, [], minute=16 * 60)
+    assert groups.put_off(r, st, lambda: clock.Meals(False, False, frozenset({name})))
+    assert not groups.put_off(r, st, lambda: clock.Meals(False, False, frozenset()))
+
+
+def test_the_household_gathers_at_its_meal():
+    group, _ = _meals()
+    kb = load()
+    sofa = next(c for c in kb.categories if c not in kb.kinds("private") and kb.categories[c].sit)
+    loo = next(iter(sorted(kb.kinds("private"))))
+    objs = {"object_3-chair": "chair", "object_4-chair": "chair", "object_5-chair": "chair"}
+    objs |= {"object_1-table": "table", "object_9-sofa": sofa, "object_8-x": loo}
+
+    class World(_World):
+        objects = {n: SimpleNamespace(kind=k) for n, k in objs.items()}
+
+        def anchor(self, name):
+            return "object_1-table" if objs.get(name) == "chair" else name
+
+        def seats_of(self, table):
+            return sorted(s for s, k in objs.items() if k == "chair" and table == "object_1-table")
+
+    tv = St("sitting", "object_9-sofa", "watch tv", None, "watches", None)
+    new = {"character_0": _eat("object_3-chair", group.name), "character_1": tv, "character_2": tv}
+    r = _planner(dict(new), [])
+    r.world = World()
+    r.say = lambda a, obj, partner=None: f"has a meal at {obj}"
+    r.path = lambda a, b: ""
+    led = _Led({"object_3-chair", "object_9-sofa"})
+    groups.gather(r, new, led)
+    assert all(new[c].verb == group.verb and objs[new[c].ref] == "chair" for c in new), new  # (tv waits: dinner)
+    assert new["character_1"].thought.startswith("joins character_0: ")
+    apart = {"character_0": _eat("object_3-chair", group.name), "character_2": tv}
+    apart["character_1"] = St("sitting", "object_8-x", "use", "object_8-x", "", None)  # (in a private room)
+    r = _planner(dict(apart), [], fed={"character_2"})  # (one has eaten already: no second dinner)
+    r.world, r.say, r.path = World(), lambda a, obj, partner=None: "", lambda a, b: ""
+    groups.gather(r, apart, _Led({"object_3-chair"}))
+    assert apart["character_1"].ref == "object_8-x" and apart["character_2"] == tv
