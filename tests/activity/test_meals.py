@@ -36,7 +36,7 @@ def _planner(cur: dict, history: list, minute: int = 18 * 60 + 30, fed=()):
     kb = load()
     family = SimpleNamespace(client=False)
     members = [
-        SimpleNamespace(id=c, party="family", user=False, role=family)
+        SimpleNamespace(id=c, party="family", user=False, role=family, arrives=False)
         for c in ("character_0", "character_1", "character_2")
     ]
     meals = clock.meal_activities()

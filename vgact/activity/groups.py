@@ -13,8 +13,8 @@ they planned whole once the rest of the keyframe is planned:
 * :func:`meal_ready`: one who ends the cooking at the meal's time calls the household to it
   (clock.toml ``serves``), unless the household has eaten;
 * :func:`gather`: when its household's meal is held, each member free to come (not asleep or
-  lying down, not in a private room or on a short trip, not fed already, not the user's avatar)
-  comes to its table, where there is a seat;
+  lying down, not in a private room or on a short trip, not fed already, not the user's avatar,
+  not a guest nor one with a guest) comes to its table, where there is a seat;
 * :func:`leaders`: those whom others joined in this keyframe (a leader whose members sat down to
   its meal carries it out: it is not the one kept at what it did before);
 * :func:`settle`: after the keyframe is planned, members of one party doing a group activity's
@@ -143,14 +143,18 @@ def meal_ready(r: Planner, m) -> list[str]:
 def _free_to_come(r: Planner, c: str, a, new: dict[str, St]) -> bool:
     """Whether ``c`` comes to its household's meal ``a`` now (see :func:`gather`)."""
     st = new.get(c) or r.s.cur.get(c)
-    if st is None or st.absent or st.verb == a.verb or st.pose == "lying" or r.members[c].user:
-        return False
+    m = r.members[c]
+    if st is None or st.absent or st.verb == a.verb or st.pose == "lying" or m.user or m.role.client or m.arrives:
+        return False  # (a guest is asked to the table by its hosts, not gathered as one of the household)
     o = r.world.objects.get(st.ref)
     now = r.activity(st.act)
     if (o is not None and o.kind in r.kb.kinds("private")) or (now is not None and (now.away or now.then)):
         return False
-    if st.target and CHAR_RE.match(st.target) and r.members.get(st.target) is None:
-        return False
+    for y, ys in new.items():  # (one with a guest stays with the guest: the hosts greet who comes in)
+        if y == st.target or (ys.target == c and y != c):
+            o = r.members.get(y)
+            if o is None or o.role.client or o.arrives:
+                return False
     return clockmod.factor(r.clock, a.name, r.s.index, lambda: r.meals_of(c)) > 1.0
 
 
@@ -171,17 +175,19 @@ def gather(r: Planner, new: dict[str, St], led: Seats, fixed: set[str] = frozens
         for o in r.cast.members:
             if o.party != m.party or o.id in fixed or not _free_to_come(r, o.id, a, new):
                 continue
-            if not any(led.free(x, "sitting", o.id) for x in r.world.seats_of(main)):
+            if not any(_seat_ok(r, x, o.id, new, led) for x in r.world.seats_of(main)):
                 break
             talked = [y for y, s in new.items() if y != o.id and s.target == o.id]
             _move(r, o.id, main, sorted(held[main], key=lambda x: bool(_JOINS.match(new[x].thought or ""))), new, led)
             for y in talked:  # (one talking to it comes too, else stops talking)
                 if y not in fixed and new[y].verb != a.verb and not r.s.starting:
-                    if _free_to_come(r, y, a, new) and any(led.free(x, "sitting", y) for x in r.world.seats_of(main)):
+                    if _free_to_come(r, y, a, new) and any(_seat_ok(r, x, y, new, led) for x in r.world.seats_of(main)):
                         _move(r, y, main, held[main], new, led)
-                    elif y in r.s.cur:
-                        led.drop(new[y].ref, new[y].pose, y)
-                        new[y] = r.fallback(r.members[y], led, new)
+                    else:
+                        ys, e = new[y], r.kb.engine
+                        verb = e.wait if ys.pose != "lying" else e.rest
+                        on = "at" if ys.pose == "standing" else "on"
+                        new[y] = St(ys.pose, ys.ref, verb, None, f"{third(verb)} {on} {ys.ref}", None)
 
 
 def table_talk(r: Planner, free: list[str], led: Seats, new: dict[str, St]) -> bool:
@@ -339,12 +345,22 @@ def _together(r: Planner, new: dict[str, St], fixed: set[str]) -> None:
             break
 
 
+def _seat_ok(r: Planner, seat: str, c: str, new: dict[str, St], led: Seats) -> bool:
+    """Whether ``c`` may sit on ``seat``: the ledger has room, and so do the states planned so far
+    (one who carries on after all, reverted after the ledger was written, still sits there)."""
+    if not led.free(seat, "sitting", c):
+        return False
+    o = r.world.objects.get(seat)
+    cap = o.capacity("sitting") if hasattr(o, "capacity") else 1
+    return sum(1 for y, st in new.items() if y != c and st.ref == seat and st.pose == "sitting") < cap
+
+
 def _move(r: Planner, c: str, main: str, there: list[str], new: dict[str, St], led: Seats) -> None:
     """Send ``c`` to a free seat at ``main`` to do what ``there`` do, else to something else."""
     st = new.get(c) or r.s.cur[c]
     ref = next((x for x in there if x in new), there[0])
     model = new.get(ref) or r.s.cur[ref]
-    seat = next((s for s in r.world.seats_of(main) if led.free(s, "sitting", c)), None)
+    seat = next((s for s in r.world.seats_of(main) if _seat_ok(r, s, c, new, led)), None)
     led.drop(st.ref, st.pose, c)
     if seat is None:  # (no room there: it waits where it was instead; at the start it stays)
         if c in r.s.cur:
