@@ -111,7 +111,7 @@ def test_a_meal_eaten_to_its_end_is_not_gone_back_to():
     group, _ = _meals()
     r = _planner({}, [])
     st = _eat("object_3-chair", group.name)
-    assert groups.eaten(r, st, group.duration[1]) and not groups.eaten(r, st, group.duration[1] - 1)
+    assert groups.eaten(r, st, group.duration[0]) and not groups.eaten(r, st, group.duration[0] - 1)
     assert not groups.eaten(r, St("sitting", "object_9-sofa", "watch tv", None, "", None), 9)
     kb = load()
     before = next(

@@ -223,10 +223,10 @@ def meal_dwell(r: Planner, runs: list[tuple[St, int]], dwell: int) -> int:
 
 
 def eaten(r: Planner, st: St, n: int) -> bool:
-    """Whether ``st``, done for ``n`` keyframes, is a meal of the clock eaten to its end (its
-    longest duration): nothing to go back to after a trip."""
+    """Whether ``st``, done for ``n`` keyframes, is a meal of the clock eaten (its shortest
+    duration): nothing to go back to after a trip or a word (no second helping an hour on)."""
     a = r.activity(st.act)
-    return a is not None and a.name in clockmod.meal_activities() and n >= a.duration[1]
+    return a is not None and a.name in clockmod.meal_activities() and n >= a.duration[0]
 
 
 def put_off(r: Planner, st: St, meals) -> bool:
