@@ -222,6 +222,13 @@ def meal_dwell(r: Planner, runs: list[tuple[St, int]], dwell: int) -> int:
     return max(dwell, sum(n for x, n in runs if x.key() == st.key()))
 
 
+def eaten_long(r: Planner, c: str) -> bool:
+    """Whether ``c`` has sat at a meal of the clock for its longest duration: it gets up on time,
+    as one back from a trip does (nobody sits at dinner for an hour and a half)."""
+    a = r.activity(r.s.cur[c].act)
+    return a is not None and a.name in clockmod.meal_activities() and r.s.dwell.get(c, 1) >= a.duration[1]
+
+
 def eaten(r: Planner, st: St, n: int) -> bool:
     """Whether ``st``, done for ``n`` keyframes, is a meal of the clock eaten (its shortest
     duration): nothing to go back to after a trip or a word (no second helping an hour on)."""

@@ -271,7 +271,11 @@ class Reasoner(Planner):
         n_free = len([c for c in self.s.ids if c not in user_ids])
         cap = max(1, int(math.floor(self.share * n_free)))
         # a short trip or a chain (the toilet, then the sink) ends on time; others may wait a keyframe
-        trips = [c for c in due if self._temporary(self.members[c], self.s.cur[c]) or self._one_off(c)]
+        trips = [
+            c
+            for c in due
+            if self._temporary(self.members[c], self.s.cur[c]) or self._one_off(c) or groups.eaten_long(self, c)
+        ]
         self.s.calls = self._called(t, free)
         # (the staff go first, before the guest they are called to turns to something else)
         trips = [c for c in trips if c not in self.s.calls]
