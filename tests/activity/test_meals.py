@@ -241,3 +241,13 @@ def test_the_household_gathers_at_its_meal():
     r.world, r.say, r.path = World(), lambda a, obj, partner=None: "", lambda a, b: ""
     groups.gather(r, apart, _Led({"object_3-chair"}))
     assert apart["character_1"].ref == "object_8-x" and apart["character_2"] == tv
+
+
+def test_a_meal_ends_on_time():
+    group, _ = _meals()
+    tv = St("sitting", "object_9-sofa", "watch tv", None, "watches", None)
+    r = _planner({"character_0": _eat("object_3-chair", group.name), "character_1": tv}, [])
+    r.s.dwell = {"character_0": group.duration[1], "character_1": 9}
+    assert groups.eaten_long(r, "character_0") and not groups.eaten_long(r, "character_1")
+    r.s.dwell["character_0"] = group.duration[1] - 1
+    assert not groups.eaten_long(r, "character_0")
