@@ -104,7 +104,7 @@ class Reasoner(Planner):
                 for prev, _ in reversed(runs[c][:-1]):
                     prev.act = self.match(m, prev)
                     if groups.eaten(self, prev, sum(k for x, k in runs[c] if x.key() == prev.key())):
-                        break  # (a meal eaten to its end, words between counted: nothing to go back to, nor before it)
+                        continue  # (a meal eaten, words between counted: nothing to go back to)
                     if groups.put_off(self, prev, lambda c=c: self.meals_of(c)):
                         break  # (what the clock puts off now, after the meal: no cooking once dinner is eaten)
                     if not self._temporary(m, prev) and not (prev.target and CHAR_RE.match(prev.target)):
