@@ -10,6 +10,11 @@ they planned whole once the rest of the keyframe is planned:
   now, else the last one), not at another table of the house;
 * :func:`to_the_meal`: one who misses the start of its household's meal and chooses what to do
   next while the household still eats goes to eat with them;
+* :func:`meal_ready`: one who ends the cooking at the meal's time calls the household to it
+  (clock.toml ``serves``), unless the household has eaten;
+* :func:`gather`: when its household's meal is held, each member free to come (not asleep or
+  lying down, not in a private room or on a short trip, not fed already, not the user's avatar,
+  not a guest nor one with a guest) comes to its table, where there is a seat;
 * :func:`leaders`: those whom others joined in this keyframe (a leader whose members sat down to
   its meal carries it out: it is not the one kept at what it did before);
 * :func:`settle`: after the keyframe is planned, members of one party doing a group activity's
@@ -29,7 +34,7 @@ from . import clock as clockmod
 from .check import CHAR_RE
 from .planner import Planner
 from .seats import Seats
-from .state import St
+from .state import St, third
 
 _JOINS = re.compile(r"^joins (character_[0-9]+): ")
 
@@ -76,7 +81,8 @@ def where_held(r: Planner, m, a, new: dict[str, St], cands: list) -> list:
 def meal_table(r: Planner, m, a, new: dict[str, St], cands: list) -> list:
     """``cands`` (objects of ``a``, a meal of the clock that a group activity eats too), only the
     table where ``m``'s household eats now, else where it ate last (one who missed the family meal
-    eats at its table, not alone at another), where that is one of them; else all."""
+    eats at its table, not alone at another), where that is one of them; none while the household
+    has not eaten and another of it is here (it eats together first: the group meal); else all."""
     if not m.party or a.name not in clockmod.meal_activities() or a.verb not in group_verbs(r):
         return cands
     held = _held(r, m.party, a.verb, new, m.id)
@@ -89,10 +95,20 @@ def meal_table(r: Planner, m, a, new: dict[str, St], cands: list) -> list:
             p = place_of(r, st) if o is not None and o.party == m.party and st.verb == a.verb else None
             if p is not None:
                 held.setdefault(p, []).append(o.id)
-    if not held:
-        return cands
+    if not held:  # (nobody of the household has eaten yet: it eats together, not one by one)
+        return [] if _household_here(r, m, new) else cands
     main = max(held, key=lambda p: (len(held[p]), p))
     return [o for o in cands if o.name == main] or cands
+
+
+def _household_here(r: Planner, m, new: dict[str, St]) -> bool:
+    """Whether another of ``m``'s household (not a client, not the user's avatar) is in the scene."""
+    for o in r.cast.members:
+        st = new.get(o.id) or (None if r.s.starting else r.s.cur.get(o.id))
+        if o.id != m.id and o.party == m.party and not o.user and not o.role.client:
+            if st is None or not st.absent:
+                return True
+    return False
 
 
 def to_the_meal(r: Planner, m, new: dict[str, St]) -> list[str]:
@@ -111,21 +127,126 @@ def to_the_meal(r: Planner, m, new: dict[str, St]) -> list[str]:
     return sorted(set(out), key=lambda n: (-rep[n], n))
 
 
-def eaten(r: Planner, st: St, n: int) -> bool:
-    """Whether ``st``, done for ``n`` keyframes, is a meal of the clock eaten to its end (its
-    longest duration): nothing to go back to after a trip."""
+def meal_ready(r: Planner, m) -> list[str]:
+    """The group meal ``m`` calls its household to as it ends what it did (the cooking: clock.toml
+    ``serves``) while the meal's time favours it and nobody of the household has eaten; else []."""
+    st = r.s.cur.get(m.id)
+    g = r.activity(clockmod.serves(st.act if st is not None else None))
+    if not m.party or g is None or g.kind != "group" or g.name not in r.repertoire(m, timed=False):
+        return []
+    if clockmod.factor(r.clock, g.name, r.s.index) <= 1.0:
+        return []
+    party = {o.id for o in r.cast.members if o.party == m.party}
+    return [] if any(r.meals_of(c)[0] for c in sorted(party)) else [g.name]
+
+
+def _free_to_come(r: Planner, c: str, a, new: dict[str, St]) -> bool:
+    """Whether ``c`` comes to its household's meal ``a`` now (see :func:`gather`)."""
+    st = new.get(c) or r.s.cur.get(c)
+    m = r.members[c]
+    if st is None or st.absent or st.verb == a.verb or st.pose == "lying" or m.user or m.role.client or m.arrives:
+        return False  # (a guest is asked to the table by its hosts, not gathered as one of the household)
+    o = r.world.objects.get(st.ref)
+    now = r.activity(st.act)
+    if (o is not None and o.kind in r.kb.kinds("private")) or (now is not None and (now.away or now.then)):
+        return False
+    for y, ys in new.items():  # (one with a guest stays with the guest: the hosts greet who comes in)
+        if y == st.target or (ys.target == c and y != c):
+            o = r.members.get(y)
+            if o is None or o.role.client or o.arrives:
+                return False
+    return clockmod.factor(r.clock, a.name, r.s.index, lambda: r.meals_of(c)) > 1.0
+
+
+def gather(r: Planner, new: dict[str, St], led: Seats, fixed: set[str] = frozenset()) -> None:
+    """Each household whose meal of the clock is held now: its members free to come go to its
+    table where it has a free seat (dinner is served: the one watching tv comes too)."""
+    meals, done = clockmod.meal_activities(), set()
+    for c in sorted(new):
+        st, m = new[c], r.members.get(c)
+        a = r.activity(st.act) if m is not None and m.party and not st.absent else None
+        if a is None or a.kind != "group" or a.name not in meals or (m.party, a.name) in done:
+            continue
+        done.add((m.party, a.name))
+        held = _held(r, m.party, a.verb, new, "")
+        if not held:
+            continue
+        main = max(held, key=lambda p: (len(held[p]), p))
+        for o in r.cast.members:
+            if o.party != m.party or o.id in fixed or not _free_to_come(r, o.id, a, new):
+                continue
+            if not any(_seat_ok(r, x, o.id, new, led) for x in r.world.seats_of(main)):
+                break
+            talked = [y for y, s in new.items() if y != o.id and s.target == o.id]
+            _move(r, o.id, main, sorted(held[main], key=lambda x: bool(_JOINS.match(new[x].thought or ""))), new, led)
+            for y in talked:  # (one talking to it comes too, else stops talking)
+                if y not in fixed and new[y].verb != a.verb and not r.s.starting:
+                    if _free_to_come(r, y, a, new) and any(_seat_ok(r, x, y, new, led) for x in r.world.seats_of(main)):
+                        _move(r, y, main, held[main], new, led)
+                    else:
+                        ys, e = new[y], r.kb.engine
+                        verb = e.wait if ys.pose != "lying" else e.rest
+                        on = "at" if ys.pose == "standing" else "on"
+                        new[y] = St(ys.pose, ys.ref, verb, None, f"{third(verb)} {on} {ys.ref}", None)
+
+
+def table_talk(r: Planner, free: list[str], led: Seats, new: dict[str, St]) -> bool:
+    """When every one of ``free`` sits at a meal of the clock it has not eaten to its shortest
+    duration, the keyframe's change is a word across the table (one of them talks to a tablemate
+    and goes on eating after), not one getting up from dinner; True when it planned one."""
+    mates: dict[str, list[str]] = {}
+    for c in free:
+        st, a = r.s.cur[c], r.activity(r.s.cur[c].act)
+        if a is None or a.name not in clockmod.meal_activities() or r.s.dwell.get(c, 1) >= a.duration[0]:
+            return False
+        mates[c] = [o for o in free if o != c and place_of(r, r.s.cur[o]) == place_of(r, st)]
+    talkers = sorted(c for c in mates if mates[c])
+    if not talkers:
+        return False
+    c = r.s.rng.choice(talkers)
+    st, o = r.s.cur[c], r.s.rng.choice(mates[c])
+    talk = r.kb.engine.talk
+    new[c] = St(st.pose, st.ref, talk, o, f"{third(talk)} with {o} over the meal", None)
+    led.put(st.ref, st.pose, c)
+    return True
+
+
+def meal_dwell(r: Planner, runs: list[tuple[St, int]], dwell: int) -> int:
+    """How long the last of ``runs`` (a character's runs of one state) has lasted: at a meal of
+    the clock, every keyframe of it so far, the words and trips between counted out (one back at
+    dinner after a talk finishes it, not a second one); else ``dwell``."""
+    st = runs[-1][0]
     a = r.activity(st.act)
-    return a is not None and a.name in clockmod.meal_activities() and n >= a.duration[1]
+    if a is None or a.name not in clockmod.meal_activities():
+        return dwell
+    return max(dwell, sum(n for x, n in runs if x.key() == st.key()))
+
+
+def eaten_long(r: Planner, c: str) -> bool:
+    """Whether ``c`` has sat at a meal of the clock for its longest duration: it gets up on time,
+    as one back from a trip does (nobody sits at dinner for an hour and a half)."""
+    a = r.activity(r.s.cur[c].act)
+    return a is not None and a.name in clockmod.meal_activities() and r.s.dwell.get(c, 1) >= a.duration[1]
+
+
+def eaten(r: Planner, st: St, n: int) -> bool:
+    """Whether ``st``, done for ``n`` keyframes, is a meal of the clock eaten (its shortest
+    duration): nothing to go back to after a trip or a word (no second helping an hour on)."""
+    a = r.activity(st.act)
+    return a is not None and a.name in clockmod.meal_activities() and n >= a.duration[0]
 
 
 def put_off(r: Planner, st: St, meals) -> bool:
     """Whether ``st`` is what the clock puts off now that its character has eaten (``meals``: its
     (had a meal, anyone has), as planner.meals_of): no going back to the cooking after dinner (a
-    meal itself is not: see :func:`eaten`)."""
+    meal itself is not: see :func:`eaten`), nor to what one does once (clock.toml ``once``)."""
     a = r.activity(st.act)
     if a is None or a.name in clockmod.meal_activities():
         return False  # (a meal left for a trip is gone back to, unless eaten to its end: eaten)
-    return meals()[0] and clockmod.factor(r.clock, a.name, r.s.index, meals) < 1.0
+    f = clockmod.factor(r.clock, a.name, r.s.index, meals)
+    if f <= 0 and clockmod.table().hours.get(a.name, clockmod.Hours(())).once:
+        return True  # (what one does once is done: no going back to the fridge after a word)
+    return meals()[0] and f < 1.0
 
 
 def willing(r: Planner, a, pool: list[str]) -> list[str]:
@@ -176,6 +297,7 @@ def leaders(new: dict[str, St]) -> set[str]:
 def settle(r: Planner, new: dict[str, St], led: Seats, fixed: set[str] = frozenset()) -> None:
     """Keep each party's group activity at one place and each "joins X" true (see the module
     docstring); ``fixed``: characters whose states stay as they are (the user's avatar)."""
+    gather(r, new, led, fixed)
     verbs = group_verbs(r)
     seen: set[tuple[str, str]] = set()
     for c in sorted(new):
@@ -230,12 +352,22 @@ def _together(r: Planner, new: dict[str, St], fixed: set[str]) -> None:
             break
 
 
+def _seat_ok(r: Planner, seat: str, c: str, new: dict[str, St], led: Seats) -> bool:
+    """Whether ``c`` may sit on ``seat``: the ledger has room, and so do the states planned so far
+    (one who carries on after all, reverted after the ledger was written, still sits there)."""
+    if not led.free(seat, "sitting", c):
+        return False
+    o = r.world.objects.get(seat)
+    cap = o.capacity("sitting") if hasattr(o, "capacity") else 1
+    return sum(1 for y, st in new.items() if y != c and st.ref == seat and st.pose == "sitting") < cap
+
+
 def _move(r: Planner, c: str, main: str, there: list[str], new: dict[str, St], led: Seats) -> None:
     """Send ``c`` to a free seat at ``main`` to do what ``there`` do, else to something else."""
     st = new.get(c) or r.s.cur[c]
     ref = next((x for x in there if x in new), there[0])
     model = new.get(ref) or r.s.cur[ref]
-    seat = next((s for s in r.world.seats_of(main) if led.free(s, "sitting", c)), None)
+    seat = next((s for s in r.world.seats_of(main) if _seat_ok(r, s, c, new, led)), None)
     led.drop(st.ref, st.pose, c)
     if seat is None:  # (no room there: it waits where it was instead; at the start it stays)
         if c in r.s.cur:

@@ -95,6 +95,7 @@ class Reasoner(Planner):
                     self.s.stayed.add(c)
                 if len(runs[c]) > 2 and runs[c][-3][0].key() == st.key() and runs[c][-2][1] == 1:
                     self.s.dwell[c] += runs[c][-3][1]  # (back to the meal after a word: it has lasted that long)
+                self.s.dwell[c] = groups.meal_dwell(self, runs[c], self.s.dwell[c])
         self.s.lead: dict[str, str] = self._leads()
         for c, st in self.s.cur.items():
             m = self.members[c]
@@ -103,7 +104,7 @@ class Reasoner(Planner):
                 for prev, _ in reversed(runs[c][:-1]):
                     prev.act = self.match(m, prev)
                     if groups.eaten(self, prev, sum(k for x, k in runs[c] if x.key() == prev.key())):
-                        continue  # (a meal eaten to its end, words between counted: nothing to go back to)
+                        continue  # (a meal eaten, words between counted: nothing to go back to)
                     if groups.put_off(self, prev, lambda c=c: self.meals_of(c)):
                         break  # (what the clock puts off now, after the meal: no cooking once dinner is eaten)
                     if not self._temporary(m, prev) and not (prev.target and CHAR_RE.match(prev.target)):
@@ -270,14 +271,18 @@ class Reasoner(Planner):
         n_free = len([c for c in self.s.ids if c not in user_ids])
         cap = max(1, int(math.floor(self.share * n_free)))
         # a short trip or a chain (the toilet, then the sink) ends on time; others may wait a keyframe
-        trips = [c for c in due if self._temporary(self.members[c], self.s.cur[c]) or self._one_off(c)]
+        trips = [
+            c
+            for c in due
+            if self._temporary(self.members[c], self.s.cur[c]) or self._one_off(c) or groups.eaten_long(self, c)
+        ]
         self.s.calls = self._called(t, free)
         # (the staff go first, before the guest they are called to turns to something else)
         trips = [c for c in trips if c not in self.s.calls]
         due = self.s.calls + trips + [c for c in due if c not in trips and c not in self.s.calls]
         maybe = [c for c in maybe if c not in self.s.calls]
         wants = bumped + service.staff_first(self, (due + maybe)[: max(cap, len(trips) + len(self.s.calls))], t)
-        if not wants and not user_moved and free:
+        if not wants and not user_moved and free and not groups.table_talk(self, free, led, new):
             longest = max(self.s.dwell.get(c, 1) for c in free)
             wants = [self.s.rng.choice([c for c in free if self.s.dwell.get(c, 1) == longest])]
         # 2. the user acted: someone answers; a scenario's celebration comes when it is due
@@ -383,7 +388,7 @@ class Reasoner(Planner):
         if st.verb in self.answers:
             tries += self.script_next(m)
         tries += service.on_change(self, m, t)  # a guest waits: the waiter goes to them, the longest-waiting first
-        tries += groups.to_the_meal(self, m, new)  # (the household eats: one who missed the start comes)
+        tries += groups.meal_ready(self, m) + groups.to_the_meal(self, m, new)  # (dinner served; one who missed it)
         resume = self.s.resume.get(c)
         if resume is not None and c in self.s.had_service and m.role.after and resume.act not in m.role.after:
             resume = None  # served and paid: no going back to the meal
