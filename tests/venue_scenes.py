@@ -119,7 +119,7 @@ def workshop_with_coffee() -> dict:
     L.room("shop", "", 0, 0, 12, 8)
     L.entrance("shop", "S", 2.0, 1.4)
     for x in (4.0, 8.0):
-        L.put("car_lift", "shop", x, 5.5, NORTH, size=(2.4, 4.5, 0.3))
+        L.put("car_lift", "shop", x, 5.5, SOUTH, size=(2.4, 4.5, 0.3))  # (driven on from the shop floor)
     for x in (2.0, 3.2):
         L.against("tool_cabinet", "shop", "N", x, size=(1.0, 0.5, 1.2))
     L.against("workbench", "shop", "E", 5.0, size=(2.0, 0.8, 0.9))

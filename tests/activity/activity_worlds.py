@@ -70,12 +70,18 @@ def studio_work(folder: Path) -> Path:
 
 
 def world_of(work: Path):
-    """The World the activity stage sees in ``work`` (without its entrances: nobody comes or goes)."""
+    """The World the activity stage sees in ``work`` (without its entrances: nobody comes or goes),
+    with its affordances.json where the activity stage has written one."""
+    from vgact import affordance
     from vgact.activity.world import plan_world
 
     w = Path(work)
+    aff = affordance.read(w / "affordances.json") if (w / "affordances.json").exists() else None
     return plan_world(
-        io.read_json(w / "scene.json"), io.read_json(w / "areas.json"), io.read_json(w / "scene_graph.json")
+        io.read_json(w / "scene.json"),
+        io.read_json(w / "areas.json"),
+        io.read_json(w / "scene_graph.json"),
+        affordances=aff,
     )
 
 

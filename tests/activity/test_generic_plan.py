@@ -29,7 +29,8 @@ def runs(tmp_path_factory):
     out = {}
     for scene in generic_scenes.write(root / "scenes"):
         work = graph_only_work(root / "w" / scene.name, str(scene))
-        out[scene.name] = (world_of(work), make_activity(work))
+        data = make_activity(work)
+        out[scene.name] = (world_of(work), data)  # (the world with the affordances.json the activity wrote)
     return out
 
 
@@ -41,6 +42,8 @@ def afforded(world) -> list:
             continue
         if all(u.pose == "sitting" for u in o.entry.uses) and not world.seats_of(o.name):
             continue
+        if all(world.unmet(u.verb, o.name) for u in o.entry.uses):
+            continue  # (every use out of reach: a washer with a bench before its door, as affordances.json says)
         out.append(o)
     return out
 
