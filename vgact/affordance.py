@@ -12,10 +12,11 @@ its reach: the distance place holds a seated user to (its verbs' D), and per sea
 points from which it is in that reach, facing it; the activity seats people to use it only
 there (vgact/activity/world.py), and place moves a seated user it cannot serve
 (vgact/placement/reach.py). A use done standing that place can meet nowhere on the floor (a
-coffee machine facing a wall) says ``in_reach`` false, and the activity does not plan it. The activity stage writes it (it is the first stage that reads
-the knowledge), and its reasoner and checks, `vgact validate`, place and evaluate read their
-seats and capacities from it, so a plan one stage accepts no later stage refuses. A hand edit
-(a capacity lowered, a point moved) is honoured by all of them and makes the later stages stale.
+coffee machine facing a wall) says ``in_reach`` false, and the activity does not plan it. The
+activity stage writes it (it is the first stage that reads the knowledge), and its reasoner and
+checks, `vgact validate`, place and evaluate read their seats and capacities from it, so a plan
+one stage accepts no later stage refuses. A hand edit (a capacity lowered, a point moved) is
+honoured by all of them and makes the later stages stale.
 """
 
 from __future__ import annotations
@@ -156,25 +157,36 @@ def use_reach(entry, place_kb) -> float:
     return min(ds) if ds else entry.reach
 
 
-def _reach_from(site, obj, D: float, objects: dict) -> dict:
-    """Per seat of ``objects`` (affordances.json's entries so far), the indices of its sitting
-    points from which ``obj`` is in place's reach: the seated body (``SEATED_RADIUS``) within
-    ``D`` of its footprint, the head turned to it by no more than ``HEAD_TURN``."""
+def _reach_from(site, obj, D: float, seats: tuple) -> dict:
+    """Per seat of ``seats`` (:func:`_sit_points` of affordances.json's entries), the indices of
+    its sitting points from which ``obj`` is in place's reach: the seated body (``SEATED_RADIUS``)
+    within ``D`` of its footprint, the head turned to it by no more than ``HEAD_TURN``."""
+    owner, index, xy, yaw = seats
     k = site.index[obj.name]
-    out = {}
-    for name, e in objects.items():
-        pts = e["sit"]["points"]
-        if name == obj.name or not pts:
-            continue
-        xy = np.array([p["position"][:2] for p in pts], float)
-        gap = site.box_distance(xy, np.full(len(xy), k)) - SEATED_RADIUS
-        near = _nearest_on(site, xy, k) - xy
-        yaw = np.array([p["yaw"] for p in pts], float)
-        off = np.abs((np.arctan2(near[:, 1], near[:, 0]) - yaw + np.pi) % (2 * np.pi) - np.pi)
-        ok = (gap <= D) & ((np.hypot(near[:, 0], near[:, 1]) < 1e-6) | (off <= HEAD_TURN))
-        if ok.any():
-            out[name] = [int(i) for i in np.flatnonzero(ok)]
+    out: dict[str, list[int]] = {}
+    if not len(xy):
+        return out
+    gap = site.box_distance(xy, np.full(len(xy), k)) - SEATED_RADIUS
+    near = _nearest_on(site, xy, k) - xy
+    off = np.abs((np.arctan2(near[:, 1], near[:, 0]) - yaw + np.pi) % (2 * np.pi) - np.pi)
+    ok = (gap <= D) & ((np.hypot(near[:, 0], near[:, 1]) < 1e-6) | (off <= HEAD_TURN))
+    for i in np.flatnonzero(ok):
+        if owner[i] != obj.name:
+            out.setdefault(owner[i], []).append(int(index[i]))
     return out
+
+
+def _sit_points(objects: dict) -> tuple:
+    """Every sitting point of affordances.json's entries: (owner names, index in its owner's
+    points, positions (N, 2), yaws (N,)), in the entries' order."""
+    owner, index, xy, yaw = [], [], [], []
+    for name, e in objects.items():
+        for i, p in enumerate(e["sit"]["points"]):
+            owner.append(name)
+            index.append(i)
+            xy.append(p["position"][:2])
+            yaw.append(p["yaw"])
+    return owner, index, np.array(xy, float).reshape(-1, 2), np.array(yaw, float)
 
 
 def _nearest_on(site, xy: np.ndarray, k: int) -> np.ndarray:
@@ -198,11 +210,12 @@ def compute(scene, activity_kb, place_kb, body_radius: float = 0.22, resolution:
     for o in sorted(scene.objects, key=lambda o: o.id):
         entry = entries[o.name] = activity_kb.category(o.category) or shape_entry(activity_kb, o.box)
         objects[o.name] = _entry(site, o, entry, bool(o.box.bottom < OVERHEAD_CLEARANCE), place_kb)
-    for o in sorted(scene.objects, key=lambda o: o.id):  # (every seat's points first: then who reaches what)
+    seats = _sit_points(objects)  # (every seat's points first: then who reaches what)
+    for o in sorted(scene.objects, key=lambda o: o.id):
         e = entries[o.name]
         if e is not None and e.reach > 0 and not e.watch and not objects[o.name]["sit"]["capacity"]:
             D = use_reach(e, place_kb)
-            objects[o.name]["reach"] = {"D": D, "from": _reach_from(site, o, D, objects)}
+            objects[o.name]["reach"] = {"D": D, "from": _reach_from(site, o, D, seats)}
     return {"schema": SCHEMA, "objects": objects}
 
 

@@ -446,9 +446,20 @@ class World:
     def _kinds_present(self) -> set[str]:
         return {o.kind for o in self.objects.values() if o.kind}
 
+    @cached_property
+    def _near(self) -> dict:
+        return {}
+
     def near(self, name: str, kinds: tuple[str, ...], within: float) -> bool:
         """Whether an object of ``kinds`` lies within ``within`` m (footprint gap) of ``name``
         (or stands on it)."""
+        key = (name, tuple(kinds), within)
+        got = self._near.get(key)
+        if got is None:
+            got = self._near[key] = self._is_near(name, tuple(kinds), within)
+        return got
+
+    def _is_near(self, name: str, kinds: tuple[str, ...], within: float) -> bool:
         o = self.objects[name]
         fp = o.box.footprint()
         for x in self.of_kind(*kinds):
