@@ -371,18 +371,23 @@ class Scheduler:
 
     def _reroute(self, c: str, tracks: dict[str, Track], best: Track) -> Track:
         """For a walker no timing keeps clear (``_loose``), its walk sent round the still bodies it
-        passes too near or whose rests lie in its way (by another lane, or further off beside them:
-        ``reroute``'s ways), the first way that timing keeps clear at a strict level (see
-        :meth:`_clear`), up to REROUTES times adding the bodies the last way tried meets; its moves
-        replace the walker's in ``tracks``. ``best`` (and the walker loose) where none does."""
+        passes too near, then round those too whose rests lie in its way (by another lane, or further
+        off beside them: ``reroute``'s ways), the first way that timing keeps clear at a strict level
+        (see :meth:`_clear`), up to REROUTES times more adding the bodies the last way tried meets; its
+        moves replace the walker's in ``tracks``. ``best`` (and the walker loose) where none does.
+        The bodies met come first alone: a rest in its way is often one a walker comes to or leaves
+        at another time (two cooks swapping stoves in a galley pass either side of the one still
+        there; with a third's spot at the counter opposite avoided too, no way is left)."""
         avoid: list = []
         base, last = tracks[c], best
-        for _ in range(REROUTES):
+        for n in range(REROUTES + 1):
             known = {np.r_[a, b].tobytes() for a, b in avoid}
-            met = {np.r_[a, b].tobytes(): (a, b) for a, b in self._blockers(last) + self._in_way(last)}
+            met = {np.r_[a, b].tobytes(): (a, b) for a, b in self._blockers(last) + (self._in_way(last) if n else [])}
             new = [f for k, f in met.items() if k not in known]
             if not new:
-                break
+                if n:
+                    break
+                continue
             avoid += new
             for moves in self.reroute(c, base.moves, avoid):
                 track = Track(moves, *base.ends)
