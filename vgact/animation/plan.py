@@ -223,17 +223,21 @@ def detour(grid, route, segments: list, reach: float, rounds: int = 4) -> np.nda
         away = p - c
         away = away - (away @ u) * u  # square to the walk: the side it passes on (not back along it)
         first = away / np.linalg.norm(away) if np.linalg.norm(away) > 1e-6 else side
-        found = _beside(grid, pts, i, c, first, reach, ok)
+        found = _beside(grid, pts, i, c, first, reach, ok, masks[1])
         if found is None:
             return None
         pts = found
     return pts if _nearest(pts, segments, reach) is None else None
 
 
-def _beside(grid, pts: np.ndarray, i: int, c: np.ndarray, first: np.ndarray, reach: float, ok) -> np.ndarray | None:
+def _beside(
+    grid, pts: np.ndarray, i: int, c: np.ndarray, first: np.ndarray, reach: float, ok, stand: np.ndarray
+) -> np.ndarray | None:
     """``pts`` with a waypoint beside the body point ``c`` that leg ``i`` passes too near: a corner
     of the walk within ``reach`` of it moved off (a waypoint set between two would still pass the
-    corner), else one set into the leg; ``first`` the side tried first."""
+    corner), else one set into the leg; ``first`` the side tried first. The waypoint is on ``stand``
+    (the walk grid's tightest level), not bare floor: one a body's width off a step further out
+    brushes the furniture there (a tea table beside the sofa one goes round)."""
     inner = np.arange(1, len(pts) - 1)
     gap = np.linalg.norm(pts[inner] - c, axis=1) if len(inner) else np.zeros(0)
     j = int(inner[np.argmin(gap)]) if len(inner) and gap.min() < reach else None
@@ -243,12 +247,12 @@ def _beside(grid, pts: np.ndarray, i: int, c: np.ndarray, first: np.ndarray, rea
         for off in offs:
             for d in (corner, first, -first):
                 q = np.round(c + d * off, 4)
-                if grid.on_floor(q) and ok(pts[j - 1], q) and ok(q, pts[j + 1]):
+                if stand[grid.cell(q)] and ok(pts[j - 1], q) and ok(q, pts[j + 1]):
                     return np.vstack([pts[:j], q, pts[j + 1 :]])
     for off in offs:
         for d in (first, -first):
             q = np.round(c + d * off, 4)
-            if grid.on_floor(q) and ok(pts[i], q) and ok(q, pts[i + 1]):
+            if stand[grid.cell(q)] and ok(pts[i], q) and ok(q, pts[i + 1]):
                 return np.vstack([pts[: i + 1], q, pts[i + 1 :]])
     return None
 
