@@ -1,6 +1,6 @@
-"""Still bodies a walk meets when others swap spots with it: a walk keeps the crowd's reach, not
-the evaluation's, from one it passes, and a walker no timing keeps clear is sent round the bodies
-it meets before the spots others come to later."""
+"""Still bodies a walk meets when others swap spots with it: a walker no timing keeps clear is sent
+round the bodies it meets before the spots others come to later, and a waypoint set beside a still
+body stands on walkable floor."""
 
 from __future__ import annotations
 
@@ -9,28 +9,16 @@ import json
 import numpy as np
 
 from vgact.animation import clips as clipmod
-from vgact.animation.paths import WalkGrid
-from vgact.animation.plan import KEEP, STILL_REACH, Planner, Timing, build, passes_near
+
+from vgact.animation.paths import Route, WalkGrid
+from vgact.animation.plan import STILL_REACH, Planner, Timing, build, detour, passes_near
 from vgact.evaluation.walking import still_distances, walker_distances
 from vgact.scene import check_scene_data
 
 from test_crowd import _as_json
 from test_paths import _box, two_rooms
 from test_still import _key
-
-
-def test_a_walk_keeps_the_crowds_reach_from_one_it_passes(tmp_path):
-    # one stands 0.35 m off the straight walk across room b: clear of the evaluation's 0.3 m, but
-    # not of the 0.4 m the crowd's timing keeps, which no timing mends where the stander also moves
-    scene = check_scene_data(two_rooms(1.2), tmp_path / "scene.json")
-    planner = Planner(WalkGrid(scene), clipmod.load(), Timing())
-    start, goal, body = np.array([4.6, 2.0]), np.array([7.6, 2.0]), np.array([6.1, 2.35])
-    route = planner.grid.require_route(start, goal, "walker")
-    assert passes_near(route.waypoints, [(body, body)], KEEP) and not passes_near(
-        route.waypoints, [(body, body)], STILL_REACH
-    )
-    got = planner.around(route, start, goal, [(body, body, True)])
-    assert not passes_near(got.waypoints, [(body, body)], KEEP)
+from testutil import walk_violations
 
 
 def _galley(tmp_path):
@@ -64,3 +52,15 @@ def test_two_cooks_swap_stoves_in_a_galley(tmp_path):
     assert got["close_passes"] == 0, got["closest"][:2]
     near = walker_distances(doc, 0.4)["min_distance"]
     assert near is None or near >= 0.4
+
+
+def test_a_waypoint_beside_a_still_body_stands_on_walkable_floor(tmp_path):
+    # a walk along the galley's lane passes one standing at the island's edge of it: the waypoint
+    # that goes round (on the counter's side) keeps off the counter, not on the bare floor against it
+    grid = WalkGrid(_galley(tmp_path))
+    body = np.array([4.0, 2.5])
+    pts = detour(grid, Route(np.array([[2.5, 2.35], [5.5, 2.35]]), 3.0, 0.25), [(body, body)], STILL_REACH)
+    assert pts is not None and not passes_near(pts, [(body, body)], STILL_REACH)
+    stand = grid.walkable(grid.levels()[-1])
+    assert all(stand[grid.cell(q)] for q in pts)
+    assert walk_violations(grid.scene, pts) == []

@@ -146,7 +146,6 @@ def bed_via(lying: KeyState, rise_xy: np.ndarray, exit_xy: np.ndarray) -> tuple[
 STILL_REACH = (
     0.3  # metres a walker's centre keeps from a still body's footprint (its centre line, a seated one's thighs)
 )
-KEEP = STILL_REACH + 0.1  # metres the crowd's timing keeps walkers from still bodies (a margin over STILL_REACH)
 
 
 def footprint(s: KeyState) -> tuple[np.ndarray, np.ndarray]:
@@ -236,8 +235,9 @@ def _beside(
     """``pts`` with a waypoint beside the body point ``c`` that leg ``i`` passes too near: a corner
     of the walk within ``reach`` of it moved off (a waypoint set between two would still pass the
     corner), else one set into the leg; ``first`` the side tried first. The waypoint is on ``stand``
-    (the walk grid's tightest level), not bare floor: one a body's width off a step further out
-    brushes the furniture there (a tea table beside the sofa one goes round)."""
+    (the walk grid's tightest level), not bare floor: one on the bare floor at a bar's corner
+    squeezes between the corner and the bartender's next spot, which no timing keeps clear (nor a
+    walker's body clear of the corner); round the bartender on the walkable floor it is."""
     inner = np.arange(1, len(pts) - 1)
     gap = np.linalg.norm(pts[inner] - c, axis=1) if len(inner) else np.zeros(0)
     j = int(inner[np.argmin(gap)]) if len(inner) and gap.min() < reach else None
@@ -405,25 +405,22 @@ class Planner:
         )
 
     def around(self, route, start, goal, bodies) -> object:
-        """``route``, or one that keeps ``KEEP`` from the bodies it passes nearer (footprints
+        """``route``, or one that keeps ``STILL_REACH`` from the bodies it passes nearer (footprints
         (a, b, still) of characters there at either keyframe): first the same walk with a waypoint
         set beside each body it passes (both sides, a little further each try), else a search on
         the grid with those bodies as obstacles, else with the bodies still through the
         transition alone (one grid per transition); the plain route where none keeps clear or
-        where going round is far longer. A body within ``KEEP`` of the walk's own start or goal is
-        let be (no way round it: timing keeps clear of it); one a little further off, a neighbour
-        at a counter, is gone round: one steps up to one's spot from the front. ``KEEP``, the
-        crowd's reach, not ``STILL_REACH``: a walk let pass a spot another comes to at 0.35 m is one
-        no timing keeps clear where that one must also leave the spot this walk goes to (a
-        bartender stepping along the bar as a customer comes from a stool to pay where it stood)."""
-        near = lambda p, fps: passes_near(p, fps, KEEP)  # noqa: E731
+        where going round is far longer. A body within ``STILL_REACH`` of the walk's own start or
+        goal is let be (no way round it: timing keeps clear of it); one a little further off, a
+        neighbour at a counter, is gone round: one steps up to one's spot from the front."""
+        near = lambda p, fps: passes_near(p, fps, STILL_REACH)  # noqa: E731
         ends = np.array([start, goal], float)
         gap = _to_segments(ends, bodies).min(axis=0) if bodies else np.zeros(0)
-        fps = [(a, b) for (a, b, _), d in zip(bodies, gap) if d >= KEEP]
+        fps = [(a, b) for (a, b, _), d in zip(bodies, gap) if d >= STILL_REACH]
         if not fps or not near(route.waypoints, fps):
             return route
         longest = 1.6 * route.length + 2.0
-        pts = detour(self.grid, route, fps, KEEP)
+        pts = detour(self.grid, route, fps, STILL_REACH)
         if pts is not None and polyline_length(pts) <= longest:
             return Route(pts, polyline_length(pts), route.clearance)
         radius = STILL_REACH + self.grid.resolution * 0.8
@@ -638,7 +635,7 @@ def build(
     if t.still_reach:
         absent.spread(keys, planner.grid)
     plans: dict[str, list[list[Move]]] = {c: [] for c in ids}
-    still = KEEP if t.still_reach else 0.0
+    still = STILL_REACH + 0.1 if t.still_reach else 0.0
     crowd = Scheduler(t.separation, Move, planner.walk_time, still, planner.reroute if t.still_reach else None)
     for k in range(n_key - 1):
         step = {}
