@@ -234,26 +234,28 @@ def _beside(
 ) -> np.ndarray | None:
     """``pts`` with a waypoint beside the body point ``c`` that leg ``i`` passes too near: a corner
     of the walk within ``reach`` of it moved off (a waypoint set between two would still pass the
-    corner), else one set into the leg; ``first`` the side tried first. The waypoint is on ``stand``
-    (the walk grid's tightest level), not bare floor: one on the bare floor at a bar's corner
-    squeezes between the corner and the bartender's next spot, which no timing keeps clear (nor a
-    walker's body clear of the corner); round the bartender on the walkable floor it is."""
+    corner), else one set into the leg; ``first`` the side tried first. A waypoint on ``stand``
+    (the walk grid's tightest level) first, bare floor only where none is: one on the bare floor at
+    a bar's corner squeezes between the corner and the bartender's next spot, which no timing keeps
+    clear (nor a walker's body clear of the corner), where round the bartender on the walkable floor
+    it is."""
     inner = np.arange(1, len(pts) - 1)
     gap = np.linalg.norm(pts[inner] - c, axis=1) if len(inner) else np.zeros(0)
     j = int(inner[np.argmin(gap)]) if len(inner) and gap.min() < reach else None
     offs = (reach + 0.15, reach + 0.3, reach + 0.06)
-    if j is not None:
-        corner = (pts[j] - c) / max(float(np.linalg.norm(pts[j] - c)), 1e-9)
+    for free in (lambda q: bool(stand[grid.cell(q)]), grid.on_floor):
+        if j is not None:
+            corner = (pts[j] - c) / max(float(np.linalg.norm(pts[j] - c)), 1e-9)
+            for off in offs:
+                for d in (corner, first, -first):
+                    q = np.round(c + d * off, 4)
+                    if free(q) and ok(pts[j - 1], q) and ok(q, pts[j + 1]):
+                        return np.vstack([pts[:j], q, pts[j + 1 :]])
         for off in offs:
-            for d in (corner, first, -first):
+            for d in (first, -first):
                 q = np.round(c + d * off, 4)
-                if stand[grid.cell(q)] and ok(pts[j - 1], q) and ok(q, pts[j + 1]):
-                    return np.vstack([pts[:j], q, pts[j + 1 :]])
-    for off in offs:
-        for d in (first, -first):
-            q = np.round(c + d * off, 4)
-            if stand[grid.cell(q)] and ok(pts[i], q) and ok(q, pts[i + 1]):
-                return np.vstack([pts[: i + 1], q, pts[i + 1 :]])
+                if free(q) and ok(pts[i], q) and ok(q, pts[i + 1]):
+                    return np.vstack([pts[: i + 1], q, pts[i + 1 :]])
     return None
 
 
