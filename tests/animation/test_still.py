@@ -95,17 +95,22 @@ def test_waits_at_the_entrance_are_out_of_sight():
     assert still_distances(doc, 0.3)["close_passes"] == 1
 
 
-def _lane(tmp_path):
-    """A kitchen: counters along the top wall (y 3.0..4.0, x 0.5..7.5) and an island (x 2..6, y 1.5..2.4)
-    below them, so the lane between is 0.6 m wide: nobody passes one who stands in it."""
+def kitchen(tmp_path, island_y: float, island_depth: float):
+    """A kitchen: counters along the top wall (y 3.0..4.0, x 0.5..7.5) and an island (x 2..6) at
+    ``island_y``, ``island_depth`` deep, below them: the lane between is as wide as that leaves."""
     data = two_rooms(None)
     data["structure"] = [s for s in data["structure"] if s["box"]["center"][0] != 4]  # one room, x 0..8
     data["rooms"] = [{"id": "a", "type": "kitchen", "polygon": [[0, 0], [8, 0], [8, 4], [0, 4]]}]
     data["objects"] = [
         {"id": 0, "category": "counter", "box": _box(4.0, 3.5, 7.0, 1.0, 0.9), "room": "a"},
-        {"id": 1, "category": "counter", "box": _box(4.0, 1.95, 4.0, 0.9, 0.9), "room": "a"},
+        {"id": 1, "category": "counter", "box": _box(4.0, island_y, 4.0, island_depth, 0.9), "room": "a"},
     ]
     return check_scene_data(data, tmp_path / "scene.json")
+
+
+def _lane(tmp_path):
+    """The kitchen with an island at y 1.5..2.4: a lane 0.6 m wide, where nobody passes one who stands in it."""
+    return kitchen(tmp_path, 1.95, 0.9)
 
 
 def test_a_walker_takes_another_lane_round_one_who_arrives_in_its_way(tmp_path):

@@ -13,25 +13,16 @@ from vgact.animation import clips as clipmod
 from vgact.animation.paths import Route, WalkGrid
 from vgact.animation.plan import STILL_REACH, Planner, Timing, build, detour, passes_near
 from vgact.evaluation.walking import still_distances, walker_distances
-from vgact.scene import check_scene_data
 
 from test_crowd import _as_json
-from test_paths import _box, two_rooms
-from test_still import _key
+from test_still import _key, kitchen
 from testutil import walk_violations
 
 
 def _galley(tmp_path):
-    """A kitchen: counters along the top wall (y 3.0..4.0) and an island (x 2..6, y 1.5..2.1) below
-    them: a lane 0.9 m wide, where two can pass one who stands at the counter only just."""
-    data = two_rooms(None)
-    data["structure"] = [s for s in data["structure"] if s["box"]["center"][0] != 4]  # one room, x 0..8
-    data["rooms"] = [{"id": "a", "type": "kitchen", "polygon": [[0, 0], [8, 0], [8, 4], [0, 4]]}]
-    data["objects"] = [
-        {"id": 0, "category": "counter", "box": _box(4.0, 3.5, 7.0, 1.0, 0.9), "room": "a"},
-        {"id": 1, "category": "counter", "box": _box(4.0, 1.8, 4.0, 0.6, 0.9), "room": "a"},
-    ]
-    return check_scene_data(data, tmp_path / "scene.json")
+    """The kitchen with an island at y 1.5..2.1: a lane 0.9 m wide, where two can pass one who
+    stands at the counter only just."""
+    return kitchen(tmp_path, 1.8, 0.6)
 
 
 def test_two_cooks_swap_stoves_in_a_galley(tmp_path):

@@ -26,7 +26,7 @@ from . import coverage
 from .knowledge import Count, Knowledge, Role, Scenario, SceneType
 from .seats import Seats
 from .venue import BriefInfo, TypeGuess, infer_scene_type, read_brief
-from .world import World
+from .world import Obj, World
 
 __all__ = [
     "BriefInfo",
@@ -414,9 +414,10 @@ def _assign_homes(
         )
 
 
-def _free_at(world: World, host: str, places: Seats) -> int:
-    """How many more can sit at ``host`` (a table: its seats' room left)."""
-    return sum(places.room_left(s, "sitting") for s in world.seats_of(host))
+def _party_room(world: World, host: Obj, places: Seats) -> int:
+    """The largest party ``host`` still seats together: its seats' room left (a bar: ones and twos)."""
+    free = sum(places.room_left(s, "sitting") for s in world.seats_of(host.name))
+    return min(free, 2) if host.kind in world.kb.kinds("pairs_only") else free
 
 
 def _seat_parties(
@@ -430,8 +431,7 @@ def _seat_parties(
     seated_at: list[tuple[str, int]] = []
     while left:
         size = rng.choices(range(1, len(sizes) + 1), weights=sizes)[0]
-        pairs = world.kb.kinds("pairs_only")
-        most = max((min(_free_at(world, h.name, places), 2 if h.kind in pairs else 99) for h in hosts), default=0)
+        most = max((_party_room(world, h, places) for h in hosts), default=0)
         size = min(size, len(left), most or size)  # (no party bigger than any table left: tables of two seat twos)
         party, left = left[:size], left[size:]
         k += 1
